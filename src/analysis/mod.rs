@@ -9,6 +9,7 @@
 //! are in [`radial`] and [`distance`].
 
 pub mod ccvt;
+pub mod compare;
 pub mod distance;
 pub mod font;
 pub mod lloyd;
