@@ -23,6 +23,8 @@ enum Command {
     Render(cli::render::Args),
     /// Draw environment samples from a probe; write CSV, a PNG, or a summary.
     Sample(cli::sample::Args),
+    /// Run time against error: every sampler at every spp over seeds, against a cached reference.
+    Compare(cli::compare::Args),
     /// Anti-aliasing test: zone plate, one sample per pixel, RMS error in dB per sampler.
     Zoneplate(cli::zoneplate::Args),
 }
@@ -36,6 +38,7 @@ fn main() -> ExitCode {
         Command::Render(args) => cli::render::run(args),
         Command::Sample(args) => cli::sample::run(args),
         Command::Zoneplate(args) => cli::zoneplate::run(args),
+        Command::Compare(args) => cli::compare::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -304,9 +304,16 @@ fn log_tick_label(v: f64) -> String {
     }
 }
 
-/// The decade-aligned range `[10^a, 10^b]` covering the positive finite
-/// `values` (at least one decade; `[1, 10]` when there are none).
-fn decade_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+/// The values 1, 2, 5 × 10^k.
+fn one_two_five(k: i32) -> [f64; 3] {
+    let d = 10f64.powi(k);
+    [d, 2.0 * d, 5.0 * d]
+}
+
+/// The log10 range `[log10 lo, log10 hi]` covering the positive finite
+/// `values`, its ends snapped outwards to the 1-2-5 sequence (`[0, 1]`, i.e.
+/// 1 to 10, when there are none; at least a factor 2 wide).
+fn snapped_log_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite() && *v > 0.0)
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
@@ -315,27 +322,37 @@ fn decade_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
-    let (a, mut b) = (lo.log10().floor(), hi.log10().ceil());
-    if b <= a {
-        b = a + 1.0;
+    let k_lo = lo.log10().floor() as i32;
+    let below = one_two_five(k_lo)
+        .into_iter()
+        .rev()
+        .find(|&v| v <= lo * (1.0 + 1e-9))
+        .unwrap_or(10f64.powi(k_lo));
+    let k_hi = hi.log10().floor() as i32;
+    let above = one_two_five(k_hi)
+        .into_iter()
+        .chain([10f64.powi(k_hi + 1)])
+        .find(|&v| v >= hi * (1.0 - 1e-9))
+        .unwrap_or(10f64.powi(k_hi + 1));
+    let (a, mut b) = (below.log10(), above.log10());
+    if b - a < 2f64.log10() - 1e-9 {
+        b = a + 2f64.log10();
     }
     (a, b)
 }
 
-/// Tick values on `[10^a, 10^b]`: every decade, plus 2 and 5 times each when
-/// the range spans at most two decades.
+/// Tick values in `[10^a, 10^b]`: the 1-2-5 sequence when the range spans at
+/// most two decades, else the decades only.
 fn log_ticks(a: f64, b: f64) -> Vec<f64> {
-    let minor = b - a <= 2.0;
+    let minor = b - a <= 2.0 + 1e-9;
     let mut ticks = Vec::new();
-    let mut e = a;
-    while e <= b + 1e-9 {
-        let d = 10f64.powf(e);
-        ticks.push(d);
-        if minor && e < b - 1e-9 {
-            ticks.push(2.0 * d);
-            ticks.push(5.0 * d);
+    for k in (a.floor() as i32)..=(b.ceil() as i32) {
+        for (i, v) in one_two_five(k).into_iter().enumerate() {
+            let l = v.log10();
+            if (minor || i == 0) && l >= a - 1e-9 && l <= b + 1e-9 {
+                ticks.push(v);
+            }
         }
-        e += 1.0;
     }
     ticks
 }
@@ -349,8 +366,9 @@ fn blend(image: &mut RgbImage, x: i64, y: i64, c: Rgb<u8>, alpha: f32) {
     }
 }
 
-/// Lines of `series` on log-log axes (decade-aligned ranges covering every
-/// point and band; decade ticks, with 2× and 5× ticks over short ranges),
+/// Lines of `series` on log-log axes (ranges covering every point and band,
+/// snapped outwards to 1-2-5 values; 1-2-5 ticks over short ranges, decade
+/// ticks over long ones),
 /// each with its band `[low, high]` shaded (a band reaching zero or below is
 /// drawn to the bottom edge; a single point gets an error bar), a marker at
 /// each point, the axis labels and a legend at the top right. Non-finite or
@@ -364,12 +382,12 @@ pub fn log_log_band_plot(series: &[BandSeries<'_>], x_label: &str, y_label: &str
     let (x0, x1) = (left, WIDTH as i64 - RIGHT);
     let (y0, y1) = (HEIGHT as i64 - BOTTOM, TOP);
     let valid = |p: &&BandPoint| p.x.is_finite() && p.x > 0.0 && p.y.is_finite() && p.y > 0.0;
-    let (xa, xb) = decade_range(
+    let (xa, xb) = snapped_log_range(
         series
             .iter()
             .flat_map(|s| s.points.iter().filter(valid).map(|p| p.x)),
     );
-    let (ya, yb) = decade_range(series.iter().flat_map(|s| {
+    let (ya, yb) = snapped_log_range(series.iter().flat_map(|s| {
         s.points
             .iter()
             .filter(valid)
@@ -515,10 +533,27 @@ mod tests {
         assert_eq!(log_tick_label(0.05), "0.05");
         assert_eq!(log_tick_label(0.5), "0.5");
         assert_eq!(log_tick_label(1e-4), "1e-4");
-        assert_eq!(decade_range([0.03, 0.2].into_iter()), (-2.0, 0.0));
-        assert_eq!(decade_range([10.0].into_iter()), (1.0, 2.0));
+        let close =
+            |(a, b): (f64, f64), (c, d): (f64, f64)| (a - c).abs() < 1e-12 && (b - d).abs() < 1e-12;
+        // 0.03..0.2 snaps out to 0.02..0.2; a single value gets a factor 2.
+        assert!(close(
+            snapped_log_range([0.03, 0.2].into_iter()),
+            (0.02f64.log10(), 0.2f64.log10())
+        ));
+        assert!(close(
+            snapped_log_range([10.0].into_iter()),
+            (1.0, 20f64.log10())
+        ));
+        assert!(close(
+            snapped_log_range([1.0, 256.0].into_iter()),
+            (0.0, 500f64.log10())
+        ));
         assert_eq!(log_ticks(0.0, 1.0), vec![1.0, 2.0, 5.0, 10.0]);
         assert_eq!(log_ticks(0.0, 3.0), vec![1.0, 10.0, 100.0, 1000.0]);
+        assert_eq!(
+            log_ticks(2f64.log10(), 2.0),
+            vec![2.0, 5.0, 10.0, 20.0, 50.0, 100.0]
+        );
     }
 
     #[test]
@@ -545,7 +580,7 @@ mod tests {
         );
         let (x0, x1) = (LEFT + 20, WIDTH as i64 - RIGHT);
         let (y0, y1) = (HEIGHT as i64 - BOTTOM, TOP);
-        // y range: decades 1e-3 .. 10 (4 decades): y = 0.1 at 2/4 of the height.
+        // y range 0.005 .. 2 (band ends), x range 1 .. 100: (10, 0.1) is the centre.
         let mid_x = (x0 + x1) / 2;
         let mid_y = y0 - (y0 - y1) / 2;
         assert_eq!(

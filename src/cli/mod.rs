@@ -1,5 +1,6 @@
 //! The `polyomino` command line: one file per subcommand.
 
+pub mod compare;
 pub mod render;
 pub mod sample;
 pub mod spectrum;

@@ -1,7 +1,10 @@
 //! The sweep of a comparison: every sampler at every spp over `seeds` seeds,
 //! each render timed (wall clock of [`render`] alone; building a sampler's
 //! tables is a one-off cost, done once per sampler before the sweep) and its
-//! rays counted, its error measured against the reference. The loop runs
+//! rays counted, its error measured against the reference. Each sampler is
+//! first warmed up by one untimed 1-spp render, so that tables a sampler
+//! builds lazily on first use are not charged to whichever render came
+//! first. The loop runs
 //! seed → spp → sampler, so that load from elsewhere on the machine falls on
 //! every sampler alike instead of on whichever ran last.
 
@@ -10,6 +13,9 @@ use crate::render::environment::build_sampler;
 use crate::render::{Image, RenderSettings, Scene, render};
 use crate::sampler::EnvSampler;
 use std::time::Instant;
+
+/// The seed of the untimed warm-up render of each sampler.
+const WARM_UP_SEED: u64 = 1 << 41;
 
 /// What to sweep.
 #[derive(Clone, Debug, PartialEq)]
@@ -74,6 +80,14 @@ pub fn sweep(
         .map(|name| build_sampler(&scene.environment, name))
         .collect::<Result<_, _>>()?;
     let hidden = indicatif::ProgressBar::hidden();
+    for sampler in &samplers {
+        let warm_up = RenderSettings {
+            spp: 1,
+            seed: WARM_UP_SEED,
+            ..config.settings
+        };
+        render(scene, sampler.as_ref(), &warm_up, &hidden)?;
+    }
     let mut runs = Vec::with_capacity(config.renders() as usize);
     for seed in 0..u64::from(config.seeds) {
         for &spp in &config.spps {
