@@ -1,0 +1,238 @@
+//! `polyomino compare` through the binary on a tiny scene (16×16 film, the
+//! 512-wide courtyard probe): the CSV's header and row count, finite errors,
+//! the plots and crops, the reference cache (hit on a second run without a
+//! re-render, miss when --reference-spp changes), error falling with spp,
+//! and one-line exit-1 errors for bad inputs before anything is rendered.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const HEADER: &str = "scene,probe,sampler,spp,seed,rmse,relmse,seconds,rays";
+
+fn probe() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/probes/courtyard-512.hdr")
+}
+
+/// A diffuse sphere on a plane, 16×16, lit by the courtyard.
+fn tiny_scene(dir: &Path) -> PathBuf {
+    let path = dir.join("tiny.toml");
+    let text = format!(
+        r#"[camera]
+eye = [0.0, 1.2, 3.0]
+target = [0.0, 0.4, 0.0]
+fov = 40
+
+[film]
+width = 16
+height = 16
+
+[environment]
+probe = "{}"
+
+[[sphere]]
+center = [0.0, 0.5, 0.0]
+radius = 0.5
+albedo = [0.7, 0.7, 0.7]
+
+[[plane]]
+size = 10
+albedo = [0.5, 0.5, 0.5]
+
+[render]
+env_samples = 4
+"#,
+        probe().display()
+    );
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn compare(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_polyomino"))
+        .arg("compare")
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// (sampler, spp, seed, rmse, relmse, seconds, rays) of each CSV row.
+fn rows(csv: &str) -> Vec<(String, u32, u64, f64, f64, f64, u64)> {
+    csv.lines()
+        .skip(1)
+        .map(|line| {
+            let f: Vec<&str> = line.split(',').collect();
+            assert_eq!(f.len(), 9, "{line}");
+            assert_eq!((f[0], f[1]), ("tiny", "courtyard-512.hdr"), "{line}");
+            (
+                f[2].to_owned(),
+                f[3].parse().unwrap(),
+                f[4].parse().unwrap(),
+                f[5].parse().unwrap(),
+                f[6].parse().unwrap(),
+                f[7].parse().unwrap(),
+                f[8].parse().unwrap(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn tiny_run_writes_results_and_caches_the_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = tiny_scene(dir.path());
+    let out = dir.path().join("out");
+    let out_s = out.to_str().unwrap();
+    let base = [
+        scene.to_str().unwrap(),
+        "--spp",
+        "1,4",
+        "--seeds",
+        "2",
+        "--direct-only",
+        "--out",
+        out_s,
+        "--crop-spp",
+        "4",
+    ];
+    let first = compare(&[&base[..], &["--reference-spp", "64"]].concat());
+    assert!(first.status.success(), "{}", stderr(&first));
+    let text = stdout(&first);
+    assert!(
+        text.contains("reference: rendering (no cached reference"),
+        "{text}"
+    );
+
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert_eq!(csv.lines().next(), Some(HEADER));
+    let rows = rows(&csv);
+    assert_eq!(rows.len(), 4 * 2 * 2, "{csv}");
+    for sampler in ["polyomino", "jitter", "independent", "sobol"] {
+        for spp in [1, 4] {
+            for seed in [0, 1] {
+                let n = rows
+                    .iter()
+                    .filter(|r| r.0 == sampler && r.1 == spp && r.2 == seed)
+                    .count();
+                assert_eq!(n, 1, "{sampler} {spp} {seed}");
+            }
+        }
+    }
+    for r in &rows {
+        assert!(r.3.is_finite() && r.3 > 0.0, "rmse {r:?}");
+        assert!(r.4.is_finite() && r.4 > 0.0, "relmse {r:?}");
+        assert!(r.5 > 0.0, "seconds {r:?}");
+        // At least one camera ray per pixel sample.
+        assert!(r.6 >= 256 * u64::from(r.1), "rays {r:?}");
+    }
+    for png in ["error-vs-spp.png", "error-vs-time.png", "crops-4spp.png"] {
+        let image = image::open(out.join(png)).unwrap_or_else(|e| panic!("{png}: {e}"));
+        assert!(image.width() > 100 && image.height() > 50, "{png}");
+    }
+    let reference = out.join("reference.exr");
+    let mtime = std::fs::metadata(&reference).unwrap().modified().unwrap();
+    let record = std::fs::read_to_string(out.join("reference.toml")).unwrap();
+    assert!(record.contains("spp = 64"), "{record}");
+
+    let second = compare(&[&base[..], &["--reference-spp", "64"]].concat());
+    assert!(second.status.success(), "{}", stderr(&second));
+    let text = stdout(&second);
+    assert!(text.contains("reference: cached"), "{text}");
+    assert!(!text.contains("reference: rendering"), "{text}");
+    assert_eq!(
+        std::fs::metadata(&reference).unwrap().modified().unwrap(),
+        mtime,
+        "a cached reference was rewritten"
+    );
+
+    let third = compare(&[&base[..], &["--reference-spp", "32"]].concat());
+    assert!(third.status.success(), "{}", stderr(&third));
+    let text = stdout(&third);
+    assert!(
+        text.contains("reference: rendering (parameters changed: spp 64 → 32"),
+        "{text}"
+    );
+    let record = std::fs::read_to_string(out.join("reference.toml")).unwrap();
+    assert!(record.contains("spp = 32"), "{record}");
+}
+
+#[test]
+fn independent_error_falls_with_spp() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = tiny_scene(dir.path());
+    let out = dir.path().join("out");
+    let o = compare(&[
+        scene.to_str().unwrap(),
+        "--samplers",
+        "independent",
+        "--spp",
+        "1,16",
+        "--seeds",
+        "4",
+        "--reference-spp",
+        "256",
+        "--direct-only",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows = rows(&std::fs::read_to_string(out.join("results.csv")).unwrap());
+    let mean = |spp: u32| {
+        let v: Vec<f64> = rows.iter().filter(|r| r.1 == spp).map(|r| r.3).collect();
+        assert_eq!(v.len(), 4);
+        v.iter().sum::<f64>() / 4.0
+    };
+    let (one, sixteen) = (mean(1), mean(16));
+    // Monte Carlo: RMSE ∝ 1/√spp, so about a quarter (plus the reference's
+    // own noise); half is a wide margin.
+    assert!(sixteen < 0.5 * one, "1 spp {one}, 16 spp {sixteen}");
+}
+
+#[test]
+fn bad_inputs_exit_1_with_a_one_line_cause_before_rendering() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = tiny_scene(dir.path());
+    let scene_s = scene.to_str().unwrap();
+    let out = dir.path().join("out");
+    let out_s = out.to_str().unwrap();
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let not_a_dir = file.join("sub");
+    let missing = dir.path().join("missing.toml");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec![missing.to_str().unwrap(), "--out", out_s],
+            "missing.toml",
+        ),
+        (
+            vec![scene_s, "--samplers", "polyomino,halton", "--out", out_s],
+            "halton",
+        ),
+        (vec![scene_s, "--spp", "1,0", "--out", out_s], "--spp"),
+        (vec![scene_s, "--spp", "4,x", "--out", out_s], "\"x\""),
+        (vec![scene_s, "--seeds", "0", "--out", out_s], "--seeds"),
+        (
+            vec![scene_s, "--out", not_a_dir.to_str().unwrap()],
+            "a-file",
+        ),
+    ];
+    for (args, cause) in cases {
+        let o = compare(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(cause), "{args:?}: {err}");
+        assert!(
+            !out.join("reference.exr").exists(),
+            "{args:?} rendered before failing"
+        );
+        assert!(!stdout(&o).contains("reference:"), "{args:?}");
+    }
+}
