@@ -238,6 +238,46 @@ fn print_summary(rows: &[SummaryRow]) {
     }
 }
 
+/// The RMSE ratios of the first sampler to each other one, at equal spp and
+/// at equal time (the other's RMSE read off its error-against-time curve at
+/// the first's render time; `-` outside the time range it was measured over).
+fn print_ratios(rows: &[SummaryRow], samplers: &[String]) {
+    let Some((first, others)) = samplers.split_first() else {
+        return;
+    };
+    if others.is_empty() {
+        return;
+    }
+    println!("{first} RMSE / other sampler's RMSE (below 1: {first} is better):");
+    let mut header = format!("{:>6}", "spp");
+    for o in others {
+        header.push_str(&format!(
+            " {:>16} {:>16}",
+            format!("{o} =spp"),
+            format!("{o} =time")
+        ));
+    }
+    println!("{header}");
+    for r in rows.iter().filter(|r| &r.sampler == first) {
+        let mut line = format!("{:>6}", r.spp);
+        for o in others {
+            let equal_spp = rows
+                .iter()
+                .find(|x| &x.sampler == o && x.spp == r.spp)
+                .map(|x| r.rmse_mean / x.rmse_mean);
+            let equal_time =
+                compare::rmse_at_time(rows, o, r.seconds_mean).map(|e| r.rmse_mean / e);
+            let cell = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.3}"));
+            line.push_str(&format!(
+                " {:>16} {:>16}",
+                cell(equal_spp),
+                cell(equal_time)
+            ));
+        }
+        println!("{line}");
+    }
+}
+
 /// Runs `polyomino compare`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     // Every input and output is checked before anything is rendered.
@@ -423,6 +463,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     )?;
 
     print_summary(&rows);
+    print_ratios(&rows, &samplers);
     println!(
         "crop: {}x{} at ({}, {}), the window of largest summed relative squared error of the {crop_spp}-spp images (seed 0)",
         rect.side, rect.side, rect.x, rect.y

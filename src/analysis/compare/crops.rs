@@ -162,7 +162,7 @@ mod tests {
     #[test]
     fn panels_are_laid_side_by_side_and_enlarged() {
         let mut a = Image::new(4, 4);
-        a.pixels[1 * 4 + 1] = Vec3::ONE; // white at (1, 1)
+        a.pixels[4 + 1] = Vec3::ONE; // white at (1, 1): row 1 starts at 4
         let b = Image {
             width: 4,
             height: 4,

@@ -19,7 +19,7 @@ pub mod summary;
 pub use error::{ImageError, RELMSE_EPSILON, image_error, mean_and_sigma, relative_error_map};
 pub use reference::{REFERENCE_SEED, ReferenceParams, ReferenceStatus};
 pub use runner::{Run, SweepConfig, sweep};
-pub use summary::{SummaryRow, summarise};
+pub use summary::{SummaryRow, rmse_at_time, summarise};
 
 use std::path::PathBuf;
 

@@ -1,7 +1,8 @@
 //! The per-(sampler, spp) summary of a sweep: mean and sample standard
 //! deviation across seeds of RMSE, relMSE and seconds, in the order the
 //! samplers and spps were given. This is what the plots and the stdout
-//! table show.
+//! table show; [`rmse_at_time`] reads a sampler's error at a given render
+//! time off its error-against-time curve, for equal-time comparisons.
 
 use super::error::mean_and_sigma;
 use super::runner::Run;
@@ -65,6 +66,29 @@ pub fn summarise(runs: &[Run]) -> Vec<SummaryRow> {
     rows
 }
 
+/// The mean RMSE of `sampler` at mean render time `seconds`, interpolated
+/// linearly in log-log between the two of its (seconds, RMSE) points that
+/// bracket it; `None` outside the measured time range (no extrapolation).
+pub fn rmse_at_time(rows: &[SummaryRow], sampler: &str, seconds: f64) -> Option<f64> {
+    let mut points: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r.sampler == sampler && r.seconds_mean > 0.0 && r.rmse_mean > 0.0)
+        .map(|r| (r.seconds_mean.ln(), r.rmse_mean.ln()))
+        .collect();
+    if seconds.is_nan() || seconds <= 0.0 || points.is_empty() {
+        return None;
+    }
+    points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let t = seconds.ln();
+    if let Some(p) = points.iter().find(|p| p.0 == t) {
+        return Some(p.1.exp());
+    }
+    points.windows(2).find_map(|w| {
+        let ((t0, e0), (t1, e1)) = (w[0], w[1]);
+        (t0 < t && t < t1).then(|| (e0 + (t - t0) / (t1 - t0) * (e1 - e0)).exp())
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -79,6 +103,23 @@ mod tests {
             seconds,
             rays: 10,
         }
+    }
+
+    #[test]
+    fn rmse_at_time_interpolates_in_log_log_and_refuses_to_extrapolate() {
+        // rmse = 1/sqrt(t): a straight line in log-log, so interpolation is exact.
+        let runs: Vec<Run> = [1.0, 4.0, 16.0]
+            .iter()
+            .enumerate()
+            .map(|(i, &t): (usize, &f64)| run("a", 1 << i, 0, 1.0 / t.sqrt(), t))
+            .collect();
+        let rows = summarise(&runs);
+        assert!((rmse_at_time(&rows, "a", 2.0).unwrap() - 2f64.sqrt().recip()).abs() < 1e-12);
+        assert!((rmse_at_time(&rows, "a", 9.0).unwrap() - 1.0 / 3.0).abs() < 1e-12);
+        assert_eq!(rmse_at_time(&rows, "a", 4.0), Some(0.5));
+        assert_eq!(rmse_at_time(&rows, "a", 0.5), None);
+        assert_eq!(rmse_at_time(&rows, "a", 17.0), None);
+        assert_eq!(rmse_at_time(&rows, "b", 2.0), None);
     }
 
     #[test]
