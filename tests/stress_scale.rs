@@ -1,17 +1,18 @@
 //! The shadow-ray offset at extreme scene scales (issue 8): the same furnace
-//! sphere and the same closed sphere rendered from 1e-3 to 1e7. Acne (a
+//! sphere and the same closed sphere rendered from 1e-6 to 1e7. Acne (a
 //! surface shadowing itself) would darken the furnace sphere below 0.5; a
-//! light leak would light the inside of the closed sphere. The acne test
-//! passes; the leak test and scale 1e-6 fail today and are kept as ignored
-//! tests that state the bugs.
+//! light leak would light the inside of the closed sphere. Both once failed:
+//! obvhs' Möller–Trumbore test let rays through the cracks between the
+//! sphere's triangles, its BVH skipped everything within 1e-4 units of a ray
+//! origin, and the origin offset had an absolute floor of 2e-4 units.
 
 use glam::Vec3;
 use polyomino::render::scene::SceneDesc;
 use polyomino::render::{ConstantEnvironment, ConstantSampling, RenderSettings, Scene, render};
 use std::path::Path;
 
-/// The scales that work today (1e-6 does not: see the ignored test).
-const SCALES: [f32; 4] = [1e-3, 1e-2, 1.0, 1e7];
+/// Scene scales, from tiny (1e-6) to huge (1e7).
+const SCALES: [f32; 7] = [1e-6, 1e-4, 1e-3, 1e-2, 1.0, 1e3, 1e7];
 
 fn scene(toml: &str) -> Scene {
     let desc = SceneDesc::parse(toml, Path::new("<stress>")).expect("scene parses");
@@ -30,12 +31,31 @@ fn furnace(scale: f32) -> Scene {
 fn inside(scale: f32) -> Scene {
     // The camera at the centre of a closed sphere: every camera ray hits its
     // inside, and every path to the environment must cross the sphere.
+    closed_sphere([0.0; 3], [0.0; 3], scale)
+}
+
+/// The camera inside a closed sphere of radius `scale` centred at `centre`
+/// (in units of `scale`), off the centre by `eye` (in units of `scale`).
+fn closed_sphere(centre: [f32; 3], eye: [f32; 3], scale: f32) -> Scene {
+    let c = centre.map(|x| x * scale);
+    let e = [0, 1, 2].map(|i| c[i] + eye[i] * scale);
     scene(&format!(
-        "[camera]\neye = [0, 0, 0]\ntarget = [0, 0, {t}]\nfov = 90\n[film]\nwidth = 32\nheight = 32\n\
-         [environment]\nconstant = [1, 1, 1]\n[[sphere]]\ncenter = [0, 0, 0]\nradius = {r}\nalbedo = [0.5, 0.5, 0.5]\n",
-        t = -scale,
-        r = scale
+        "[camera]\neye = {e:?}\ntarget = [{}, {}, {}]\nfov = 90\n[film]\nwidth = 32\nheight = 32\n\
+         [environment]\nconstant = [1, 1, 1]\n[[sphere]]\ncenter = {c:?}\nradius = {scale:?}\nalbedo = [0.5, 0.5, 0.5]\n",
+        e[0] + 0.3 * scale,
+        e[1] - 0.2 * scale,
+        e[2] - scale,
     ))
+}
+
+/// The brightest pixel component of a render lit by a constant sky of 1.
+fn brightest_pixel(s: &Scene, settings: &RenderSettings) -> f32 {
+    let env = ConstantEnvironment::new(Vec3::ONE, ConstantSampling::Cosine);
+    let (image, _) = render(s, &env, settings, &indicatif::ProgressBar::hidden()).expect("renders");
+    image
+        .pixels
+        .iter()
+        .fold(0.0f32, |m, p| m.max(p.max_element()))
 }
 
 fn settings() -> RenderSettings {
@@ -75,24 +95,12 @@ fn no_acne_at_any_scale() {
     }
 }
 
-/// Bug, measured: even at scale 1 a few paths get into the closed UV sphere
-/// (brightest pixel 0.0154 at 2 spp), which points at cracks between the
-/// mesh's triangles (obvhs 0.4's Möller–Trumbore test is not watertight) or
-/// at the origin offset; below ~1e-4 every pixel is lit.
+/// Light leaks were measured at 0.0154 (brightest pixel) at scale 1 and
+/// every pixel lit below 1e-4; no path may get out now.
 #[test]
-#[ignore = "bug: light leaks into a closed sphere (see doc comment)"]
 fn no_light_leaks_into_a_closed_sphere_at_any_scale() {
-    let env = ConstantEnvironment::new(Vec3::ONE, ConstantSampling::Cosine);
     for scale in SCALES {
-        let s = inside(scale);
-        let (image, _) =
-            render(&s, &env, &settings(), &indicatif::ProgressBar::hidden()).expect("renders");
-        let mut brightest = 0.0f32;
-        for y in 0..32 {
-            for x in 0..32 {
-                brightest = brightest.max(image.get(x, y).max_element());
-            }
-        }
+        let brightest = brightest_pixel(&inside(scale), &settings());
         assert!(
             brightest == 0.0,
             "scale {scale}: light leaks in, brightest pixel {brightest}"
@@ -100,29 +108,55 @@ fn no_light_leaks_into_a_closed_sphere_at_any_scale() {
     }
 }
 
-/// Bug, measured: at scale 1e-6 (and already at 1e-5) camera rays miss the
-/// furnace sphere entirely, and from 1e-4 down every pixel inside the closed
-/// sphere is lit (shadow rays escape). The renderer's origin offset has an
-/// absolute floor (`ORIGIN_OFFSET · max(|p|, 1)` in src/render/integrator.rs)
-/// that exceeds the scene below ~1e-4; removing the floor alone made 1e-3
-/// leak too, so the intersection side of the problem (obvhs or the mesh
-/// pipeline at tiny extents) still needs finding.
+/// The same away from the origin and the sphere's centre, where vertex
+/// coordinates carry more rounding than the sphere's size suggests, and
+/// with deeper paths.
 #[test]
-#[ignore = "bug: scenes below ~1e-4 units are invisible or leak light (see doc comment)"]
-fn tiny_scenes_are_visible_and_closed() {
+fn no_light_leaks_into_an_off_centre_sphere() {
+    let deep = RenderSettings {
+        spp: 4,
+        max_depth: 8,
+        ..settings()
+    };
+    for scale in [1e-6, 1.0, 1e7] {
+        let s = closed_sphere([7.0, -3.0, 11.0], [0.45, -0.3, 0.5], scale);
+        let brightest = brightest_pixel(&s, &deep);
+        assert!(
+            brightest == 0.0,
+            "scale {scale}: light leaks in, brightest pixel {brightest}"
+        );
+    }
+}
+
+/// At scale 1e-6 camera rays once missed the furnace sphere entirely
+/// (obvhs' 1e-4 node clamp); the acne test above covers it, this checks the
+/// image itself: the sphere covers the disc it should.
+#[test]
+fn tiny_scenes_are_visible() {
     let env = ConstantEnvironment::new(Vec3::ONE, ConstantSampling::Cosine);
-    let s = furnace(1e-6);
-    let (image, _) = render(&s, &env, &settings(), &indicatif::ProgressBar::hidden()).unwrap();
-    let on_sphere = (0..48)
-        .flat_map(|y| (0..48).map(move |x| (x, y)))
-        .filter(|&(x, y)| image.get(x, y).x < 0.9)
-        .count();
-    assert!(on_sphere > 300, "the sphere covers only {on_sphere} pixels");
-    let s = inside(1e-6);
-    let (image, _) = render(&s, &env, &settings(), &indicatif::ProgressBar::hidden()).unwrap();
-    let lit = (0..32)
-        .flat_map(|y| (0..32).map(move |x| (x, y)))
-        .filter(|&(x, y)| image.get(x, y).max_element() > 0.0)
-        .count();
-    assert_eq!(lit, 0, "light leaks into {lit} of 1024 pixels");
+    let (big, _) = render(
+        &furnace(1.0),
+        &env,
+        &settings(),
+        &indicatif::ProgressBar::hidden(),
+    )
+    .expect("renders");
+    let (tiny, _) = render(
+        &furnace(1e-6),
+        &env,
+        &settings(),
+        &indicatif::ProgressBar::hidden(),
+    )
+    .expect("renders");
+    let covered =
+        |image: &polyomino::render::Image| image.pixels.iter().filter(|p| p.x < 0.9).count();
+    // A sphere of radius 1 seen from 4 at 40°: the disc's half-angle is
+    // asin(1/4) = 14.5°, about 0.72 of the half-field tan ratio,
+    // i.e. ~π·(0.72·24)² ≈ 930 of 2304 pixels.
+    let (b, t) = (covered(&big), covered(&tiny));
+    assert!((800..1100).contains(&b), "scale 1 covers {b} pixels");
+    assert!(
+        b.abs_diff(t) <= 8,
+        "scale 1 covers {b} pixels, scale 1e-6 {t}"
+    );
 }

@@ -1,18 +1,39 @@
 //! Ray queries against the scene's triangles: an obvhs compressed wide BVH8
 //! (CWBVH, built in parallel), closest-hit traversal for path segments and
-//! early-exit occlusion traversal for shadow rays. Triangles are stored in
-//! BVH leaf order as `RtTriangle` (whose barycentrics are the correct ones
-//! in obvhs 0.4) and mapped back to scene triangle indices on a hit.
+//! early-exit occlusion traversal for shadow rays, with the watertight
+//! triangle test of [`crate::render::triangle`] instead of obvhs' own
+//! Möller–Trumbore. Hits carry their point and its rounding-error bound for
+//! [`crate::render::robust::offset_ray_origin`].
+//!
+//! obvhs 0.4's node test clamps every box entry distance to an absolute
+//! `1e-4` (`cwbvh::node::EPSILON`), so boxes closer than that to a ray's
+//! origin are skipped: a scene 1e-6 units across is invisible, and at any
+//! scale nearby geometry is lost. The BVH therefore lives in a space scaled
+//! by a power of two (exact in floating point) that puts the scene's largest
+//! coordinate near 2^24: there 1e-4 is below the rounding of any coordinate
+//! of the scene, and every result is the same as unscaled arithmetic.
 
+use crate::render::robust::barycentric_point_error;
+use crate::render::triangle::WatertightRay;
 use glam::{Vec2, Vec3, Vec3A};
 use obvhs::{
     BvhBuildParams,
     cwbvh::{CwBvh, builder::build_cwbvh_from_tris},
     ray::{Ray, RayHit},
-    rt_triangle::RtTriangle,
     triangle::Triangle,
 };
 use std::time::Duration;
+
+/// log2 of the largest coordinate magnitude in BVH space. Large enough that
+/// obvhs' 1e-4 entry clamp (2^-13.3) is below the ulp (2^-23 relative) of
+/// the largest coordinate; small enough that the watertight test's cubic
+/// terms (2^72 here, more for far-away ray origins) stay far from overflow.
+const BVH_SPACE_EXPONENT: i32 = 24;
+
+/// 2^k as an f32, exactly, for k in the normal range.
+fn power_of_two(k: i32) -> f32 {
+    f32::from_bits(((k.clamp(-126, 127) + 127) as u32) << 23)
+}
 
 /// The obvhs ray for a segment. Negative zeros in the direction are turned
 /// into positive ones (`-0.0 + 0.0 = +0.0`): obvhs 0.4 picks the traversal
@@ -38,42 +59,76 @@ pub struct Hit {
     /// Barycentric weights of the second and third vertex; the first has
     /// `1 - u - v`.
     pub barycentric: Vec2,
+    /// The hit point, interpolated from the vertices by the barycentrics.
+    pub point: Vec3,
+    /// Per-component bound on the rounding error of `point`.
+    pub point_error: Vec3,
 }
 
 /// The acceleration structure. An empty scene has no BVH and every ray misses.
 pub struct Accel {
     bvh: Option<CwBvh>,
-    /// Triangles in BVH primitive order.
-    triangles: Vec<RtTriangle>,
-    /// Scene index of each entry of `triangles`.
+    /// Triangle vertices in BVH primitive order, in BVH space.
+    vertices: Vec<[Vec3A; 3]>,
+    /// Scene index of each entry of `vertices`.
     scene_index: Vec<u32>,
+    /// World-to-BVH-space scale (a power of two) and its inverse.
+    scale: f32,
+    inv_scale: f32,
 }
 
 impl Accel {
-    /// Builds a CWBVH over `triangles` (obvhs' medium-quality preset with
-    /// its parallel PLOC build).
+    /// Builds a CWBVH over `triangles` (finite vertices; obvhs' slowest,
+    /// best-quality preset with spatial pre-splits and its parallel PLOC
+    /// build).
     pub fn build(triangles: &[Triangle]) -> Self {
         if triangles.is_empty() {
             return Self {
                 bvh: None,
-                triangles: Vec::new(),
+                vertices: Vec::new(),
                 scene_index: Vec::new(),
+                scale: 1.0,
+                inv_scale: 1.0,
             };
         }
+        let largest = triangles
+            .iter()
+            .map(|t| t.v0.abs().max(t.v1.abs()).max(t.v2.abs()).max_element())
+            .fold(0.0f32, f32::max);
+        let exponent = if largest > 0.0 && largest.is_finite() {
+            largest.log2().ceil() as i32
+        } else {
+            0
+        };
+        let k = (BVH_SPACE_EXPONENT - exponent).clamp(-120, 120);
+        let (scale, inv_scale) = (power_of_two(k), power_of_two(-k));
+        let scaled: Vec<Triangle> = triangles
+            .iter()
+            .map(|t| Triangle {
+                v0: t.v0 * scale,
+                v1: t.v1 * scale,
+                v2: t.v2 * scale,
+            })
+            .collect();
         let bvh = build_cwbvh_from_tris(
-            triangles,
+            &scaled,
             BvhBuildParams::very_slow_build(),
             &mut Duration::default(),
         );
         let scene_index = bvh.primitive_indices.clone();
-        let triangles = scene_index
+        let vertices = scene_index
             .iter()
-            .map(|&i| RtTriangle::from(&triangles[i as usize]))
+            .map(|&i| {
+                let t = &scaled[i as usize];
+                [t.v0, t.v1, t.v2]
+            })
             .collect();
         Self {
             bvh: Some(bvh),
-            triangles,
+            vertices,
             scene_index,
+            scale,
+            inv_scale,
         }
     }
 
@@ -87,18 +142,31 @@ impl Accel {
     #[inline]
     pub fn closest_hit(&self, origin: Vec3, direction: Vec3, t_max: f32) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
-        let ray = make_ray(origin, direction, t_max);
+        let origin = origin * self.scale;
+        let ray = make_ray(origin, direction, t_max * self.scale);
+        let watertight = WatertightRay::new(origin, direction);
+        let mut closest = None;
         let mut hit = RayHit::none();
-        if bvh.ray_traverse(ray, &mut hit, |r, id| self.triangles[id].intersect(r)) {
-            let id = hit.primitive_id as usize;
-            Some(Hit {
-                t: hit.t,
-                triangle: self.scene_index[id],
-                barycentric: self.triangles[id].compute_barycentric(&ray),
-            })
-        } else {
-            None
-        }
+        bvh.ray_traverse(ray, &mut hit, |r, id| {
+            match watertight.intersect(&self.vertices[id], r.tmax) {
+                Some(h) => {
+                    closest = Some((id, h));
+                    h.t
+                }
+                None => f32::INFINITY,
+            }
+        });
+        let (id, h) = closest?;
+        let v = self.vertices[id].map(Vec3::from);
+        let b = h.barycentric;
+        let point = b[0] * v[0] + b[1] * v[1] + b[2] * v[2];
+        Some(Hit {
+            t: h.t * self.inv_scale,
+            triangle: self.scene_index[id],
+            barycentric: Vec2::new(b[1], b[2]),
+            point: point * self.inv_scale,
+            point_error: barycentric_point_error(b, v) * self.inv_scale,
+        })
     }
 
     /// Whether anything lies on the segment `origin + t·direction`, `0 < t < t_max`.
@@ -107,8 +175,14 @@ impl Accel {
         let Some(bvh) = self.bvh.as_ref() else {
             return false;
         };
-        let ray = make_ray(origin, direction, t_max);
-        !bvh.ray_traverse_miss(ray, |r, id| self.triangles[id].intersect(r))
+        let origin = origin * self.scale;
+        let ray = make_ray(origin, direction, t_max * self.scale);
+        let watertight = WatertightRay::new(origin, direction);
+        !bvh.ray_traverse_miss(ray, |r, id| {
+            watertight
+                .intersect(&self.vertices[id], r.tmax)
+                .map_or(f32::INFINITY, |h| h.t)
+        })
     }
 }
 
@@ -190,6 +264,93 @@ mod tests {
         assert!(accel.occluded(Vec3::ZERO, -Vec3::Z, 1.5));
         assert!(!accel.occluded(Vec3::ZERO, -Vec3::Z, 0.5));
         assert!(!accel.occluded(Vec3::ZERO, Vec3::Z, f32::INFINITY));
+    }
+
+    /// obvhs alone skips boxes within 1e-4 of the ray origin; in BVH space
+    /// nothing is lost: a 1e-6-unit triangle 2e-6 away, and at scale 1 a
+    /// triangle 5e-5 away in a scene that also reaches out to 1e3.
+    #[test]
+    fn geometry_closer_than_obvhs_clamp_is_hit() {
+        let small = |k: f32, z: f32| {
+            tri(
+                Vec3::new(-k, -k, z),
+                Vec3::new(k, -k, z),
+                Vec3::new(0.0, k, z),
+            )
+        };
+        let accel = Accel::build(&[small(1e-6, -2e-6)]);
+        let hit = accel
+            .closest_hit(Vec3::ZERO, -Vec3::Z, f32::INFINITY)
+            .expect("tiny hit");
+        assert!((hit.t - 2e-6).abs() < 1e-12, "t = {}", hit.t);
+        assert!((hit.point - Vec3::new(0.0, 0.0, -2e-6)).length() < 1e-12);
+        assert!(accel.occluded(Vec3::ZERO, -Vec3::Z, f32::INFINITY));
+        let accel = Accel::build(&[small(1.0, -5e-5), small(1.0, -1e3)]);
+        let hit = accel
+            .closest_hit(Vec3::ZERO, -Vec3::Z, f32::INFINITY)
+            .expect("near hit");
+        assert_eq!(hit.triangle, 0);
+        assert!((hit.t - 5e-5).abs() < 1e-9, "t = {}", hit.t);
+        assert!(accel.occluded(Vec3::ZERO, -Vec3::Z, 1e-4));
+    }
+
+    /// The reported error bound covers the hit point's distance from the
+    /// exact plane of the triangle.
+    #[test]
+    fn hit_point_error_bounds_the_distance_to_the_plane() {
+        let (a, b, c) = (
+            Vec3::new(1e4, 0.3, -2.0),
+            Vec3::new(1e4 + 1.0, 0.1, -2.5),
+            Vec3::new(1e4 + 0.2, 1.3, -1.5),
+        );
+        let accel = Accel::build(&[tri(a, b, c)]);
+        let n = (b - a).as_dvec3().cross((c - a).as_dvec3()).normalize();
+        for i in 0..64 {
+            let s = i as f32 / 64.0;
+            let target = a + 0.3 * s * (b - a) + 0.4 * (1.0 - s) * (c - a);
+            let origin = Vec3::new(1e4 - 3.0, 5.0, 4.0);
+            let d = (target - origin).normalize();
+            let hit = accel.closest_hit(origin, d, f32::INFINITY).expect("hit");
+            let off_plane = (hit.point.as_dvec3() - a.as_dvec3()).dot(n).abs();
+            let bound = hit.point_error.as_dvec3().dot(n.abs());
+            assert!(off_plane <= bound, "{off_plane} > {bound}");
+        }
+    }
+
+    /// Three shadow rays recorded leaving the inside of the scene's unit
+    /// sphere (256 × 128 segments) through the cracks of obvhs'
+    /// Möller–Trumbore test, each near an edge on the far side: the
+    /// watertight test must stop them.
+    #[test]
+    fn rays_that_slipped_through_moller_trumbore_cracks_hit() {
+        let mut g = Geometry::default();
+        g.add_mesh_data(
+            &uv_sphere(Vec3::ZERO, 1.0, 256, 128),
+            &Transform::IDENTITY,
+            Material::DEFAULT_GREY,
+        );
+        let accel = Accel::build(&g.triangles);
+        for (o, d) in [
+            (
+                Vec3::new(0.06587552, -0.2480503, -0.96619385),
+                Vec3::new(-0.8060296, 0.10082268, 0.5832248),
+            ),
+            (
+                Vec3::new(-0.69244677, -0.090480916, -0.7153102),
+                Vec3::new(0.47175488, 0.86120486, 0.18913904),
+            ),
+            (
+                Vec3::new(0.8115163, 0.40974578, 0.4158693),
+                Vec3::new(-0.6689521, -0.6982657, 0.25480998),
+            ),
+        ] {
+            let hit = accel.closest_hit(o, d, f32::INFINITY);
+            assert!(hit.is_some(), "ray {o} → {d} escapes the closed sphere");
+            assert!(accel.occluded(o, d, f32::INFINITY));
+            // It ends on the sphere, where the chord sagitta allows.
+            let p = o + hit.unwrap().t * d;
+            assert!((p.length() - 1.0).abs() < 1e-3, "{p}");
+        }
     }
 
     proptest! {

@@ -46,6 +46,7 @@
 
 use crate::render::film::Image;
 use crate::render::rng::{sample_rng, uniform_f32};
+use crate::render::robust::offset_ray_origin;
 use crate::render::scene::Scene;
 use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use glam::Vec3;
@@ -171,9 +172,6 @@ fn power_heuristic(a: f32, b: f32) -> f32 {
     if a2 + b2 > 0.0 { a2 / (a2 + b2) } else { 0.0 }
 }
 
-/// Relative ray-origin offset along the geometric normal, against self-hits.
-const ORIGIN_OFFSET: f32 = 2.0e-4;
-
 struct Tracer<'a> {
     scene: &'a Scene,
     env: &'a dyn EnvSampler,
@@ -238,7 +236,6 @@ impl Tracer<'_> {
             let (u, v) = (hit.barycentric.x, hit.barycentric.y);
             let w0 = 1.0 - u - v;
             let (v0, v1, v2) = (Vec3::from(tri.v0), Vec3::from(tri.v1), Vec3::from(tri.v2));
-            let point = w0 * v0 + u * v1 + v * v2;
             let wo = -dir;
             let mut ng = (v1 - v0).cross(v2 - v0).normalize();
             if ng.dot(wo) < 0.0 {
@@ -263,7 +260,10 @@ impl Tracer<'_> {
             if depth >= self.max_depth || material.is_black() {
                 break;
             }
-            let origin_here = point + ng * (ORIGIN_OFFSET * point.abs().max_element().max(1.0));
+            // New rays start just past the hit point's rounding-error box on
+            // the side they leave towards (no absolute epsilon: the offset
+            // scales with the scene, see `robust`).
+            let spawn = |w: Vec3| offset_ray_origin(hit.point, hit.point_error, ng, w);
             let domain = self.settings.env_hemisphere.then_some(hemisphere);
 
             if strategy != Strategy::BsdfOnly && k > 0 {
@@ -291,7 +291,7 @@ impl Tracer<'_> {
                         continue;
                     }
                     st.shadow_rays += 1;
-                    if !scene.accel.occluded(origin_here, wi, f32::INFINITY) {
+                    if !scene.accel.occluded(spawn(wi), wi, f32::INFINITY) {
                         radiance += contribution;
                     }
                 }
@@ -322,7 +322,7 @@ impl Tracer<'_> {
                 beta /= survive;
             }
             previous = Some((domain, bs.pdf));
-            origin = origin_here;
+            origin = spawn(wi);
             dir = wi;
             st.bounce_rays += 1;
         }

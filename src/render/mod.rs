@@ -8,7 +8,9 @@
 //! environment sampler ([`environment`] builds the one a scene asks for, and
 //! [`constant_env`] is the constant environment of furnace tests);
 //! [`film`] writes images; [`meshgen`] generates spheres, planes and the
-//! torus-knot mesh; [`rng`] derives per-sample random streams.
+//! torus-knot mesh; [`rng`] derives per-sample random streams; [`triangle`] is the
+//! watertight ray–triangle test and [`robust`] the error-bounded offset of
+//! spawned ray origins.
 
 pub mod accel;
 pub mod camera;
@@ -20,7 +22,9 @@ pub mod integrator;
 pub mod material;
 pub mod meshgen;
 pub mod rng;
+pub mod robust;
 pub mod scene;
+pub mod triangle;
 
 pub use constant_env::{ConstantEnvironment, ConstantSampling};
 pub use film::Image;

@@ -1,0 +1,236 @@
+//! Watertight ray–triangle intersection (Woop, Benthin and Wald, "Watertight
+//! Ray/Triangle Intersection", JCGT 2013, as used by pbrt-v4): the ray is
+//! made the +z axis of a sheared frame, so the three edge functions of a
+//! triangle are evaluated from the same vertex coordinates for both
+//! triangles that share an edge; a ray through an edge or vertex is then
+//! never missed by all the triangles around it (Möller–Trumbore, which
+//! obvhs 0.4 ships, computes each triangle's edges separately and lets rays
+//! slip through the cracks). Edge values that round to zero are recomputed
+//! in f64, and hits closer than the error bound of `t` are rejected, so a
+//! ray leaving an offset origin never re-hits its own triangle.
+
+use crate::render::robust::gamma;
+use glam::{DVec2, Vec3, Vec3A};
+
+/// A ray in the sheared frame of the watertight test, built once per ray.
+#[derive(Clone, Copy, Debug)]
+pub struct WatertightRay {
+    origin: Vec3A,
+    /// Axis indices: `kz` is the direction's largest component, `kx` and
+    /// `ky` follow cyclically (keeping the frame right-handed).
+    kx: usize,
+    ky: usize,
+    kz: usize,
+    /// Shear taking the direction to +z: `(-dx/dz, -dy/dz, 1/dz)` in the
+    /// permuted axes.
+    shear: Vec3,
+}
+
+/// A hit: distance along the ray's direction and the barycentric weights
+/// of the three vertices.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TriangleHit {
+    pub t: f32,
+    pub barycentric: [f32; 3],
+}
+
+impl WatertightRay {
+    /// The sheared frame of `origin + t·direction`; `direction` must be
+    /// finite and non-zero (it need not be unit: `t` is in its units).
+    #[inline]
+    pub fn new(origin: Vec3, direction: Vec3) -> Self {
+        let kz = direction.abs().max_position();
+        let kx = (kz + 1) % 3;
+        let ky = (kx + 1) % 3;
+        let d = direction.to_array();
+        let (dx, dy, dz) = (d[kx], d[ky], d[kz]);
+        Self {
+            origin: Vec3A::from(origin),
+            kx,
+            ky,
+            kz,
+            shear: Vec3::new(-dx / dz, -dy / dz, 1.0 / dz),
+        }
+    }
+
+    /// The vertex translated to the ray origin, permuted and sheared in
+    /// x and y (z keeps its unsheared value, scaled later only on a hit).
+    #[inline(always)]
+    fn transform(&self, p: Vec3A) -> Vec3 {
+        let a = (p - self.origin).to_array();
+        let z = a[self.kz];
+        Vec3::new(
+            self.shear.x.mul_add(z, a[self.kx]),
+            self.shear.y.mul_add(z, a[self.ky]),
+            z,
+        )
+    }
+
+    /// The hit of this ray with triangle `v`, if any, with `0 < t < t_max`.
+    #[inline]
+    pub fn intersect(&self, v: &[Vec3A; 3], t_max: f32) -> Option<TriangleHit> {
+        let p0 = self.transform(v[0]);
+        let p1 = self.transform(v[1]);
+        let p2 = self.transform(v[2]);
+        // Edge functions: twice the signed areas seen from the ray.
+        let mut e0 = p1.x * p2.y - p1.y * p2.x;
+        let mut e1 = p2.x * p0.y - p2.y * p0.x;
+        let mut e2 = p0.x * p1.y - p0.y * p1.x;
+        if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
+            // On an edge in f32: decide it exactly enough in f64, the same
+            // way for both triangles of the edge.
+            let cross = |a: Vec3, b: Vec3| {
+                let (a, b) = (
+                    DVec2::new(a.x.into(), a.y.into()),
+                    DVec2::new(b.x.into(), b.y.into()),
+                );
+                (a.x * b.y - a.y * b.x) as f32
+            };
+            e0 = cross(p1, p2);
+            e1 = cross(p2, p0);
+            e2 = cross(p0, p1);
+        }
+        if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+            return None;
+        }
+        let det = e0 + e1 + e2;
+        if det == 0.0 {
+            return None;
+        }
+        let sz = self.shear.z;
+        let (z0, z1, z2) = (p0.z * sz, p1.z * sz, p2.z * sz);
+        let t_scaled = e0 * z0 + e1 * z1 + e2 * z2;
+        // Range test before the division (t = t_scaled / det).
+        if det < 0.0 && (t_scaled >= 0.0 || t_scaled < t_max * det) {
+            return None;
+        }
+        if det > 0.0 && (t_scaled <= 0.0 || t_scaled > t_max * det) {
+            return None;
+        }
+        let inv_det = 1.0 / det;
+        let t = t_scaled * inv_det;
+        if !(t < t_max) {
+            return None;
+        }
+        // Reject t within its own rounding error of 0 (PBR 4th ed. §6.8.4):
+        // bounds on the errors of the transformed z, x, y, of the edge
+        // functions and of t.
+        let max_z = z0.abs().max(z1.abs()).max(z2.abs());
+        let delta_z = gamma(3) * max_z;
+        let max_x = p0.x.abs().max(p1.x.abs()).max(p2.x.abs());
+        let max_y = p0.y.abs().max(p1.y.abs()).max(p2.y.abs());
+        let delta_x = gamma(5) * (max_x + max_z);
+        let delta_y = gamma(5) * (max_y + max_z);
+        let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+        let max_e = e0.abs().max(e1.abs()).max(e2.abs());
+        let delta_t =
+            3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) * inv_det.abs();
+        if t <= delta_t {
+            return None;
+        }
+        Some(TriangleHit {
+            t,
+            barycentric: [e0 * inv_det, e1 * inv_det, e2 * inv_det],
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn tri(a: Vec3, b: Vec3, c: Vec3) -> [Vec3A; 3] {
+        [a.into(), b.into(), c.into()]
+    }
+
+    #[test]
+    fn hit_distance_and_barycentrics() {
+        let (a, b, c) = (
+            Vec3::new(-1.0, -1.0, 0.0),
+            Vec3::new(2.0, -1.0, 0.0),
+            Vec3::new(-1.0, 3.0, 0.0),
+        );
+        let o = Vec3::new(0.3, 0.2, 5.0);
+        let hit = WatertightRay::new(o, -Vec3::Z)
+            .intersect(&tri(a, b, c), f32::INFINITY)
+            .expect("hit");
+        assert!((hit.t - 5.0).abs() < 1e-6);
+        let [b0, b1, b2] = hit.barycentric;
+        assert!((b0 + b1 + b2 - 1.0).abs() < 1e-6);
+        let p = b0 * a + b1 * b + b2 * c;
+        assert!((p - Vec3::new(0.3, 0.2, 0.0)).length() < 1e-6, "{p}");
+        // Both windings, and t_max bounds the range.
+        assert!(
+            WatertightRay::new(o, -Vec3::Z)
+                .intersect(&tri(a, c, b), f32::INFINITY)
+                .is_some()
+        );
+        assert!(
+            WatertightRay::new(o, -Vec3::Z)
+                .intersect(&tri(a, b, c), 4.9)
+                .is_none()
+        );
+        assert!(
+            WatertightRay::new(o, Vec3::Z)
+                .intersect(&tri(a, b, c), f32::INFINITY)
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn a_ray_through_a_shared_vertex_hits_one_of_the_fan() {
+        // A fan of 16 triangles around the origin, seen along -z from above
+        // the shared vertex and the shared edges.
+        let fan: Vec<[Vec3A; 3]> = (0..16)
+            .map(|i| {
+                let a = |k: u32| {
+                    let phi = std::f32::consts::TAU * k as f32 / 16.0;
+                    Vec3::new(phi.cos(), phi.sin(), 0.1)
+                };
+                tri(Vec3::ZERO, a(i), a(i + 1))
+            })
+            .collect();
+        for (x, y) in [(0.0f32, 0.0f32), (0.5, 0.0), (0.0, 0.5), (-0.5, 0.0)] {
+            let ray = WatertightRay::new(Vec3::new(x, y, 1.0), -Vec3::Z);
+            let hits = fan
+                .iter()
+                .filter(|t| ray.intersect(t, f32::INFINITY).is_some())
+                .count();
+            assert!(hits >= 1, "ray through ({x}, {y}) slips through the fan");
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(512))]
+        /// Watertightness: a ray aimed at a point of the shared edge of two
+        /// triangles, at any scale, hits at least one of them.
+        #[test]
+        fn rays_through_a_shared_edge_hit_a_triangle(
+            exponent in -40i32..30,
+            s in 0.0f32..=1.0,
+            ox in -1.0f32..1.0, oy in -1.0f32..1.0, oz in -1.0f32..1.0,
+            ax in -1.0f32..1.0, ay in -1.0f32..1.0, az in -1.0f32..1.0,
+            bx in -1.0f32..1.0, by in -1.0f32..1.0, bz in -1.0f32..1.0,
+        ) {
+            let k = 2f32.powi(exponent);
+            let (a, b) = (Vec3::new(ax, ay, az) * k, Vec3::new(bx, by, bz) * k);
+            let o = Vec3::new(ox, oy, oz) * 4.0 * k;
+            let edge_point = a + s * (b - a);
+            let d = edge_point - o;
+            prop_assume!(d.length() > 0.05 * k && (b - a).length() > 0.05 * k);
+            // Two apices on opposite sides of the plane through the edge and
+            // the ray: seen along the ray, the triangles share the edge and
+            // cover both sides of it.
+            let side = (b - a).cross(d).normalize_or_zero() * k;
+            prop_assume!(side != Vec3::ZERO);
+            let mid = a + 0.5 * (b - a);
+            let t1 = tri(a, b, mid + side);
+            let t2 = tri(b, a, mid - side);
+            let ray = WatertightRay::new(o, d.normalize());
+            let h1 = ray.intersect(&t1, f32::INFINITY);
+            let h2 = ray.intersect(&t2, f32::INFINITY);
+            prop_assert!(h1.is_some() || h2.is_some(), "ray {o} → {edge_point} slips between");
+        }
+    }
+}
