@@ -1,7 +1,8 @@
-//! The HEALPix nested-cell arithmetic the importance build and the baseline
+//! The HEALPix nested-cell arithmetic the importance map and the baseline
 //! samplers run in their hot loops, in the HEALPix frame (z polar, φ from +x):
-//! the nested index of a point given as `(z, φ)` — with `z` and `sin θ`
-//! precomputed per lat-long row, so no `atan2` or `acos` per point — and the
+//! the nested index of a point given as `(z, φ)` (with `z` and `sin θ` given,
+//! for precision near the poles) or as a vector, the bit interleaving of the
+//! nested index (a table for the importance build's splat), and the
 //! continuous inverse, face-local `(x, y) ∈ [0, 1]²` to a unit vector.
 //!
 //! These are the standard HEALPix formulas (Górski et al. 2005; nested index
@@ -24,14 +25,6 @@ pub fn n_cells(depth: u8) -> u64 {
 /// Solid angle of one cell at `depth`: `4π / n_cells`.
 pub fn cell_solid_angle(depth: u8) -> f64 {
     4.0 * std::f64::consts::PI / n_cells(depth) as f64
-}
-
-/// `⌊x⌋` for |x| < 2⁶³ through an integer cast: `f64::floor` is a libm call
-/// on the x86-64 baseline (no SSE4.1), and these run per cell edge.
-#[inline]
-fn fast_floor(x: f64) -> f64 {
-    let i = x as i64 as f64;
-    if i > x { i - 1.0 } else { i }
 }
 
 /// Spreads the low 32 bits of `v` into the even bits.
@@ -72,6 +65,12 @@ static SPREAD_12: [u32; 4096] = {
     }
     t
 };
+
+/// [`spread`] of a value < 2¹² by table lookup (the importance build's hot loop).
+#[inline]
+pub(crate) fn spread12(v: u32) -> u32 {
+    SPREAD_12[v as usize]
+}
 
 /// Nested index of `(face, ix, iy)` at `depth`.
 #[inline]
@@ -150,218 +149,6 @@ pub fn hash_z_tt(depth: u8, z: f64, sin_theta: f64, tt: f64) -> u64 {
         ix.clamp(0, nmax) as u32,
         iy.clamp(0, nmax) as u32,
     )
-}
-
-/// [`hash_z_tt`] along one ring of constant `z`, with the per-ring work done
-/// once, plus the ring's cell edges in closed form.
-#[derive(Clone, Copy, Debug)]
-pub struct RingHasher {
-    depth: u8,
-    nside: f64,
-    nmax: i64,
-    z: f64,
-    equatorial: bool,
-    /// Equatorial zone: `nside · 0.75 z`.
-    t2: f64,
-    /// Polar caps: `nside · sqrt(3 (1 − |z|))`.
-    tmp: f64,
-}
-
-impl RingHasher {
-    /// The ring at `z = cos θ`, `sin θ = sin_theta`.
-    pub fn new(depth: u8, z: f64, sin_theta: f64) -> Self {
-        let nside = (1u64 << depth) as f64;
-        Self {
-            depth,
-            nside,
-            nmax: (1i64 << depth) - 1,
-            z,
-            equatorial: z.abs() <= 2.0 / 3.0,
-            t2: nside * (z * 0.75),
-            tmp: nside * 3f64.sqrt() * sin_theta / (1.0 + z.abs()).sqrt(),
-        }
-    }
-
-    /// The nested index at `tt = φ/(π/2) ∈ [0, 4)`; equal to [`hash_z_tt`].
-    #[inline]
-    pub fn hash(&self, tt: f64) -> u32 {
-        let (depth, nmax) = (self.depth, self.nmax);
-        let (face, ix, iy);
-        if self.equatorial {
-            let t1 = self.nside * (0.5 + tt);
-            let jp = fast_floor(t1 - self.t2) as i64;
-            let jm = fast_floor(t1 + self.t2) as i64;
-            let ifp = jp >> depth;
-            let ifm = jm >> depth;
-            face = if ifp == ifm {
-                ifp | 4
-            } else if ifp < ifm {
-                ifp
-            } else {
-                ifm + 8
-            };
-            ix = jm & nmax;
-            iy = nmax - (jp & nmax);
-        } else {
-            let ntt = (tt as i64).min(3);
-            let tp = tt - ntt as f64;
-            let jp = ((tp * self.tmp) as i64).min(nmax);
-            let jm = (((1.0 - tp) * self.tmp) as i64).min(nmax);
-            if self.z > 0.0 {
-                face = ntt;
-                ix = nmax - jm;
-                iy = nmax - jp;
-            } else {
-                face = ntt + 8;
-                ix = jp;
-                iy = jm;
-            }
-        }
-        nest(
-            depth,
-            face.clamp(0, 11) as u8,
-            ix.clamp(0, nmax) as u32,
-            iy.clamp(0, nmax) as u32,
-        ) as u32
-    }
-
-    /// The next cell edge strictly after `t` (unwrapped `tt`; any real) along
-    /// the ring, or `t` itself if rounding lands exactly on one.
-    #[inline]
-    pub fn next_boundary(&self, t: f64) -> f64 {
-        if self.equatorial {
-            // Cell edges are the lines (tt ± 0.75 z + 0.5)·nside ∈ ℤ.
-            let nside = self.nside;
-            let next = |s: f64| (fast_floor((t + s) * nside) + 1.0) / nside - s;
-            let s = 0.75 * self.z;
-            next(0.5 - s).min(next(0.5 + s))
-        } else {
-            // Within a quadrant q: edges at tp·tmp ∈ ℤ and (1 − tp)·tmp ∈ ℤ.
-            let q = fast_floor(t);
-            let tp = t - q;
-            let mut best = q + 1.0;
-            if self.tmp > 0.0 {
-                let step = 1.0 / self.tmp;
-                let mut a = q + (fast_floor(tp * self.tmp) + 1.0) * step;
-                if a <= t {
-                    a += step;
-                }
-                let k = -fast_floor(-((1.0 - tp) * self.tmp)) - 1.0;
-                let edge = |k: f64| if k > 0.0 { q + 1.0 - k * step } else { q + 1.0 };
-                let mut b = edge(k);
-                if b <= t {
-                    b = edge(k - 1.0);
-                }
-                best = best.min(a).min(b);
-            }
-            best
-        }
-    }
-}
-
-/// The cell edges along one ring, in increasing unwrapped `tt`, from a start
-/// position: the same edges as [`RingHasher::next_boundary`], generated from
-/// integer counters so successive edges do not form a long dependency chain.
-#[derive(Clone, Debug)]
-pub struct RingEdges {
-    equatorial: bool,
-    inv: f64,
-    /// Equatorial: the two families' offsets and next indices.
-    s_p: f64,
-    s_m: f64,
-    kp: f64,
-    km: f64,
-    /// Polar: quadrant, the ascending index `ka`, the descending index `kb`, and `tmp`.
-    q: f64,
-    ka: f64,
-    kb: f64,
-    tmp: f64,
-    last: f64,
-}
-
-impl RingEdges {
-    /// The edges of `ring` strictly after `start`.
-    pub fn new(ring: &RingHasher, start: f64) -> Self {
-        let mut e = Self {
-            equatorial: ring.equatorial,
-            inv: 1.0 / ring.nside,
-            s_p: 0.5 - 0.75 * ring.z,
-            s_m: 0.5 + 0.75 * ring.z,
-            kp: 0.0,
-            km: 0.0,
-            q: 0.0,
-            ka: 0.0,
-            kb: 0.0,
-            tmp: ring.tmp,
-            last: start,
-        };
-        if e.equatorial {
-            e.kp = fast_floor((start + e.s_p) * ring.nside) + 1.0;
-            e.km = fast_floor((start + e.s_m) * ring.nside) + 1.0;
-        } else {
-            e.q = fast_floor(start);
-            let tp = start - e.q;
-            e.ka = fast_floor(tp * e.tmp) + 1.0;
-            e.kb = -fast_floor(-((1.0 - tp) * e.tmp)) - 1.0;
-            if e.tmp > 0.0 {
-                e.inv = 1.0 / e.tmp;
-            }
-        }
-        e
-    }
-
-    /// The next edge, strictly increasing.
-    #[inline]
-    pub fn next_edge(&mut self) -> f64 {
-        loop {
-            let c = if self.equatorial {
-                let a = self.kp * self.inv - self.s_p;
-                let b = self.km * self.inv - self.s_m;
-                if a <= b {
-                    self.kp += 1.0;
-                    if a == b {
-                        self.km += 1.0;
-                    }
-                    a
-                } else {
-                    self.km += 1.0;
-                    b
-                }
-            } else {
-                let edge = self.q + 1.0;
-                let a = if self.tmp > 0.0 {
-                    self.q + self.ka * self.inv
-                } else {
-                    edge
-                };
-                let b = if self.kb > 0.0 && self.tmp > 0.0 {
-                    edge - self.kb * self.inv
-                } else {
-                    edge
-                };
-                let c = a.min(b).min(edge);
-                if c >= edge {
-                    // Quadrant edge: restart both families in the next quadrant.
-                    self.q += 1.0;
-                    self.ka = 1.0;
-                    self.kb = -fast_floor(-self.tmp) - 1.0;
-                    edge
-                } else {
-                    if a == c {
-                        self.ka += 1.0;
-                    }
-                    if b == c {
-                        self.kb -= 1.0;
-                    }
-                    c
-                }
-            };
-            if c > self.last {
-                self.last = c;
-                return c;
-            }
-        }
-    }
 }
 
 /// Nested index at `depth` of a (not necessarily unit) HEALPix-frame vector.
@@ -526,54 +313,6 @@ mod tests {
                     if a > 0.0 && a < 1.0 && b > 0.0 && b < 1.0 {
                         assert_eq!(hash_vec(depth, v), idx, "depth {depth} ({a},{b})");
                     }
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn ring_hasher_agrees_and_cells_only_change_at_its_boundaries() {
-        for depth in [0u8, 3, 8] {
-            for zi in 0..41 {
-                let theta = std::f64::consts::PI * (zi as f64 + 0.37) / 41.0;
-                let (s, z) = theta.sin_cos();
-                let ring = RingHasher::new(depth, z, s);
-                let mut t = 0.0;
-                while t < 4.0 {
-                    let b = ring.next_boundary(t).min(4.0);
-                    assert!(b > t, "depth {depth} z {z} t {t}");
-                    // Inside (t, b) the cell is constant and equals hash_z_tt.
-                    let cell = ring.hash(0.5 * (t + b)) as u64;
-                    for f in [0.01, 0.3, 0.7, 0.99] {
-                        let x = t + f * (b - t);
-                        assert_eq!(ring.hash(x) as u64, hash_z_tt(depth, z, s, x));
-                        assert_eq!(hash_z_tt(depth, z, s, x), cell, "depth {depth} z {z} x {x}");
-                    }
-                    t = b;
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn ring_edges_match_next_boundary() {
-        for depth in [0u8, 2, 8] {
-            for zi in 0..29 {
-                let theta = std::f64::consts::PI * (zi as f64 + 0.41) / 29.0;
-                let (s, z) = theta.sin_cos();
-                let ring = RingHasher::new(depth, z, s);
-                let start = -1.3;
-                let mut edges = RingEdges::new(&ring, start);
-                let mut t = start;
-                for _ in 0..200 {
-                    // Step past rounding twins of the previous edge.
-                    let want = ring.next_boundary(t + 1e-12);
-                    let got = edges.next_edge();
-                    assert!(
-                        (got - want).abs() < 1e-9,
-                        "depth {depth} z {z} t {t}: {got} vs {want}"
-                    );
-                    t = got;
                 }
             }
         }

@@ -8,12 +8,13 @@
 //! apart, [`SUBROWS_PER_CELL`]), each carrying its exact solid angle. Along a
 //! sub-row (a ring of constant `z`), both the pixel edges and the HEALPix
 //! cell edges have closed forms, so the ring is cut into pieces that each lie
-//! in one pixel and one cell, and each piece adds `L · (its exact solid angle)`
-//! to its cell. The overlap is thus exact in longitude and a midpoint rule in
-//! latitude. The pieces' solid angles sum to the pixel's, so energy is
-//! conserved exactly (up to f64 rounding), a single hot pixel's energy lands
-//! only in the cells it overlaps, and a cell's value divided by its solid
-//! angle is the area-weighted mean luminance of the pixels it overlaps.
+//! in one cell, and each piece adds `∫ L dω` over it (exact, however many
+//! pixels it spans) to its cell. The overlap is thus exact in longitude and a
+//! midpoint rule in latitude. The pieces' solid angles sum to the pixel's, so
+//! energy is conserved (up to f64 rounding), a single hot pixel's energy lands
+//! in the cells it overlaps, and a cell's value divided by its solid angle is
+//! the area-weighted mean luminance of the pixels it overlaps. The splat
+//! itself (one parallel task per base face) is in `splat.rs`.
 //!
 //! **Depth rule.** The finest depth `D` is the smallest depth whose cells are
 //! no larger than one lat-long pixel at the equator, `Ω_cell ≤ 2π²/(w h)`,
@@ -26,16 +27,17 @@
 //! **Accuracy.** On a constant probe every finest cell's mean is within 5 %
 //! of the constant (tested; the error is the latitude midpoint rule).
 //!
-//! **Determinism.** Each row's (cell, energy) pieces are computed in parallel,
-//! but added to the map in a fixed row-major order and the pyramid is summed
-//! child by child, so the map is bit-identical for any thread count.
+//! **Determinism.** Each base face's block is summed by one task in row
+//! order, and the pyramid is summed child by child, so the map is
+//! bit-identical for any thread count.
 
 pub mod cells;
+mod splat;
 
 use crate::probe::{Probe, healpix_to_world, world_to_healpix};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
-use std::f64::consts::{FRAC_PI_2, PI};
+use std::f64::consts::PI;
 
 /// The deepest finest level the depth rule may pick (12.6 M cells, 100 MB of f64).
 pub const MAX_IMPORTANCE_DEPTH: u8 = 10;
@@ -72,7 +74,8 @@ impl ImportanceMap {
     /// [`MAX_IMPORTANCE_DEPTH`] + 2, so that indices fit in `u32`).
     pub fn build_at_depth(probe: &Probe, depth: u8) -> Self {
         let depth = depth.min(MAX_IMPORTANCE_DEPTH + 2);
-        let finest = splat(probe, depth);
+        let sub_v = sub_rows(probe, cells::cell_solid_angle(depth).sqrt());
+        let finest = splat::finest_level(probe, depth, sub_v);
         let mut levels = vec![finest];
         for _ in 0..depth {
             let child = levels.last().expect("at least the finest level");
@@ -134,125 +137,6 @@ impl ImportanceMap {
 fn sub_rows(probe: &Probe, cell_size: f64) -> usize {
     let height = PI / probe.height() as f64;
     ((SUBROWS_PER_CELL * height / cell_size).ceil() as usize).clamp(1, 64)
-}
-
-/// Adds one sub-row's energy: along the ring at `z`, in the unwrapped
-/// coordinate `tt = φ_h/(π/2)`, the row is cut at every HEALPix cell edge
-/// (closed form, [`cells::RingEdges`]); each piece between two cell edges
-/// lies in one cell and receives `unit · ∫ L dtt` over it, summed exactly
-/// over the pixels it spans. `row_rev` is the row's luminance in order of
-/// increasing `tt` (decreasing `u`), and the row spans `[tt_end − 4, tt_end]`.
-fn splat_subrow(
-    ring: &cells::RingHasher,
-    row_rev: &[f32],
-    tt_end: f64,
-    unit: f64,
-    out: &mut Vec<(u32, f64)>,
-) {
-    let w = row_rev.len();
-    let pixel_tt = 4.0 / w as f64;
-    let start = tt_end - 4.0;
-    let mut last = u32::MAX;
-    let mut acc = 0.0;
-    let mut t = start;
-    let mut k = 0usize; // current pixel, in tt order
-    let mut edges = cells::RingEdges::new(ring, start);
-    while t < tt_end && k < w {
-        let b = edges.next_edge();
-        let b = b.min(tt_end);
-        // ∫ L dtt over [t, b], pixel by pixel.
-        let mut e = 0.0;
-        let mut a = t;
-        loop {
-            let edge = if k + 1 == w {
-                tt_end
-            } else {
-                start + (k + 1) as f64 * pixel_tt
-            };
-            let l = row_rev[k] as f64;
-            if b < edge {
-                e += l * (b - a);
-                break;
-            }
-            e += l * (edge - a);
-            a = edge;
-            k += 1;
-            if k == w {
-                break;
-            }
-        }
-        if e > 0.0 {
-            let mut mid = 0.5 * (t + b);
-            if mid < 0.0 {
-                mid += 4.0;
-            } else if mid >= 4.0 {
-                mid -= 4.0;
-            }
-            let cell = ring.hash(mid);
-            if cell != last {
-                if last != u32::MAX {
-                    out.push((last, acc * unit));
-                }
-                last = cell;
-                acc = 0.0;
-            }
-            acc += e;
-        }
-        t = b;
-    }
-    if last != u32::MAX {
-        out.push((last, acc * unit));
-    }
-}
-
-/// The finest level: every pixel's energy cut exactly along each sub-row
-/// and added to the cells it overlaps.
-fn splat(probe: &Probe, depth: u8) -> Vec<f64> {
-    let n_cells = cells::n_cells(depth) as usize;
-    let mut energy = vec![0.0f64; n_cells];
-    let (w, h) = (probe.width(), probe.height());
-    let cell_size = cells::cell_solid_angle(depth).sqrt();
-    let lum = probe.luminances();
-    // HEALPix longitude along a row: φ_h = π − φ_world and φ_world = 2πu − 2π·turns,
-    // so tt = φ_h/(π/2) = 2 + 4·turns − 4u (unwrapped).
-    let tt_base = 2.0 + 4.0 * probe.rotation_turns();
-    let sub_v = sub_rows(probe, cell_size);
-    // Rows in chunks: pieces in parallel, energies added serially in row order.
-    const CHUNK_ROWS: usize = 16;
-    let mut runs: Vec<Vec<(u32, f64)>> = Vec::new();
-    for chunk_start in (0..h).step_by(CHUNK_ROWS) {
-        let chunk_end = (chunk_start + CHUNK_ROWS).min(h);
-        (chunk_start..chunk_end)
-            .into_par_iter()
-            .map(|j| {
-                let row_lum = &lum[j * w..(j + 1) * w];
-                let mut out = Vec::new();
-                if row_lum.iter().all(|&l| l <= 0.0) {
-                    return out;
-                }
-                let row_rev: Vec<f32> = row_lum.iter().rev().copied().collect();
-                let theta_top = PI * j as f64 / h as f64;
-                let dtheta = PI / (h * sub_v) as f64;
-                for k in 0..sub_v {
-                    // Equal steps in θ, each sub-row carrying its exact solid
-                    // angle: Δφ (cos θa − cos θb) with Δφ = (π/2) Δtt.
-                    let ta = theta_top + dtheta * k as f64;
-                    let tb = theta_top + dtheta * (k + 1) as f64;
-                    let unit = FRAC_PI_2 * (ta.cos() - tb.cos());
-                    let (sin_theta, z) = (0.5 * (ta + tb)).sin_cos();
-                    let ring = cells::RingHasher::new(depth, z, sin_theta);
-                    splat_subrow(&ring, &row_rev, tt_base, unit, &mut out);
-                }
-                out
-            })
-            .collect_into_vec(&mut runs);
-        for row in &runs {
-            for &(cell, e) in row {
-                energy[cell as usize] += e;
-            }
-        }
-    }
-    energy
 }
 
 /// The unit world direction of face-local `(x, y)` on base `face`.

@@ -1,0 +1,457 @@
+//! The finest level of the importance map: a probe's luminance cut exactly
+//! along rings of constant `z` at every HEALPix cell edge and added, piece by
+//! piece, to the cells it overlaps (the resampling rule is in the parent
+//! module's doc).
+//!
+//! **Work split.** The 12 base faces are disjoint blocks of the nested index,
+//! so each face is one parallel task that owns its block: it walks the pixel
+//! rows that meet the face and, along each sub-row, only the `tt` interval
+//! where the ring lies in that face. No piece lists, no serial reduction, and
+//! each block is summed in row order by one task, so the map is bit-identical
+//! for any thread count.
+//!
+//! **Per piece.** Inside one face the cell edges along a ring are two
+//! arithmetic progressions (closed form), and the local `(ix, iy)` of a piece
+//! follows from its midpoint with the face already known. The luminance
+//! integral over a piece is a difference of the row's cumulative integral
+//! `C`, piecewise linear over the pixels and built once per (face, row) in
+//! f64, so a piece costs O(1) however many pixels it spans (near the poles a
+//! cell spans many pixels). `C` is built so that it is non-decreasing in
+//! floating point too, so no piece gets a negative energy; the differences
+//! carry a rounding error of order `ε·C`, i.e. a cell beside a hot pixel in
+//! the same row may receive `~1e-16` of its energy.
+
+use super::cells;
+use crate::probe::Probe;
+use rayon::prelude::*;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// `⌊x⌋` as an integer, for finite |x| < 2⁵¹: rounding by adding 1.5·2⁵²
+/// and reading the mantissa, then stepping down if it rounded up. Cheaper
+/// than `f64::floor` (a libm call on the x86-64 baseline) or a saturating
+/// `as i64` cast, and these run several times per piece.
+#[inline(always)]
+fn floor_i64(x: f64) -> i64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    let r = (x + MAGIC).to_bits() as i64 - MAGIC.to_bits() as i64;
+    r - ((r as f64) > x) as i64
+}
+
+/// One sub-row of a pixel row: the ring at `z = cos θ` (θ its mid-latitude),
+/// standing for the band `[θa, θb]`.
+#[derive(Clone, Copy, Debug)]
+struct SubRow {
+    z: f64,
+    sin_theta: f64,
+    /// Solid angle per unit of the pixel coordinate `p` (one pixel = 1):
+    /// `(π/2)(cos θa − cos θb) · 4/w`.
+    weight: f64,
+}
+
+/// The sub-rows of every pixel row, `sub_v` per row, row-major.
+fn sub_rows_table(width: usize, height: usize, sub_v: usize) -> Vec<SubRow> {
+    let dtheta = PI / (height * sub_v) as f64;
+    let per_p = 4.0 / width as f64;
+    (0..height * sub_v)
+        .map(|k| {
+            let ta = dtheta * k as f64;
+            let tb = dtheta * (k + 1) as f64;
+            let (sin_theta, z) = (0.5 * (ta + tb)).sin_cos();
+            SubRow {
+                z,
+                sin_theta,
+                weight: FRAC_PI_2 * (ta.cos() - tb.cos()) * per_p,
+            }
+        })
+        .collect()
+}
+
+/// Where a ring lies inside one base face: a `tt` interval and how to find
+/// the local cell of a point in it.
+#[derive(Clone, Copy, Debug)]
+enum FaceRing {
+    /// `|z| ≤ 2/3`: edges are the lines `nside(0.5 + tt ∓ 0.75 z) ∈ ℤ`.
+    Equatorial {
+        lo: f64,
+        hi: f64,
+        /// `nside · 0.75 z`.
+        t2: f64,
+        /// The face's first `jp` and `jm` line indices (`ifp·nside`, `ifm·nside`).
+        jp0: i64,
+        jm0: i64,
+    },
+    /// `|z| > 2/3`: the face is the quadrant `[lo, lo + 1]`; edges at
+    /// `tp·tmp ∈ ℤ` and `(1 − tp)·tmp ∈ ℤ`.
+    Polar { lo: f64, tmp: f64, north: bool },
+}
+
+impl FaceRing {
+    /// The part of the ring `(z, sin θ)` inside `face`, if any. Shared
+    /// boundaries between faces are computed by the same expression, so the
+    /// faces' intervals tile the ring.
+    fn new(face: u8, z: f64, sin_theta: f64, nside: f64) -> Option<Self> {
+        let row = face / 4;
+        let g = (face % 4) as f64;
+        let c = 0.75 * z.abs();
+        let n = nside as i64;
+        let gi = (face % 4) as i64;
+        let polar = z.abs() > 2.0 / 3.0;
+        let polar_ring = |north| FaceRing::Polar {
+            lo: g,
+            tmp: nside * 3f64.sqrt() * sin_theta / (1.0 + z.abs()).sqrt(),
+            north,
+        };
+        let equatorial = |lo: f64, hi: f64, ifp: i64, ifm: i64| {
+            (hi > lo).then_some(FaceRing::Equatorial {
+                lo,
+                hi,
+                t2: nside * (z * 0.75),
+                jp0: ifp * n,
+                jm0: ifm * n,
+            })
+        };
+        match row {
+            0 if z > 0.0 => {
+                if polar {
+                    Some(polar_ring(true))
+                } else {
+                    equatorial((g + 0.5) - c, (g + 0.5) + c, gi, gi + 1)
+                }
+            }
+            1 if !polar => equatorial((g - 0.5) + c, (g + 0.5) - c, gi, gi),
+            2 if z < 0.0 => {
+                if polar {
+                    Some(polar_ring(false))
+                } else {
+                    equatorial((g + 0.5) - c, (g + 0.5) + c, gi + 1, gi)
+                }
+            }
+            _ => None,
+        }
+    }
+
+    fn interval(&self) -> (f64, f64) {
+        match *self {
+            FaceRing::Equatorial { lo, hi, .. } => (lo, hi),
+            FaceRing::Polar { lo, .. } => (lo, lo + 1.0),
+        }
+    }
+}
+
+/// A pixel row's cumulative luminance integral over the pixels one face
+/// needs, in the pixel coordinate `p = (tt − tt_base)·w/4` (increasing with
+/// `tt`; `p ∈ [k, k+1)` is texel `(−k−1) mod w`).
+struct RowCumulative {
+    tt_base: f64,
+    scale: f64,
+    /// `p`-index of `lum[0]`.
+    k0: i64,
+    /// `prefix[m] = Σ_{i<m} lum[i]`, one longer than `lum`.
+    prefix: Vec<f64>,
+    lum: Vec<f64>,
+}
+
+impl RowCumulative {
+    fn new(tt_base: f64, width: usize) -> Self {
+        Self {
+            tt_base,
+            scale: width as f64 / 4.0,
+            k0: 0,
+            prefix: Vec::with_capacity(width + 3),
+            lum: Vec::with_capacity(width + 2),
+        }
+    }
+
+    #[inline(always)]
+    fn p(&self, tt: f64) -> f64 {
+        (tt - self.tt_base) * self.scale
+    }
+
+    /// Loads the texels covering `tt ∈ [lo, hi]` of `row`, and one more on
+    /// each side; returns their sum.
+    fn load(&mut self, row: &[f32], lo: f64, hi: f64) -> f64 {
+        let w = row.len() as i64;
+        self.k0 = floor_i64(self.p(lo)) - 1;
+        let k1 = floor_i64(self.p(hi)) + 1;
+        self.lum.clear();
+        self.prefix.clear();
+        self.prefix.push(0.0);
+        let mut sum = 0.0;
+        for k in self.k0..=k1 {
+            let l = row[(-k - 1).rem_euclid(w) as usize] as f64;
+            self.lum.push(l);
+            sum += l;
+            self.prefix.push(sum);
+        }
+        sum
+    }
+
+    /// `C(tt) = ∫ L dp` from the first loaded texel's left edge. Monotone in
+    /// floating point: `prefix[m] + lum[m]·f` with `f = p − ⌊p⌋ ∈ [0, 1)`
+    /// (exact) never exceeds `prefix[m + 1] = prefix[m] + lum[m]`.
+    #[inline(always)]
+    fn at(&self, tt: f64) -> f64 {
+        // `load` pads a texel on each side, so the clamp never acts on the
+        // `tt` the splat asks for (it only guards the indexing).
+        let p = self.p(tt);
+        let k = floor_i64(p);
+        let m = (k - self.k0).clamp(0, self.lum.len() as i64 - 1) as usize;
+        self.prefix[m] + self.lum[m] * (p - k as f64)
+    }
+}
+
+/// Local nested index of `(ix, iy)` (`ix` in the even bits), both < 2¹².
+#[inline(always)]
+fn interleave(ix: i64, iy: i64) -> usize {
+    (cells::spread12(ix as u32) | (cells::spread12(iy as u32) << 1)) as usize
+}
+
+/// Adds one sub-row's pieces inside one face to the face's block. The edge
+/// counters also give each piece's cell: between two edges the line indices
+/// `jp`, `jm` are the next edges' indices minus one (equatorial), or the
+/// ascending edges passed and the next descending one (polar), so no point is
+/// hashed.
+#[inline]
+fn splat_ring(
+    block: &mut [f64],
+    ring: FaceRing,
+    row: &RowCumulative,
+    weight: f64,
+    nside: f64,
+    nmax: i64,
+) {
+    match ring {
+        FaceRing::Equatorial {
+            lo,
+            hi,
+            t2,
+            jp0,
+            jm0,
+        } => {
+            // Edge families: tt = kp/nside − s_p and tt = km/nside − s_m.
+            let inv = 1.0 / nside;
+            let s_p = 0.5 - t2 * inv;
+            let s_m = 0.5 + t2 * inv;
+            let mut kp = floor_i64((lo + s_p) * nside) + 1;
+            let mut km = floor_i64((lo + s_m) * nside) + 1;
+            let (mut t, mut c_prev) = (lo, row.at(lo));
+            loop {
+                let ep = kp as f64 * inv - s_p;
+                let em = km as f64 * inv - s_m;
+                let ix = (km - 1 - jm0).clamp(0, nmax);
+                let iy = (nmax - (kp - 1 - jp0)).clamp(0, nmax);
+                kp += (ep <= em) as i64;
+                km += (em <= ep) as i64;
+                let edge = ep.min(em).min(hi);
+                if edge > t {
+                    let c = row.at(edge);
+                    let e = c - c_prev;
+                    if e > 0.0 {
+                        block[interleave(ix, iy)] += e * weight;
+                    }
+                    c_prev = c;
+                    t = edge;
+                }
+                if edge >= hi {
+                    break;
+                }
+            }
+        }
+        FaceRing::Polar { lo, tmp, north } => {
+            // Ascending edges at tp = ka/tmp, descending at tp = 1 − kb/tmp,
+            // for integers 1 ≤ k ≤ k_max, the largest integer below tmp.
+            let inv = if tmp > 0.0 { 1.0 / tmp } else { 0.0 };
+            let k_max = (-floor_i64(-tmp) - 1).max(0);
+            let mut ka = 1i64;
+            let mut kb = k_max;
+            let (mut t, mut c_prev) = (lo, row.at(lo));
+            loop {
+                let ea = if ka <= k_max { ka as f64 * inv } else { 1.0 };
+                let eb = if kb >= 1 { 1.0 - kb as f64 * inv } else { 1.0 };
+                let jp = (ka - 1).clamp(0, nmax);
+                let jm = kb.clamp(0, nmax);
+                ka += (ea <= eb) as i64;
+                kb -= (eb <= ea) as i64;
+                let tp_edge = ea.min(eb);
+                let last = tp_edge >= 1.0;
+                let edge = if last { lo + 1.0 } else { lo + tp_edge };
+                if edge > t {
+                    let c = row.at(edge);
+                    let e = c - c_prev;
+                    if e > 0.0 {
+                        let (ix, iy) = if north {
+                            (nmax - jm, nmax - jp)
+                        } else {
+                            (jp, jm)
+                        };
+                        block[interleave(ix, iy)] += e * weight;
+                    }
+                    c_prev = c;
+                    t = edge;
+                }
+                if last {
+                    break;
+                }
+            }
+        }
+    }
+}
+
+/// One face's block of the finest level: every row that meets the face, every
+/// sub-row's part of the ring inside it.
+fn splat_face(
+    face: u8,
+    block: &mut [f64],
+    probe: &Probe,
+    depth: u8,
+    sub_rows: &[SubRow],
+    sub_v: usize,
+) {
+    let (w, h) = (probe.width(), probe.height());
+    let lum = probe.luminances();
+    let nside = (1u64 << depth) as f64;
+    let nmax = (1i64 << depth) - 1;
+    // HEALPix longitude along a row: φ_h = π − φ_world and φ_world = 2πu − 2π·turns,
+    // so tt = φ_h/(π/2) = 2 + 4·turns − 4u (unwrapped).
+    let mut row_c = RowCumulative::new(2.0 + 4.0 * probe.rotation_turns(), w);
+    let mut rings: Vec<Option<FaceRing>> = Vec::with_capacity(sub_v);
+    for j in 0..h {
+        let subs = &sub_rows[j * sub_v..(j + 1) * sub_v];
+        rings.clear();
+        rings.extend(
+            subs.iter()
+                .map(|s| FaceRing::new(face, s.z, s.sin_theta, nside)),
+        );
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for r in rings.iter().flatten() {
+            let (a, b) = r.interval();
+            lo = lo.min(a);
+            hi = hi.max(b);
+        }
+        if lo > hi || row_c.load(&lum[j * w..(j + 1) * w], lo, hi) <= 0.0 {
+            continue;
+        }
+        for (s, r) in subs.iter().zip(&rings) {
+            if let Some(ring) = *r {
+                splat_ring(block, ring, &row_c, s.weight, nside, nmax);
+            }
+        }
+    }
+}
+
+/// The finest level at `depth` (≤ 12) with `sub_v` sub-rows per pixel row:
+/// the energy `∫_cell L dω` of every cell, in nested order.
+pub(super) fn finest_level(probe: &Probe, depth: u8, sub_v: usize) -> Vec<f64> {
+    let per_face = 1usize << (2 * depth as u32);
+    let mut energy = vec![0.0f64; 12 * per_face];
+    let sub_rows = sub_rows_table(probe.width(), probe.height(), sub_v);
+    energy
+        .par_chunks_mut(per_face)
+        .enumerate()
+        .for_each(|(face, block)| splat_face(face as u8, block, probe, depth, &sub_rows, sub_v));
+    energy
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floor_matches_std() {
+        for x in [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.999_999_999,
+            -2.000_000_001,
+            1e15 + 0.5,
+            -1e15 - 0.5,
+        ] {
+            assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
+        }
+        let mut x = -1000.0;
+        while x < 1000.0 {
+            assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
+            x += 0.123_456_789;
+        }
+    }
+
+    #[test]
+    fn face_intervals_tile_every_ring() {
+        for depth in [0u8, 3, 8] {
+            let nside = (1u64 << depth) as f64;
+            for zi in 0..97 {
+                let theta = PI * (zi as f64 + 0.5) / 97.0;
+                let (s, z) = theta.sin_cos();
+                let mut parts: Vec<(f64, f64)> = (0..12)
+                    .filter_map(|f| FaceRing::new(f, z, s, nside))
+                    .map(|r| r.interval())
+                    .map(|(a, b)| {
+                        if a < -0.25 {
+                            (a + 4.0, b + 4.0)
+                        } else {
+                            (a, b)
+                        }
+                    })
+                    .collect();
+                parts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let total: f64 = parts.iter().map(|(a, b)| b - a).sum();
+                assert!((total - 4.0).abs() < 1e-12, "z {z}: {total}");
+                for pair in parts.windows(2) {
+                    assert!((pair[0].1 - pair[1].0).abs() < 1e-12, "z {z}: {parts:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn pieces_land_in_the_cell_the_hash_gives() {
+        // A single-texel-wide bright column per face-ring piece check: for
+        // every face and ring, the local cell of a point inside the face's
+        // interval equals the nested hash of that point.
+        for depth in [0u8, 2, 7] {
+            let nside = (1u64 << depth) as f64;
+            let nmax = (1i64 << depth) - 1;
+            for zi in 0..61 {
+                let theta = PI * (zi as f64 + 0.31) / 61.0;
+                let (s, z) = theta.sin_cos();
+                for face in 0..12u8 {
+                    let Some(ring) = FaceRing::new(face, z, s, nside) else {
+                        continue;
+                    };
+                    let (lo, hi) = ring.interval();
+                    for f in [0.013, 0.29, 0.5, 0.77, 0.991] {
+                        let tt = lo + f * (hi - lo);
+                        // Splat a unit of energy at tt through a one-texel row.
+                        let mut block = vec![0.0; 1usize << (2 * depth)];
+                        let width = 4096usize;
+                        let mut row_c = RowCumulative::new(0.0, width);
+                        let mut row = vec![0.0f32; width];
+                        let p = row_c.p(tt);
+                        row[(-(p.floor() as i64) - 1).rem_euclid(width as i64) as usize] = 1.0;
+                        row_c.load(&row, lo, hi);
+                        splat_ring(&mut block, ring, &row_c, 1.0, nside, nmax);
+                        let local = block.iter().position(|&e| e > 0.0).expect("energy");
+                        let want = cells::hash_z_phi(depth, z, s, tt * FRAC_PI_2);
+                        let got = ((face as u64) << (2 * depth)) | local as u64;
+                        // The texel may straddle a cell edge: then the hash of
+                        // tt is one of the cells that received energy.
+                        let received: Vec<u64> = block
+                            .iter()
+                            .enumerate()
+                            .filter(|(_, e)| **e > 0.0)
+                            .map(|(i, _)| ((face as u64) << (2 * depth)) | i as u64)
+                            .collect();
+                        assert!(
+                            received.contains(&want),
+                            "depth {depth} face {face} z {z} tt {tt}: {got} {received:?} vs {want}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
