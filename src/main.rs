@@ -23,6 +23,8 @@ enum Command {
     Render(cli::render::Args),
     /// Draw environment samples from a probe; write CSV, a PNG, or a summary.
     Sample(cli::sample::Args),
+    /// Offline optimisation: regenerate the position and rank tables.
+    Optimize(cli::optimize::Args),
     /// Run time against error: every sampler at every spp over seeds, against a cached reference.
     Compare(cli::compare::Args),
     /// Anti-aliasing test: zone plate, one sample per pixel, RMS error in dB per sampler.
@@ -39,6 +41,7 @@ fn main() -> ExitCode {
         Command::Sample(args) => cli::sample::run(args),
         Command::Zoneplate(args) => cli::zoneplate::run(args),
         Command::Compare(args) => cli::compare::run(args),
+        Command::Optimize(args) => cli::optimize::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -46,7 +46,15 @@ fn json_lists_every_metric_for_every_source() {
         .collect();
     assert_eq!(
         names,
-        ["polyomino", "white", "jitter", "sobol", "lloyd", "ccvt"]
+        [
+            "polyomino",
+            "polyomino-density",
+            "white",
+            "jitter",
+            "sobol",
+            "lloyd",
+            "ccvt"
+        ]
     );
     for s in sources {
         let object = s.as_object().unwrap();

@@ -408,7 +408,8 @@ fn an_all_black_probe_samples_uniformly_over_sphere_and_hemisphere() {
 
 #[test]
 fn planar_sampler_covers_the_unit_square_with_exact_expected_count() {
-    let source = polyomino::analysis::sources::PolyominoPlanar::new().unwrap();
+    // The density placement: exact expected count and uniform coverage.
+    let source = polyomino::analysis::sources::PolyominoPlanar::new(Placement::Density).unwrap();
     use polyomino::analysis::sources::PointSetSource;
     let n = 500usize;
     let calls = 400u64;

@@ -65,7 +65,7 @@ fn stress(case: &str, probe: Probe) {
                 // a call may legitimately return nothing; over the sphere it may
                 // not, except that the polyomino sampler's count is random with
                 // mean n (one draw at n = 1 can come back empty).
-                let random_count = name == "polyomino" && n == 1;
+                let random_count = name.starts_with("polyomino") && n == 1;
                 assert!(
                     h.is_some() || random_count || !out.is_empty(),
                     "{case} / {name} / n={n}: no samples over the sphere"

@@ -180,10 +180,12 @@ fn codes_are_left_concatenated_ordinals() {
     let mut path = Vec::new();
     for step in 0..12u8 {
         let ordinal = (step as usize * 7 + 1) % 4;
+        // The digit is the child's rank from the rank table, not its ordinal.
+        let digit = polyomino::tables::ranks().digit(p.structural_index, ordinal);
         p = p.children().unwrap()[ordinal];
-        path.push(ordinal as u64);
+        path.push(u64::from(digit));
     }
-    // Newest ordinal is the most significant base-4 digit.
+    // Newest digit is the most significant base-4 digit.
     let expected = path.iter().rev().fold(0u64, |acc, &d| acc * 4 + d);
     assert_eq!(p.code, expected);
     let fraction = p.threshold_digits() as f64 / 2f64.powi(64);
@@ -194,7 +196,12 @@ fn codes_are_left_concatenated_ordinals() {
 fn subdivision_past_level_31_is_a_clear_error() {
     let mut p = seed_patches()[0].pieces[0];
     for _ in 0..MAX_LEVEL {
-        p = p.children().unwrap()[3];
+        // Always the child whose code digit is 3.
+        let ranks = polyomino::tables::ranks();
+        let ordinal = (0..4)
+            .find(|&o| ranks.digit(p.structural_index, o) == 3)
+            .unwrap();
+        p = p.children().unwrap()[ordinal];
     }
     assert_eq!(p.level, 31);
     assert_eq!(p.cell_size(), 1);

@@ -8,6 +8,7 @@
 use super::ccvt::{CcvtParams, ccvt};
 use super::lloyd::{LloydParams, lloyd_relax};
 use super::{AnalysisError, Point2};
+use crate::sampler::polyomino::Placement;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
@@ -205,14 +206,19 @@ pub enum SourceKind {
     Lloyd,
     /// [`CcvtRelaxed`].
     Ccvt,
-    /// The planar polyomino sampler ([`PolyominoPlanar`]).
+    /// The planar polyomino sampler at the tabulated positions
+    /// ([`PolyominoPlanar`], the paper's method).
     Polyomino,
+    /// The planar polyomino sampler with each point drawn at random inside
+    /// its pentomino (the unbiased density placement).
+    PolyominoDensity,
 }
 
 impl SourceKind {
     /// The sources that can be generated today, in table order.
-    pub const AVAILABLE: [SourceKind; 6] = [
+    pub const AVAILABLE: [SourceKind; 7] = [
         SourceKind::Polyomino,
+        SourceKind::PolyominoDensity,
         SourceKind::White,
         SourceKind::Jitter,
         SourceKind::Sobol,
@@ -229,6 +235,7 @@ impl SourceKind {
             SourceKind::Lloyd => "lloyd",
             SourceKind::Ccvt => "ccvt",
             SourceKind::Polyomino => "polyomino",
+            SourceKind::PolyominoDensity => "polyomino-density",
         }
     }
 
@@ -244,23 +251,25 @@ impl SourceKind {
             SourceKind::Sobol => Box::new(OwenSobol),
             SourceKind::Lloyd => Box::new(LloydRelaxed { params: lloyd }),
             SourceKind::Ccvt => Box::new(CcvtRelaxed { params: ccvt }),
-            SourceKind::Polyomino => Box::new(PolyominoPlanar::new()?),
+            SourceKind::Polyomino => Box::new(PolyominoPlanar::new(Placement::Tabulated)?),
+            SourceKind::PolyominoDensity => Box::new(PolyominoPlanar::new(Placement::Density)?),
         })
     }
 }
 
 /// The polyomino sampler's ADAPTIVESAMP over one face with uniform
 /// importance: a random seed patch under a random symmetry of the square,
-/// thresholds shifted at random, each point placed uniformly inside its
-/// accepted pentomino (the default placement; the optimised position table of
-/// the paper's §3 does not exist yet). About `n` points per realisation.
+/// thresholds shifted at random, each point placed as `placement` says: at
+/// the optimised table position of the paper's §3, or uniformly inside its
+/// accepted pentomino. About `n` points per realisation.
 pub struct PolyominoPlanar {
     sampler: crate::sampler::polyomino::PolyominoSampler,
+    name: &'static str,
 }
 
 impl PolyominoPlanar {
     /// Builds the uniform planar sampler.
-    pub fn new() -> Result<Self, AnalysisError> {
+    pub fn new(placement: Placement) -> Result<Self, AnalysisError> {
         use crate::probe::Probe;
         use crate::sampler::polyomino::{PolyominoOptions, PolyominoSampler};
         let probe = Probe::constant(2, 1, glam::Vec3::ZERO).map_err(|_| {
@@ -275,15 +284,24 @@ impl PolyominoPlanar {
             sampler: PolyominoSampler::new(
                 std::sync::Arc::new(probe),
                 &map,
-                PolyominoOptions::default(),
+                PolyominoOptions {
+                    placement,
+                    ..PolyominoOptions::default()
+                },
             ),
+            name: match placement {
+                Placement::Tabulated => "polyomino",
+                Placement::Density => "polyomino-density",
+                Placement::Hybrid => "polyomino-hybrid",
+                Placement::TabulatedUniform => "polyomino-tabulated-uniform",
+            },
         })
     }
 }
 
 impl PointSetSource for PolyominoPlanar {
     fn name(&self) -> &str {
-        "polyomino"
+        self.name
     }
 
     fn generate(&self, n: usize, seed: u64) -> Result<Vec<Point2>, AnalysisError> {
@@ -314,6 +332,7 @@ impl std::str::FromStr for SourceKind {
             SourceKind::Lloyd,
             SourceKind::Ccvt,
             SourceKind::Polyomino,
+            SourceKind::PolyominoDensity,
         ]
         .into_iter()
         .find(|k| k.name() == s)

@@ -340,7 +340,7 @@ pub enum ZonePlateSampler {
     Independent,
     /// Owen-scrambled Sobol, 32-bit indices ([`OwenSobol2d`]).
     Sobol,
-    /// The planar polyomino sampler (random position inside each pentomino).
+    /// The planar polyomino sampler at the tabulated positions.
     Polyomino,
 }
 
@@ -378,7 +378,9 @@ impl ZonePlateSampler {
             Self::Jitter => Box::new(StratifiedJitter),
             Self::Independent => Box::new(WhiteNoise),
             Self::Sobol => Box::new(OwenSobol2d),
-            Self::Polyomino => Box::new(super::sources::PolyominoPlanar::new()?),
+            Self::Polyomino => Box::new(super::sources::PolyominoPlanar::new(
+                crate::sampler::polyomino::Placement::Tabulated,
+            )?),
         })
     }
 }

@@ -1,6 +1,7 @@
 //! The `polyomino` command line: one file per subcommand.
 
 pub mod compare;
+pub mod optimize;
 pub mod render;
 pub mod sample;
 pub mod spectrum;

@@ -24,9 +24,11 @@ pub enum SourceArg {
     Lloyd,
     /// Capacity-constrained Voronoi tessellation (Balzer et al. 2009).
     Ccvt,
-    /// The planar polyomino sampler (not available yet).
+    /// The planar polyomino sampler at the tabulated positions.
     Polyomino,
-    /// white, jitter, sobol, lloyd and ccvt.
+    /// The planar polyomino sampler, points at random inside the pentominoes.
+    PolyominoDensity,
+    /// Every source.
     All,
 }
 
@@ -67,6 +69,7 @@ fn kinds(source: SourceArg) -> Vec<SourceKind> {
         SourceArg::Lloyd => vec![SourceKind::Lloyd],
         SourceArg::Ccvt => vec![SourceKind::Ccvt],
         SourceArg::Polyomino => vec![SourceKind::Polyomino],
+        SourceArg::PolyominoDensity => vec![SourceKind::PolyominoDensity],
         SourceArg::All => SourceKind::AVAILABLE.to_vec(),
     }
 }

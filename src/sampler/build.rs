@@ -8,12 +8,20 @@ use crate::probe::Probe;
 use crate::sampler::EnvSampler;
 use crate::sampler::independent::IndependentSampler;
 use crate::sampler::jitter::JitterSampler;
-use crate::sampler::polyomino::{PolyominoOptions, PolyominoSampler};
+use crate::sampler::polyomino::{Placement, PolyominoOptions, PolyominoSampler};
 use crate::sampler::sobol::SobolSampler;
 use std::sync::Arc;
 
 /// The names [`build`] accepts.
-pub const SAMPLER_NAMES: &[&str] = &["polyomino", "independent", "jitter", "sobol"];
+pub const SAMPLER_NAMES: &[&str] = &[
+    "polyomino",
+    "independent",
+    "jitter",
+    "sobol",
+    "polyomino-tabulated",
+    "polyomino-density",
+    "polyomino-hybrid",
+];
 
 /// Why [`build`] could not make a sampler.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -30,12 +38,21 @@ pub fn build(name: &str, probe: Arc<Probe>) -> Result<Box<dyn EnvSampler>, Build
             let map = Arc::new(ImportanceMap::build(&probe));
             Ok(Box::new(IndependentSampler::new(probe, map)))
         }
-        "polyomino" => {
+        "polyomino" | "polyomino-tabulated" | "polyomino-density" | "polyomino-hybrid" => {
+            let placement = match name {
+                "polyomino-tabulated" => Placement::Tabulated,
+                "polyomino-density" => Placement::Density,
+                "polyomino-hybrid" => Placement::Hybrid,
+                _ => Placement::default(),
+            };
             let map = ImportanceMap::build(&probe);
             Ok(Box::new(PolyominoSampler::new(
                 probe,
                 &map,
-                PolyominoOptions::default(),
+                PolyominoOptions {
+                    placement,
+                    ..PolyominoOptions::default()
+                },
             )))
         }
         "jitter" => Ok(Box::new(JitterSampler::new(probe))),
@@ -56,12 +73,21 @@ mod tests {
     fn builds_every_name_and_refuses_others() {
         let probe = Arc::new(Probe::constant(16, 8, Vec3::ONE).unwrap());
         for &name in SAMPLER_NAMES {
-            assert_eq!(build(name, probe.clone()).unwrap().name(), name);
+            let built = build(name, probe.clone()).unwrap().name();
+            // `polyomino` is the default placement, which has its own name too.
+            assert!(built == name || name == "polyomino", "{name} → {built}");
         }
+        assert!(
+            build("polyomino", probe.clone())
+                .unwrap()
+                .name()
+                .starts_with("polyomino")
+        );
         let err = build("halton", probe).err().unwrap();
         let msg = err.to_string();
         assert!(
-            msg.contains("halton") && msg.contains("polyomino, independent, jitter, sobol"),
+            msg.contains("halton")
+                && msg.contains("polyomino, independent, jitter, sobol, polyomino-tabulated"),
             "{msg}"
         );
     }

@@ -63,14 +63,12 @@ pub fn canonical_contains(k1: f64, k2: f64) -> bool {
 }
 
 /// The code digit of child `ordinal` of a parent with structural index
-/// `parent_index`.
-///
-/// RANK PLUG-IN POINT: issue 4 replaces this identity permutation by the
-/// void-and-cluster rank table `rank[parent_index][ordinal]`. The geometric
-/// child order (see [`super::rules`]) stays fixed.
+/// `parent_index`: its rank among its siblings, from the void-and-cluster
+/// rank table of the offline optimisation ([`crate::tables::ranks`]). The
+/// geometric child order (see [`super::rules`]) stays fixed.
+#[inline]
 pub fn code_digit(parent_index: StructuralIndex, ordinal: usize) -> u64 {
-    let _ = parent_index;
-    ordinal as u64
+    u64::from(crate::tables::ranks().digit(parent_index, ordinal))
 }
 
 /// One P-pentomino at some level of the hierarchy.

@@ -64,7 +64,21 @@ pub enum Placement {
     Density,
     /// The paper's tabulated position; a quadrature point.
     Tabulated,
+    /// Ablation: the tabulated uniform (octave-end) position at every
+    /// importance index, as before the per-sub-octave relaxation (the
+    /// paper's Figure 6b).
+    TabulatedUniform,
+    /// The tabulated position where the importance is nearly constant over
+    /// the pentomino (its 4 children's energies within
+    /// [`HYBRID_UNIFORMITY`] of each other), density placement elsewhere:
+    /// blue noise where the quadrature point is safe, no bias at the sharp
+    /// features (a sun's edge) where it is not.
+    Hybrid,
 }
+
+/// The largest ratio between the energies of a pentomino's 4 children for
+/// which [`Placement::Hybrid`] uses the tabulated position.
+pub const HYBRID_UNIFORMITY: f64 = 1.25;
 
 /// Options of the polyomino sampler.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -248,7 +262,7 @@ fn farthest_point_order<const N: usize>(points: &[DVec3; N], start: DVec3) -> [u
 /// without a rank every root would share one threshold and be accepted or
 /// rejected together; the rank becomes the least significant part of each
 /// piece's threshold.
-fn root_ranks(patch: &SeedPatch) -> [u8; 20] {
+pub fn root_ranks(patch: &SeedPatch) -> [u8; 20] {
     let centroids = patch.pieces.map(|p| {
         let c = p.position(crate::tables::P_CENTROID.x, crate::tables::P_CENTROID.y);
         DVec3::new(c.x, c.y, 0.0) / frame::PATCH_UNITS
@@ -340,8 +354,6 @@ impl Call<'_> {
         rng: &mut dyn rand::Rng,
         emit: &mut dyn FnMut(DVec2, f64),
     ) {
-        let sat = &self.sampler.sat;
-        let lattice = &self.sampler.lattice;
         let face = frame.face as usize;
         let Roots {
             pieces: roots,
@@ -363,15 +375,10 @@ impl Call<'_> {
         );
         // `known` is the energy when already known (the roots), else NaN.
         while let Some((piece, known_above, root_offset, known)) = stack.pop() {
-            let energy = if !known.is_nan() {
-                known
-            } else if let Some(table) = lattice.get(usize::from(piece.level)) {
-                let fixed = frame.fixed_rects(&piece);
-                table.rect(face, &fixed[0]) + table.rect(face, &fixed[1])
+            let energy = if known.is_nan() {
+                self.piece_energy(frame, &piece)
             } else {
-                let r = frame.rects(&piece);
-                sat.rect(face, r[0].0, r[0].1, r[0].2, r[0].3)
-                    + sat.rect(face, r[1].0, r[1].1, r[1].2, r[1].3)
+                known
             };
             if !positive(energy) {
                 continue; // zero-importance subtree: never visited
@@ -437,10 +444,19 @@ impl Call<'_> {
     ) -> Option<(DVec2, f64)> {
         let sat = &self.sampler.sat;
         let face = frame.face as usize;
-        let tabulated = self.sampler.options.placement == Placement::Tabulated && !straddles;
+        let tabulated = !straddles
+            && match self.sampler.options.placement {
+                Placement::Density => false,
+                Placement::Tabulated | Placement::TabulatedUniform => true,
+                Placement::Hybrid => self.nearly_uniform(frame, piece, energy),
+            };
         if tabulated {
             let table = crate::tables::positions();
-            let k = table.position(piece.structural_index, table.importance_index(v));
+            let k = if self.sampler.options.placement == Placement::TabulatedUniform {
+                table.uniform_position(piece.structural_index)
+            } else {
+                table.position(piece.structural_index, table.importance_index(v))
+            };
             let q = frame.position(piece, k);
             let area = FRAC_PI_3 * pentomino_face_area(piece.level);
             return Some((q, area / v));
@@ -455,6 +471,36 @@ impl Call<'_> {
         // pdf per sr = density / (π/3 · E); weight = 1 / (n · pdf).
         let pdf = p.density / (FRAC_PI_3 * self.normaliser);
         Some((DVec2::new(p.x, p.y), 1.0 / (self.n * pdf)))
+    }
+
+    /// The energy of a piece on its face.
+    fn piece_energy(&self, frame: PatchFrame, piece: &Pentomino) -> f64 {
+        let face = frame.face as usize;
+        if let Some(table) = self.sampler.lattice.get(usize::from(piece.level)) {
+            let fixed = frame.fixed_rects(piece);
+            table.rect(face, &fixed[0]) + table.rect(face, &fixed[1])
+        } else {
+            let r = frame.rects(piece);
+            let sat = &self.sampler.sat;
+            sat.rect(face, r[0].0, r[0].1, r[0].2, r[0].3)
+                + sat.rect(face, r[1].0, r[1].1, r[1].2, r[1].3)
+        }
+    }
+
+    /// Whether the importance is nearly constant over `piece` (energy
+    /// `energy`): its 4 children's energies within [`HYBRID_UNIFORMITY`] of
+    /// each other.
+    fn nearly_uniform(&self, frame: PatchFrame, piece: &Pentomino, energy: f64) -> bool {
+        let Ok(children) = piece.children() else {
+            return true; // past the deepest level: a point, uniform enough
+        };
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        for c in &children {
+            let e = self.piece_energy(frame, c);
+            lo = lo.min(e);
+            hi = hi.max(e);
+        }
+        positive(lo) && hi <= HYBRID_UNIFORMITY * lo && positive(energy)
     }
 
     /// Turns a located face point into a sample on the sphere, or drops it
@@ -552,7 +598,12 @@ impl PolyominoSampler {
 
 impl EnvSampler for PolyominoSampler {
     fn name(&self) -> &'static str {
-        "polyomino"
+        match self.options.placement {
+            Placement::Tabulated => "polyomino-tabulated",
+            Placement::TabulatedUniform => "polyomino-tabulated-uniform",
+            Placement::Density => "polyomino-density",
+            Placement::Hybrid => "polyomino-hybrid",
+        }
     }
 
     fn sample(
