@@ -521,7 +521,8 @@ mod tests {
 
     #[test]
     fn nearest_spp_in_ratio() {
-        assert_eq!(nearest_spp(&[1, 4, 64], 16), 4);
+        assert_eq!(nearest_spp(&[1, 4, 128], 16), 4);
+        assert_eq!(nearest_spp(&[1, 2, 32], 16), 32);
         assert_eq!(nearest_spp(&[1, 4, 16, 64], 16), 16);
         assert_eq!(nearest_spp(&[1, 2], 16), 2);
     }
