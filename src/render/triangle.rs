@@ -16,10 +16,8 @@ use glam::{DVec2, Vec3, Vec3A};
 #[derive(Clone, Copy, Debug)]
 pub struct WatertightRay {
     origin: Vec3A,
-    /// Axis indices: `kz` is the direction's largest component, `kx` and
-    /// `ky` follow cyclically (keeping the frame right-handed).
-    kx: usize,
-    ky: usize,
+    /// The axis of the direction's largest component: the frame's z; x and
+    /// y follow cyclically (keeping the frame right-handed).
     kz: usize,
     /// Shear taking the direction to +z: `(-dx/dz, -dy/dz, 1/dz)` in the
     /// permuted axes.
@@ -46,32 +44,43 @@ impl WatertightRay {
         let (dx, dy, dz) = (d[kx], d[ky], d[kz]);
         Self {
             origin: Vec3A::from(origin),
-            kx,
-            ky,
             kz,
             shear: Vec3::new(-dx / dz, -dy / dz, 1.0 / dz),
         }
     }
 
-    /// The vertex translated to the ray origin, permuted and sheared in
-    /// x and y (z keeps its unsheared value, scaled later only on a hit).
+    /// The vertex translated to the ray origin, permuted to (KX, KY, KZ) and
+    /// sheared in x and y (z keeps its unsheared value, scaled later only on
+    /// a hit). Plain multiply-add, not `mul_add`: without a target FMA that
+    /// is a libm call, and watertightness needs only the same arithmetic for
+    /// every triangle sharing the vertex.
     #[inline(always)]
-    fn transform(&self, p: Vec3A) -> Vec3 {
+    fn transform<const KX: usize, const KY: usize, const KZ: usize>(&self, p: Vec3A) -> Vec3 {
         let a = (p - self.origin).to_array();
-        let z = a[self.kz];
-        Vec3::new(
-            self.shear.x.mul_add(z, a[self.kx]),
-            self.shear.y.mul_add(z, a[self.ky]),
-            z,
-        )
+        let z = a[KZ];
+        Vec3::new(a[KX] + self.shear.x * z, a[KY] + self.shear.y * z, z)
     }
 
     /// The hit of this ray with triangle `v`, if any, with `0 < t < t_max`.
     #[inline]
     pub fn intersect(&self, v: &[Vec3A; 3], t_max: f32) -> Option<TriangleHit> {
-        let p0 = self.transform(v[0]);
-        let p1 = self.transform(v[1]);
-        let p2 = self.transform(v[2]);
+        // The permutation as constants, one predictable branch per test.
+        match self.kz {
+            0 => self.intersect_permuted::<1, 2, 0>(v, t_max),
+            1 => self.intersect_permuted::<2, 0, 1>(v, t_max),
+            _ => self.intersect_permuted::<0, 1, 2>(v, t_max),
+        }
+    }
+
+    #[inline(always)]
+    fn intersect_permuted<const KX: usize, const KY: usize, const KZ: usize>(
+        &self,
+        v: &[Vec3A; 3],
+        t_max: f32,
+    ) -> Option<TriangleHit> {
+        let p0 = self.transform::<KX, KY, KZ>(v[0]);
+        let p1 = self.transform::<KX, KY, KZ>(v[1]);
+        let p2 = self.transform::<KX, KY, KZ>(v[2]);
         // Edge functions: twice the signed areas seen from the ray.
         let mut e0 = p1.x * p2.y - p1.y * p2.x;
         let mut e1 = p2.x * p0.y - p2.y * p0.x;
