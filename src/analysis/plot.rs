@@ -82,7 +82,7 @@ pub struct Curve<'a> {
     pub colour: Rgb<u8>,
 }
 
-/// A colour per source name, stable across runs.
+/// A colour per source or sampler name, stable across runs.
 pub fn source_colour(name: &str) -> Rgb<u8> {
     match name {
         "white" => Rgb([140, 140, 140]),
@@ -90,6 +90,10 @@ pub fn source_colour(name: &str) -> Rgb<u8> {
         "sobol" => Rgb([44, 160, 44]),
         "lloyd" => Rgb([214, 39, 40]),
         "polyomino" => Rgb([255, 127, 14]),
+        "independent" => Rgb([148, 103, 189]),
+        "polyomino-tabulated" => Rgb([140, 86, 75]),
+        "polyomino-density" => Rgb([227, 119, 194]),
+        "polyomino-hybrid" => Rgb([188, 189, 34]),
         _ => Rgb([148, 103, 189]),
     }
 }
