@@ -138,9 +138,11 @@ impl FaceRing {
     }
 }
 
-/// A pixel row's cumulative luminance integral over the pixels one face
-/// needs, in the pixel coordinate `p = (tt − tt_base)·w/4` (increasing with
-/// `tt`; `p ∈ [k, k+1)` is texel `(−k−1) mod w`).
+/// A pixel row's cumulative luminance integral over the texels one face
+/// needs. Positions are in the local texel coordinate
+/// `x = (tt − tt_base)·w/4 − k0`: it increases with `tt`, texel `lum[m]`
+/// covers `x ∈ [m, m + 1)`, and `p = x + k0 ∈ [k, k + 1)` is probe texel
+/// `(−k−1) mod w` (the row runs against `tt`).
 struct RowCumulative {
     tt_base: f64,
     scale: f64,
@@ -149,6 +151,8 @@ struct RowCumulative {
     /// `prefix[m] = Σ_{i<m} lum[i]`, one longer than `lum`.
     prefix: Vec<f64>,
     lum: Vec<f64>,
+    /// `lum.len() − 1`, the largest `x` [`Self::at`] accepts.
+    x_max: f64,
 }
 
 impl RowCumulative {
@@ -159,44 +163,54 @@ impl RowCumulative {
             k0: 0,
             prefix: Vec::with_capacity(width + 3),
             lum: Vec::with_capacity(width + 2),
+            x_max: 0.0,
         }
     }
 
+    /// The local coordinate of `tt`.
     #[inline(always)]
-    fn p(&self, tt: f64) -> f64 {
-        (tt - self.tt_base) * self.scale
+    fn x(&self, tt: f64) -> f64 {
+        (tt - self.tt_base) * self.scale - self.k0 as f64
     }
 
     /// Loads the texels covering `tt ∈ [lo, hi]` of `row`, and one more on
     /// each side; returns their sum.
     fn load(&mut self, row: &[f32], lo: f64, hi: f64) -> f64 {
         let w = row.len() as i64;
-        self.k0 = floor_i64(self.p(lo)) - 1;
-        let k1 = floor_i64(self.p(hi)) + 1;
-        self.lum.clear();
-        self.prefix.clear();
-        self.prefix.push(0.0);
+        let p = |tt: f64| (tt - self.tt_base) * self.scale;
+        self.k0 = floor_i64(p(lo)) - 1;
+        let n = (floor_i64(p(hi)) + 2 - self.k0) as usize;
+        self.lum.resize(n, 0.0);
+        self.prefix.resize(n + 1, 0.0);
+        // Texel of p-index k is (−k−1) mod w: walk it down with a wrap
+        // instead of a division per texel.
+        let mut texel = (-self.k0 - 1).rem_euclid(w) as usize;
         let mut sum = 0.0;
-        for k in self.k0..=k1 {
-            let l = row[(-k - 1).rem_euclid(w) as usize] as f64;
-            self.lum.push(l);
-            sum += l;
-            self.prefix.push(sum);
+        for (l, next) in self.lum.iter_mut().zip(&mut self.prefix[1..]) {
+            *l = row[texel] as f64;
+            sum += *l;
+            *next = sum;
+            texel = if texel == 0 { row.len() - 1 } else { texel - 1 };
         }
+        self.x_max = (n - 1) as f64;
         sum
     }
 
-    /// `C(tt) = ∫ L dp` from the first loaded texel's left edge. Monotone in
-    /// floating point: `prefix[m] + lum[m]·f` with `f = p − ⌊p⌋ ∈ [0, 1)`
-    /// (exact) never exceeds `prefix[m + 1] = prefix[m] + lum[m]`.
+    /// `C(x) = ∫ L dx` from the first loaded texel's left edge. Monotone in
+    /// floating point: `prefix[m] + lum[m]·f` with `f = x − ⌊x⌋ ∈ [0, 1)`
+    /// (exact) never exceeds `prefix[m + 1] = prefix[m] + lum[m]`. `load`
+    /// pads a texel on each side, so the clamp never acts on the `x` the
+    /// splat asks for; it makes the conversion below sound.
     #[inline(always)]
-    fn at(&self, tt: f64) -> f64 {
-        // `load` pads a texel on each side, so the clamp never acts on the
-        // `tt` the splat asks for (it only guards the indexing).
-        let p = self.p(tt);
-        let k = floor_i64(p);
-        let m = (k - self.k0).clamp(0, self.lum.len() as i64 - 1) as usize;
-        self.prefix[m] + self.lum[m] * (p - k as f64)
+    fn at(&self, x: f64) -> f64 {
+        // `max` maps NaN to 0, so `x` is finite and in [0, x_max].
+        let x = x.max(0.0).min(self.x_max);
+        // SAFETY: x is finite, ≥ 0 and ≤ x_max < 2⁶³, so the truncation is
+        // representable.
+        let m = unsafe { x.to_int_unchecked::<i64>() };
+        let f = x - m as f64;
+        let m = m as usize;
+        self.prefix[m] + self.lum[m] * f
     }
 }
 
@@ -210,7 +224,7 @@ fn interleave(ix: i64, iy: i64) -> usize {
 /// counters also give each piece's cell: between two edges the line indices
 /// `jp`, `jm` are the next edges' indices minus one (equatorial), or the
 /// ascending edges passed and the next descending one (polar), so no point is
-/// hashed.
+/// hashed. Edges are placed in the row's local texel coordinate `x`.
 #[inline]
 fn splat_ring(
     block: &mut [f64],
@@ -228,20 +242,29 @@ fn splat_ring(
             jp0,
             jm0,
         } => {
-            // Edge families: tt = kp/nside − s_p and tt = km/nside − s_m.
+            // Edge families: tt = kp/nside − s_p and tt = km/nside − s_m,
+            // i.e. x = kp·dx − c_p and x = km·dx − c_m.
             let inv = 1.0 / nside;
             let s_p = 0.5 - t2 * inv;
             let s_m = 0.5 + t2 * inv;
+            let dx = inv * row.scale;
+            let c_p = (s_p + row.tt_base) * row.scale + row.k0 as f64;
+            let c_m = (s_m + row.tt_base) * row.scale + row.k0 as f64;
             let mut kp = floor_i64((lo + s_p) * nside) + 1;
             let mut km = floor_i64((lo + s_m) * nside) + 1;
-            let (mut t, mut c_prev) = (lo, row.at(lo));
+            let (mut kp_f, mut km_f) = (kp as f64, km as f64);
+            let (mut t, hi) = (row.x(lo), row.x(hi));
+            let mut c_prev = row.at(t);
             loop {
-                let ep = kp as f64 * inv - s_p;
-                let em = km as f64 * inv - s_m;
+                let ep = kp_f * dx - c_p;
+                let em = km_f * dx - c_m;
                 let ix = (km - 1 - jm0).clamp(0, nmax);
                 let iy = (nmax - (kp - 1 - jp0)).clamp(0, nmax);
-                kp += (ep <= em) as i64;
-                km += (em <= ep) as i64;
+                let (step_p, step_m) = (ep <= em, em <= ep);
+                kp += step_p as i64;
+                km += step_m as i64;
+                kp_f += step_p as i64 as f64;
+                km_f += step_m as i64 as f64;
                 let edge = ep.min(em).min(hi);
                 if edge > t {
                     let c = row.at(edge);
@@ -260,21 +283,30 @@ fn splat_ring(
         FaceRing::Polar { lo, tmp, north } => {
             // Ascending edges at tp = ka/tmp, descending at tp = 1 − kb/tmp,
             // for integers 1 ≤ k ≤ k_max, the largest integer below tmp.
-            let inv = if tmp > 0.0 { 1.0 / tmp } else { 0.0 };
             let k_max = (-floor_i64(-tmp) - 1).max(0);
+            let dx = if tmp > 0.0 { row.scale / tmp } else { 0.0 };
+            let (mut t, hi) = (row.x(lo), row.x(lo + 1.0));
+            let x_lo = t;
+            let x_top = x_lo + row.scale;
             let mut ka = 1i64;
             let mut kb = k_max;
-            let (mut t, mut c_prev) = (lo, row.at(lo));
+            let mut c_prev = row.at(t);
             loop {
-                let ea = if ka <= k_max { ka as f64 * inv } else { 1.0 };
-                let eb = if kb >= 1 { 1.0 - kb as f64 * inv } else { 1.0 };
+                let ea = if ka <= k_max {
+                    x_lo + ka as f64 * dx
+                } else {
+                    f64::INFINITY
+                };
+                let eb = if kb >= 1 {
+                    x_top - kb as f64 * dx
+                } else {
+                    f64::INFINITY
+                };
                 let jp = (ka - 1).clamp(0, nmax);
                 let jm = kb.clamp(0, nmax);
                 ka += (ea <= eb) as i64;
                 kb -= (eb <= ea) as i64;
-                let tp_edge = ea.min(eb);
-                let last = tp_edge >= 1.0;
-                let edge = if last { lo + 1.0 } else { lo + tp_edge };
+                let edge = ea.min(eb).min(hi);
                 if edge > t {
                     let c = row.at(edge);
                     let e = c - c_prev;
@@ -289,7 +321,7 @@ fn splat_ring(
                     c_prev = c;
                     t = edge;
                 }
-                if last {
+                if edge >= hi {
                     break;
                 }
             }
@@ -430,7 +462,7 @@ mod tests {
                         let width = 4096usize;
                         let mut row_c = RowCumulative::new(0.0, width);
                         let mut row = vec![0.0f32; width];
-                        let p = row_c.p(tt);
+                        let p = tt * width as f64 / 4.0;
                         row[(-(p.floor() as i64) - 1).rem_euclid(width as i64) as usize] = 1.0;
                         row_c.load(&row, lo, hi);
                         splat_ring(&mut block, ring, &row_c, 1.0, nside, nmax);
