@@ -1,4 +1,4 @@
-//! Measures the bias of the two placements of the polyomino sampler on the
+//! Measures the bias of the placements of the polyomino sampler on the
 //! courtyard probe: the estimate of a clamped cosine lobe about +Y (truth π)
 //! and of the probe's own luminance integral (truth by brute force), as mean
 //! ± standard error over 100,000 randomised calls at n = 16 and 256.
@@ -22,7 +22,7 @@ fn main() {
         .unwrap(),
     );
     let map = ImportanceMap::build(&probe);
-    for placement in [Placement::Tabulated, Placement::Density] {
+    for placement in [Placement::Tabulated, Placement::Hybrid, Placement::Density] {
         let s = PolyominoSampler::new(
             probe.clone(),
             &map,

@@ -433,3 +433,42 @@ fn planar_sampler_covers_the_unit_square_with_exact_expected_count() {
         assert!((share - 0.25).abs() < 0.005, "{quadrants:?}");
     }
 }
+
+#[test]
+fn tabulated_positions_lower_the_variance_and_hybrid_keeps_the_bias_small() {
+    let probe = load("courtyard.exr");
+    let (density, _) = sampler(&probe, Placement::Density);
+    let (tabulated, _) = sampler(&probe, Placement::Tabulated);
+    let (hybrid, _) = sampler(&probe, Placement::Hybrid);
+    // A smooth integrand (the clamped cosine about +Y): the optimised,
+    // blue-noise positions must beat random placement inside the same
+    // pentominoes. Measured: standard error 0.73× density's at n = 16.
+    let cosine = |e: &EnvSample| e.direction.as_dvec3().dot(DVec3::Y).max(0.0);
+    let calls = 20_000;
+    let (_, se_density) = estimate(&density, 16, None, calls, &cosine);
+    let (_, se_tabulated) = estimate(&tabulated, 16, None, calls, &cosine);
+    println!("cosine, n = 16: standard error density {se_density:.5}, tabulated {se_tabulated:.5}");
+    assert!(
+        se_tabulated < 0.85 * se_density,
+        "tabulated {se_tabulated} vs density {se_density}"
+    );
+    // The probe itself at n = 256: the tabulated quadrature point is biased
+    // at the sun's edge (measured −2.0 %); the hybrid placement, which uses
+    // it only where the importance is nearly constant, stays within 0.5 %.
+    let truth = probe.integral_luminance();
+    let (mean_t, se_t) = estimate(&tabulated, 256, None, 8_000, &luminance_of);
+    let (mean_h, se_h) = estimate(&hybrid, 256, None, 8_000, &luminance_of);
+    let (bias_t, bias_h) = (mean_t / truth - 1.0, mean_h / truth - 1.0);
+    println!(
+        "probe, n = 256: bias tabulated {:+.3}% ± {:.3}%, hybrid {:+.3}% ± {:.3}%",
+        100.0 * bias_t,
+        100.0 * se_t / truth,
+        100.0 * bias_h,
+        100.0 * se_h / truth
+    );
+    assert!(bias_h.abs() < 0.005, "hybrid bias {bias_h}");
+    assert!(
+        bias_t.abs() > 0.005,
+        "tabulated bias {bias_t}: the quadrature bias vanished?"
+    );
+}
