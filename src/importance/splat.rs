@@ -255,17 +255,10 @@ fn splat_ring(
             let (mut kp_f, mut km_f) = (kp as f64, km as f64);
             let (mut t, hi) = (row.x(lo), row.x(hi));
             let mut c_prev = row.at(t);
-            loop {
-                let ep = kp_f * dx - c_p;
-                let em = km_f * dx - c_m;
-                let ix = (km - 1 - jm0).clamp(0, nmax);
-                let iy = (nmax - (kp - 1 - jp0)).clamp(0, nmax);
-                let (step_p, step_m) = (ep <= em, em <= ep);
-                kp += step_p as i64;
-                km += step_m as i64;
-                kp_f += step_p as i64 as f64;
-                km_f += step_m as i64 as f64;
-                let edge = ep.min(em).min(hi);
+            // Adds the piece from `t` to `edge` (cut at `hi`) to cell
+            // `(ix, iy)`; true once `hi` is reached.
+            let mut piece = |edge: f64, ix: i64, iy: i64| {
+                let edge = edge.min(hi);
                 if edge > t {
                     let c = row.at(edge);
                     let e = c - c_prev;
@@ -275,8 +268,39 @@ fn splat_ring(
                     c_prev = c;
                     t = edge;
                 }
-                if edge >= hi {
-                    break;
+                edge >= hi
+            };
+            // Both families step by dx and the first edges of both lie in
+            // (lo, lo + dx], so they alternate in a fixed order along the
+            // ring: no comparison per edge. (A rounding-level swap only
+            // moves an ulp-wide sliver to the neighbouring cell.)
+            let ix_of = |km: i64| (km - 1 - jm0).clamp(0, nmax);
+            let iy_of = |kp: i64| (nmax - (kp - 1 - jp0)).clamp(0, nmax);
+            if kp_f * dx - c_p <= km_f * dx - c_m {
+                loop {
+                    if piece(kp_f * dx - c_p, ix_of(km), iy_of(kp)) {
+                        break;
+                    }
+                    kp += 1;
+                    kp_f += 1.0;
+                    if piece(km_f * dx - c_m, ix_of(km), iy_of(kp)) {
+                        break;
+                    }
+                    km += 1;
+                    km_f += 1.0;
+                }
+            } else {
+                loop {
+                    if piece(km_f * dx - c_m, ix_of(km), iy_of(kp)) {
+                        break;
+                    }
+                    km += 1;
+                    km_f += 1.0;
+                    if piece(kp_f * dx - c_p, ix_of(km), iy_of(kp)) {
+                        break;
+                    }
+                    kp += 1;
+                    kp_f += 1.0;
                 }
             }
         }
