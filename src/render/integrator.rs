@@ -39,6 +39,14 @@
 //! another reason (black radiance, zero MIS weight) skip their shadow ray too.
 //! Both counts are reported in [`RenderStats`].
 //!
+//! # Ray origins
+//! Shadow and continuation rays start at the hit point pushed along the
+//! geometric normal just past its floating-point error bound, to the side the
+//! new ray leaves towards ([`crate::render::robust::offset_ray_origin`],
+//! pbrt-v4's construction), and the BVH's triangle test is watertight, so
+//! closed meshes stay closed and surfaces do not shadow themselves at any
+//! scene scale (tests/stress_scale.rs: 1e-6 to 1e7 units).
+//!
 //! # Determinism
 //! Every pixel sample draws from its own PCG stream seeded by hashing
 //! (seed, pixel index, sample index) ([`sample_rng`]), and pixels are reduced

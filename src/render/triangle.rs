@@ -118,7 +118,7 @@ impl WatertightRay {
         }
         let inv_det = 1.0 / det;
         let t = t_scaled * inv_det;
-        if !(t < t_max) {
+        if t.is_nan() || t >= t_max {
             return None;
         }
         // Reject t within its own rounding error of 0 (PBR 4th ed. §6.8.4):
