@@ -36,7 +36,6 @@ mod splat;
 
 use crate::probe::{Probe, healpix_to_world, world_to_healpix};
 use glam::{DVec3, Vec3};
-use rayon::prelude::*;
 use std::f64::consts::PI;
 
 /// The deepest finest level the depth rule may pick (12.6 M cells, 100 MB of f64).
@@ -75,17 +74,7 @@ impl ImportanceMap {
     pub fn build_at_depth(probe: &Probe, depth: u8) -> Self {
         let depth = depth.min(MAX_IMPORTANCE_DEPTH + 2);
         let sub_v = sub_rows(probe, cells::cell_solid_angle(depth).sqrt());
-        let finest = splat::finest_level(probe, depth, sub_v);
-        let mut levels = vec![finest];
-        for _ in 0..depth {
-            let child = levels.last().expect("at least the finest level");
-            let parent: Vec<f64> = child
-                .par_chunks_exact(4)
-                .map(|c| (c[0] + c[1]) + (c[2] + c[3]))
-                .collect();
-            levels.push(parent);
-        }
-        levels.reverse();
+        let levels = splat::levels(probe, depth, sub_v);
         Self { depth, levels }
     }
 

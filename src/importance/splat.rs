@@ -8,7 +8,7 @@
 //! rows that meet the face and, along each sub-row, only the `tt` interval
 //! where the ring lies in that face. No piece lists, no serial reduction, and
 //! each block is summed in row order by one task, so the map is bit-identical
-//! for any thread count.
+//! for any thread count. The same task then sums the face's pyramid.
 //!
 //! **Per piece.** Inside one face the cell edges along a ring are two
 //! arithmetic progressions (closed form), and the local `(ix, iy)` of a piece
@@ -395,17 +395,44 @@ fn splat_face(
     }
 }
 
-/// The finest level at `depth` (≤ 12) with `sub_v` sub-rows per pixel row:
-/// the energy `∫_cell L dω` of every cell, in nested order.
-pub(super) fn finest_level(probe: &Probe, depth: u8, sub_v: usize) -> Vec<f64> {
-    let per_face = 1usize << (2 * depth as u32);
-    let mut energy = vec![0.0f64; 12 * per_face];
+/// Every level `0..=depth` (≤ 12) with `sub_v` sub-rows per pixel row: the
+/// energy `∫_cell L dω` of every cell, in nested order, `levels[d]` at depth
+/// `d`. Each face's task splats its finest block and then sums its own
+/// pyramid (a face's cells are one block at every depth), while the block is
+/// still in cache.
+pub(super) fn levels(probe: &Probe, depth: u8, sub_v: usize) -> Vec<Vec<f64>> {
+    let mut levels: Vec<Vec<f64>> = (0..=depth)
+        .map(|d| vec![0.0f64; 12usize << (2 * d as u32)])
+        .collect();
+    // faces[f][d] = face f's block of level d.
+    let mut faces: Vec<Vec<&mut [f64]>> = (0..12).map(|_| Vec::new()).collect();
+    for level in levels.iter_mut() {
+        let per_face = level.len() / 12;
+        for (blocks, block) in faces.iter_mut().zip(level.chunks_mut(per_face)) {
+            blocks.push(block);
+        }
+    }
     let sub_rows = sub_rows_table(probe.width(), probe.height(), sub_v);
-    energy
-        .par_chunks_mut(per_face)
+    faces
+        .into_par_iter()
         .enumerate()
-        .for_each(|(face, block)| splat_face(face as u8, block, probe, depth, &sub_rows, sub_v));
-    energy
+        .for_each(|(face, mut blocks)| {
+            splat_face(
+                face as u8,
+                blocks[depth as usize],
+                probe,
+                depth,
+                &sub_rows,
+                sub_v,
+            );
+            for d in (0..depth as usize).rev() {
+                let (coarse, fine) = blocks.split_at_mut(d + 1);
+                for (parent, c) in coarse[d].iter_mut().zip(fine[0].chunks_exact(4)) {
+                    *parent = (c[0] + c[1]) + (c[2] + c[3]);
+                }
+            }
+        });
+    levels
 }
 
 #[cfg(test)]
