@@ -1,5 +1,7 @@
 //! The importance-map build: a real 1024×512 probe (goal ≤ 50 ms) and a
-//! synthetic 8192×4096 probe (goal ≤ 1 s). Probes are made outside the timed loop.
+//! synthetic 8192×4096 probe (goal ≤ 1 s), on the global rayon pool; the
+//! 1024×512 build also on one thread, to show the single-core cost and the
+//! scaling. Probes are made outside the timed loop.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use polyomino::importance::ImportanceMap;
@@ -32,6 +34,13 @@ fn importance(c: &mut Criterion) {
     group.sample_size(20);
     group.bench_function("courtyard_1024x512", |b| {
         b.iter(|| black_box(ImportanceMap::build(black_box(&courtyard))))
+    });
+    let one_thread = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    group.bench_function("courtyard_1024x512_one_thread", |b| {
+        b.iter(|| one_thread.install(|| black_box(ImportanceMap::build(black_box(&courtyard)))))
     });
     let big = synthetic(8192, 4096);
     group.sample_size(10);
