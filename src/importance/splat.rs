@@ -312,29 +312,14 @@ fn splat_ring(
             let (mut t, hi) = (row.x(lo), row.x(lo + 1.0));
             let x_lo = t;
             let x_top = x_lo + row.scale;
-            let mut ka = 1i64;
-            let mut kb = k_max;
             let mut c_prev = row.at(t);
-            loop {
-                let ea = if ka <= k_max {
-                    x_lo + ka as f64 * dx
-                } else {
-                    f64::INFINITY
-                };
-                let eb = if kb >= 1 {
-                    x_top - kb as f64 * dx
-                } else {
-                    f64::INFINITY
-                };
-                let jp = (ka - 1).clamp(0, nmax);
-                let jm = kb.clamp(0, nmax);
-                ka += (ea <= eb) as i64;
-                kb -= (eb <= ea) as i64;
-                let edge = ea.min(eb).min(hi);
+            let mut piece = |edge: f64, jp: i64, jm: i64| {
+                let edge = edge.min(hi);
                 if edge > t {
                     let c = row.at(edge);
                     let e = c - c_prev;
                     if e > 0.0 {
+                        let (jp, jm) = (jp.clamp(0, nmax), jm.clamp(0, nmax));
                         let (ix, iy) = if north {
                             (nmax - jm, nmax - jp)
                         } else {
@@ -345,10 +330,19 @@ fn splat_ring(
                     c_prev = c;
                     t = edge;
                 }
-                if edge >= hi {
-                    break;
-                }
+            };
+            // Both families have k_max edges, dx apart, and the first
+            // descending edge (tp = (tmp − k_max)/tmp ≤ 1/tmp) comes no later
+            // than the first ascending one, so they alternate descending,
+            // ascending, … and the piece's cell is (jp, jm) = (ka − 1, kb).
+            let (mut ka, mut kb) = (1i64, k_max);
+            for _ in 0..k_max {
+                piece(x_top - kb as f64 * dx, ka - 1, kb);
+                kb -= 1;
+                piece(x_lo + ka as f64 * dx, ka - 1, kb);
+                ka += 1;
             }
+            piece(hi, ka - 1, kb);
         }
     }
 }
