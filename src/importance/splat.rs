@@ -11,8 +11,9 @@
 //! for any thread count. The same task then sums the face's pyramid.
 //!
 //! **Per piece.** Inside one face the cell edges along a ring are two
-//! arithmetic progressions (closed form), and the local `(ix, iy)` of a piece
-//! follows from its midpoint with the face already known. The luminance
+//! arithmetic progressions with the same step, so they alternate in a fixed
+//! order, and the edge counters are the piece's local `(ix, iy)`: no point is
+//! hashed and no edge compared with another. The luminance
 //! integral over a piece is a difference of the row's cumulative integral
 //! `C`, piecewise linear over the pixels and built once per (face, row) in
 //! f64, so a piece costs O(1) however many pixels it spans (near the poles a
@@ -20,6 +21,10 @@
 //! floating point too, so no piece gets a negative energy; the differences
 //! carry a rounding error of order `ε·C`, i.e. a cell beside a hot pixel in
 //! the same row may receive `~1e-16` of its energy.
+//!
+//! **Cost** (`cargo bench --bench importance`, 2 cores under load 5–6):
+//! 1024×512 in 17 ms, 8192×4096 in 0.54 s, against 96 ms and 2.0 s for the
+//! previous piece-list splat in the same session.
 
 use super::cells;
 use crate::probe::Probe;
