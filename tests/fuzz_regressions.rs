@@ -1,0 +1,102 @@
+//! Inputs from fuzzing (issue 8, `scripts/fuzz.sh`): the seed corpus the
+//! fuzzers start from must load as intended (so a decoder regression shows
+//! up here rather than as a silently useless fuzzing run), and every input
+//! the fuzzers ever crashed on is replayed as a test. Crashes found so far:
+//! none (runs are listed in the report of issue 8).
+
+use glam::Vec3;
+use polyomino::probe::{Probe, ProbeOptions};
+use polyomino::render::Scene;
+use polyomino::render::scene::SceneDesc;
+use std::path::{Path, PathBuf};
+
+fn repo(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+/// The pattern fuzz/examples/seed_probes.rs writes into every 4×2 seed.
+fn seed_pixel(x: usize, y: usize) -> Vec3 {
+    match (x, y) {
+        (1, 0) => Vec3::new(1.0e3, 9.0e2, 8.0e2),
+        (3, 1) => Vec3::ZERO,
+        _ => Vec3::new(0.1 + 0.2 * x as f32, 0.05 + 0.3 * y as f32, 0.5),
+    }
+}
+
+#[test]
+fn probe_seeds_load_with_the_pattern_they_were_written_with() {
+    let dir = repo("fuzz/seeds/probe_loader");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).expect("fuzz/seeds/probe_loader exists") {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let probe = Probe::load(&path, ProbeOptions::new())
+            .unwrap_or_else(|e| panic!("seed {name} does not load: {e}"));
+        assert_eq!((probe.width(), probe.height()), (4, 2), "{name}");
+        // B44 is lossy on halves: the black pixel may come back slightly
+        // negative, which the loader clamps and counts.
+        let lossy = name.contains("f16-b44");
+        assert!(probe.bad_pixels() <= usize::from(lossy), "{name}");
+        // Tolerances of the storage: RGBE keeps 8 mantissa bits, f16 11,
+        // PXR24 15; B44 quantises a 4×4 block of halves to its range (f32
+        // channels it leaves alone).
+        let tolerance = if name.ends_with(".hdr") {
+            1.0 / 64.0
+        } else if lossy {
+            1.0 / 16.0
+        } else if name.contains("f16") {
+            1.0 / 1024.0
+        } else if name.contains("pxr24") {
+            1.0 / 16384.0
+        } else {
+            1e-6
+        };
+        for y in 0..2 {
+            for x in 0..4 {
+                let mut want = seed_pixel(x, y);
+                if name == "seed-y.exr" {
+                    want = Vec3::splat(want.y);
+                }
+                let got = probe.pixel(x, y);
+                let err = (got - want).abs().max_element();
+                assert!(
+                    err <= tolerance * want.max_element().max(1.0),
+                    "{name} ({x},{y}): {got} instead of {want}"
+                );
+            }
+        }
+        seen += 1;
+    }
+    assert!(seen >= 14, "only {seen} seeds in {}", dir.display());
+}
+
+#[test]
+fn scene_seeds_parse_and_fail_only_on_their_missing_files() {
+    let mut seen = 0;
+    for entry in std::fs::read_dir(repo("scenes")).expect("scenes/ exists") {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let desc = SceneDesc::parse(&text, &path)
+            .unwrap_or_else(|e| panic!("{} does not parse: {e}", path.display()));
+        let needs_files = desc.environment.probe.is_some() || !desc.mesh.is_empty();
+        // What the scene-parser target does with every input that parses:
+        // load it against a base directory that does not exist.
+        let result = Scene::from_desc(desc, &path, Path::new("/nonexistent/polyomino-fuzz-base"));
+        match result {
+            Ok(_) => assert!(!needs_files, "{} loaded without its files", path.display()),
+            Err(e) => {
+                assert!(needs_files, "{}: {e}", path.display());
+                assert!(
+                    e.to_string().contains("nonexistent"),
+                    "{}: {e}",
+                    path.display()
+                );
+            }
+        }
+        seen += 1;
+    }
+    assert!(seen >= 3, "only {seen} scenes");
+}
