@@ -1,8 +1,8 @@
 //! Inputs from fuzzing (issue 8, `scripts/fuzz.sh`): the seed corpus the
 //! fuzzers start from must load as intended (so a decoder regression shows
 //! up here rather than as a silently useless fuzzing run), and every input
-//! the fuzzers ever crashed on is replayed as a test. Crashes found so far:
-//! none (runs are listed in the report of issue 8).
+//! the fuzzers ever crashed on is replayed as a test (the inputs are kept in
+//! fuzz/regressions/<target>/).
 
 use glam::Vec3;
 use polyomino::probe::{Probe, ProbeOptions};
@@ -99,4 +99,25 @@ fn scene_seeds_parse_and_fail_only_on_their_missing_files() {
         seen += 1;
     }
     assert!(seen >= 3, "only {seen} scenes");
+}
+
+/// Found by the probe_loader fuzzer: a one-level tiled EXR (4×2, 64×64
+/// tiles) whose only chunk claims mip level (8, 0). exr 1.74 does not filter
+/// it and trips its own `debug_assert` ("line should have been filtered");
+/// a build without debug assertions writes the tile into level 0. Loading
+/// must fail cleanly, naming the file.
+#[test]
+fn exr_tile_of_a_level_the_image_does_not_have_is_an_error() {
+    let path = repo("fuzz/regressions/probe_loader/exr-tile-outside-image.exr");
+    match Probe::load(&path, ProbeOptions::new()) {
+        Ok(p) => panic!(
+            "loaded a {}×{} probe from a corrupt file",
+            p.width(),
+            p.height()
+        ),
+        Err(e) => {
+            let msg = e.to_string();
+            assert!(msg.contains("exr-tile-outside-image.exr"), "{msg}");
+        }
+    }
 }

@@ -79,6 +79,7 @@ fn load_exr(path: &Path) -> Result<RawImage, ProbeError> {
             });
         }
     }
+    check_tile_coordinates(path, &meta)?;
     // Pedantic reading, so that a truncated or corrupted file is an error
     // rather than an image with silently missing blocks.
     let image = read()
@@ -143,6 +144,60 @@ fn load_exr(path: &Path) -> Result<RawImage, ProbeError> {
         }
     };
     Ok(RawImage { width, height, rgb })
+}
+
+/// exr 1.74 trusts the coordinates each tile chunk claims: a tile of a level
+/// or at a position its header does not have is decoded into the wrong
+/// place (and trips a `debug_assert` in exr's debug builds; found by
+/// fuzzing, tests/fuzz_regressions.rs). Every tile chunk is checked against
+/// the tiles its header lists. Only tiled files pay for this pass over the
+/// chunks (probes are nearly always scan-line files).
+fn check_tile_coordinates(path: &Path, meta: &exr::meta::MetaData) -> Result<(), ProbeError> {
+    use exr::block::chunk::CompressedBlock;
+    use exr::meta::BlockDescription;
+    use std::collections::HashSet;
+    if !meta
+        .headers
+        .iter()
+        .any(|h| matches!(h.blocks, BlockDescription::Tiles(_)))
+    {
+        return Ok(());
+    }
+    let exr_err = |source| ProbeError::Exr {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(|source| ProbeError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let reader = exr::block::read(std::io::BufReader::new(file), true).map_err(exr_err)?;
+    let valid: Vec<HashSet<_>> = reader
+        .headers()
+        .iter()
+        .map(|h| h.blocks_increasing_y_order().map(|t| t.location).collect())
+        .collect();
+    for chunk in reader.all_chunks(true).map_err(exr_err)? {
+        let chunk = chunk.map_err(exr_err)?;
+        let coordinates = match &chunk.compressed_block {
+            CompressedBlock::Tile(t) => t.coordinates,
+            CompressedBlock::DeepTile(t) => t.coordinates,
+            _ => continue,
+        };
+        let known = valid
+            .get(chunk.layer_index)
+            .is_some_and(|tiles| tiles.contains(&coordinates));
+        if !known {
+            return Err(ProbeError::UnsupportedFormat {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "corrupt OpenEXR: a tile chunk claims tile {:?} of level {:?} of layer {}, which its header does not have",
+                    coordinates.tile_index, coordinates.level_index, chunk.layer_index
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 fn truncated(path: &Path, expected: usize) -> ProbeError {
