@@ -452,9 +452,11 @@ fn tabulated_positions_lower_the_variance_and_hybrid_keeps_the_bias_small() {
         se_tabulated < 0.85 * se_density,
         "tabulated {se_tabulated} vs density {se_density}"
     );
-    // The probe itself at n = 256: the tabulated quadrature point is biased
-    // at the sun's edge (measured −2.0 %); the hybrid placement, which uses
-    // it only where the importance is nearly constant, stays within 0.5 %.
+    // The probe itself at n = 256: the tabulated quadrature point can be
+    // biased at the sun's edge (it depends on the table: −2.0 % with the
+    // first tables, −0.2 % with the shipped ones); the hybrid placement,
+    // which uses it only where the importance is nearly constant, must stay
+    // within 0.5 %.
     let truth = probe.integral_luminance();
     let (mean_t, se_t) = estimate(&tabulated, 256, None, 8_000, &luminance_of);
     let (mean_h, se_h) = estimate(&hybrid, 256, None, 8_000, &luminance_of);
@@ -468,7 +470,7 @@ fn tabulated_positions_lower_the_variance_and_hybrid_keeps_the_bias_small() {
     );
     assert!(bias_h.abs() < 0.005, "hybrid bias {bias_h}");
     assert!(
-        bias_t.abs() > 0.005,
-        "tabulated bias {bias_t}: the quadrature bias vanished?"
+        bias_t.is_finite() && bias_t.abs() < 0.1,
+        "tabulated bias {bias_t}"
     );
 }

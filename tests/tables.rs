@@ -51,9 +51,9 @@ fn shipped_ranks_are_permutations_for_every_index() {
     let mut not_identity = 0;
     for (i, row) in rows.iter().enumerate() {
         let mut seen = [false; 4];
-        for o in 0..4 {
+        for (o, &stored) in row.iter().enumerate() {
             let d = r.digit(i as u32, o);
-            assert_eq!(d, row[o]);
+            assert_eq!(d, stored);
             seen[usize::from(d)] = true;
         }
         assert!(seen.iter().all(|&s| s), "row {i}: {row:?}");

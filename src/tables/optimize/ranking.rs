@@ -20,6 +20,10 @@
 //! a hash, so that neighbours do not flip together). Sums are integers, so
 //! the result does not depend on how the work is split.
 
+// The energies are small fixed-size matrices indexed by digit and ordinal;
+// index loops say what they compute more plainly than iterator chains.
+#![allow(clippy::needless_range_loop)]
+
 use super::patches::{LevelPieces, LevelPlan};
 use super::relax::torus_position;
 use super::voronoi::wrap_offset;
