@@ -121,3 +121,30 @@ fn exr_tile_of_a_level_the_image_does_not_have_is_an_error() {
         }
     }
 }
+
+/// The tile check above must not refuse good tiled files: a 4×2 probe in
+/// 2×2 tiles loads with its pattern.
+#[test]
+fn a_valid_tiled_exr_still_loads() {
+    use exr::prelude::*;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tiled.exr");
+    let encoding = Encoding {
+        blocks: Blocks::Tiles(Vec2(2, 2)),
+        ..Encoding::FAST_LOSSLESS
+    };
+    let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
+        let p = seed_pixel(x, y);
+        (p.x, p.y, p.z)
+    });
+    Image::from_encoded_channels((4, 2), encoding, channels)
+        .write()
+        .to_file(&path)
+        .unwrap();
+    let probe = Probe::load(&path, ProbeOptions::new()).expect("a good tiled EXR loads");
+    for y in 0..2 {
+        for x in 0..4 {
+            assert_eq!(probe.pixel(x, y), seed_pixel(x, y), "({x},{y})");
+        }
+    }
+}
