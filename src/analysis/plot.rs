@@ -253,25 +253,33 @@ pub fn radial_plot(curves: &[Curve<'_>], x_max: f64) -> RgbImage {
     }
 
     // Legend, top right.
-    let longest = curves
+    let entries: Vec<_> = curves.iter().map(|c| (c.label, c.colour)).collect();
+    draw_legend(&mut image, &entries, x1, y1, text_h);
+    image
+}
+
+/// A legend of coloured line samples and labels, right-aligned at `x1`,
+/// starting below `y1`.
+fn draw_legend(image: &mut RgbImage, entries: &[(&str, Rgb<u8>)], x1: i64, y1: i64, text_h: i64) {
+    let black = Rgb([0, 0, 0]);
+    let longest = entries
         .iter()
-        .map(|c| text_width(c.label, TEXT_SCALE))
+        .map(|(label, _)| text_width(label, TEXT_SCALE))
         .max()
         .unwrap_or(0) as i64;
     let lx = x1 - longest - 50;
-    for (i, c) in curves.iter().enumerate() {
+    for (i, &(label, colour)) in entries.iter().enumerate() {
         let ly = y1 + 10 + i as i64 * (text_h + 8);
         line(
-            &mut image,
+            image,
             (lx, ly + text_h / 2),
             (lx + 30, ly + text_h / 2),
-            c.colour,
+            colour,
             3,
             0,
         );
-        draw_text(&mut image, lx + 38, ly, c.label, black, TEXT_SCALE);
+        draw_text(image, lx + 38, ly, label, black, TEXT_SCALE);
     }
-    image
 }
 
 /// A point of a [`BandSeries`]: the value `y` at `x` and its band `[low, high]`.
@@ -505,24 +513,8 @@ pub fn log_log_band_plot(series: &[BandSeries<'_>], x_label: &str, y_label: &str
     );
     draw_text(&mut image, x0, y1 - text_h - 10, y_label, black, TEXT_SCALE);
 
-    let longest = series
-        .iter()
-        .map(|s| text_width(s.label, TEXT_SCALE))
-        .max()
-        .unwrap_or(0) as i64;
-    let lx = x1 - longest - 50;
-    for (i, s) in series.iter().enumerate() {
-        let ly = y1 + 10 + i as i64 * (text_h + 8);
-        line(
-            &mut image,
-            (lx, ly + text_h / 2),
-            (lx + 30, ly + text_h / 2),
-            s.colour,
-            3,
-            0,
-        );
-        draw_text(&mut image, lx + 38, ly, s.label, black, TEXT_SCALE);
-    }
+    let entries: Vec<_> = series.iter().map(|s| (s.label, s.colour)).collect();
+    draw_legend(&mut image, &entries, x1, y1, text_h);
     image
 }
 
