@@ -324,11 +324,18 @@ fn warp_samples_stay_in_their_pixel() {
     assert!(failures.is_empty(), "{failures:?}");
 }
 
+/// The process's peak resident memory in bytes (Linux `VmHWM`), if known.
+fn peak_resident_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
 /// A 16384×8192 map (the largest common probe size): building every sampler
-/// and drawing from it must work. Ignored by default (seconds and gigabytes);
-/// run with `cargo test --release --test stress_probes -- --ignored huge_map`.
+/// and drawing from it must work, with the memory peak reported and bounded.
+/// Measured: 17 s and a 3.79 GB peak in --release.
 #[test]
-#[ignore = "slow: 16k×8k map, several GB of memory"]
 fn huge_map_builds_and_samples() {
     let (w, h) = (16384usize, 8192usize);
     let rgb: Vec<[f32; 3]> = (0..w * h)
@@ -353,5 +360,11 @@ fn huge_map_builds_and_samples() {
                 check_sample("16k×8k", name, hemi, s);
             }
         }
+    }
+    // The probe alone is 1.6 GB of RGB f32 plus its luminance; every
+    // sampler's tables together must stay within a few times that.
+    if let Some(peak) = peak_resident_bytes() {
+        println!("16k×8k: peak resident memory {:.2} GB", peak as f64 / 1e9);
+        assert!(peak < 8_000_000_000, "peak resident memory {peak} bytes");
     }
 }
