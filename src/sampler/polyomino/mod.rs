@@ -21,6 +21,11 @@
 //!   constant over the terminal pentomino, so it is biased where the integrand
 //!   varies inside large, dim pentominoes (measured in the tests).
 //!
+//! - [`Placement::Hybrid`]: the tabulated position where the importance is
+//!   nearly constant over the pentomino, density placement elsewhere.
+//! - [`Placement::TabulatedUniform`]: an ablation, the table's uniform
+//!   position at every importance index.
+//!
 //! Pieces straddling the horizon of a hemisphere-restricted call always use
 //! density placement, and a point that lands below the horizon is dropped,
 //! which keeps the estimator unbiased.
@@ -28,7 +33,9 @@
 pub mod face_sat;
 pub mod frame;
 pub mod hemisphere;
+mod horizon;
 pub mod lattice;
+mod roots;
 
 use crate::importance::ImportanceMap;
 use crate::probe::{Probe, healpix_to_world, world_to_healpix};
@@ -38,7 +45,10 @@ use face_sat::{FaceSat, positive};
 use frame::{PatchFrame, Rect, pentomino_face_area};
 use glam::{DVec2, DVec3, Vec3};
 use hemisphere::HemisphereEnergy;
+use horizon::{Side, bounds, side_of};
 use lattice::LatticeSums;
+use roots::face_ranks;
+pub use roots::root_ranks;
 use std::f64::consts::FRAC_PI_3;
 use std::sync::{Arc, OnceLock};
 
@@ -230,96 +240,10 @@ impl PolyominoSampler {
     }
 }
 
-/// Farthest-point order of `points` (starting nearest to `start`): each next
-/// point is the one farthest from all chosen so far, which spreads any prefix
-/// of the order evenly, like void-and-cluster ranks.
-fn farthest_point_order<const N: usize>(points: &[DVec3; N], start: DVec3) -> [u8; N] {
-    let mut chosen = [false; N];
-    let mut rank = [0u8; N];
-    let mut dist = [f64::INFINITY; N];
-    let mut next = (0..N)
-        .min_by(|&a, &b| {
-            points[a]
-                .distance(start)
-                .total_cmp(&points[b].distance(start))
-        })
-        .unwrap_or(0);
-    for r in 0..N {
-        chosen[next] = true;
-        rank[next] = r as u8;
-        for i in 0..N {
-            dist[i] = dist[i].min(points[i].distance(points[next]));
-        }
-        next = (0..N)
-            .filter(|&i| !chosen[i])
-            .max_by(|&a, &b| dist[a].total_cmp(&dist[b]).then(b.cmp(&a)))
-            .unwrap_or(0);
-    }
-    rank
-}
-
-/// Ranks of the 20 level-0 pieces of a patch. Level-0 codes are all 0, so
-/// without a rank every root would share one threshold and be accepted or
-/// rejected together; the rank becomes the least significant part of each
-/// piece's threshold.
-pub fn root_ranks(patch: &SeedPatch) -> [u8; 20] {
-    let centroids = patch.pieces.map(|p| {
-        let c = p.position(crate::tables::P_CENTROID.x, crate::tables::P_CENTROID.y);
-        DVec3::new(c.x, c.y, 0.0) / frame::PATCH_UNITS
-    });
-    farthest_point_order(&centroids, DVec3::new(0.5, 0.5, 0.0))
-}
-
-/// Ranks of the 12 base faces, farthest-point ordered on the sphere.
-fn face_ranks() -> [u8; 12] {
-    let centres = std::array::from_fn(|f| healpix::center(0, f as u64).unwrap_or(DVec3::Z));
-    farthest_point_order(&centres, DVec3::Z)
-}
-
 /// A uniform f64 in [0,1) from the caller's RNG.
 #[inline]
 fn uniform(rng: &mut dyn rand::Rng) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-}
-
-/// How a piece relates to the horizon.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Side {
-    Above,
-    Below,
-    Straddles,
-}
-
-/// Classifies a face rectangle against a horizon (HEALPix-frame normal),
-/// conservatively: corners are tested, with a margin of 1.5× the rectangle's
-/// largest corner-to-corner chord for the curvature of HEALPix edges.
-fn side_of(face: u8, r: Rect, normal: DVec3) -> Side {
-    let corners = [(r.0, r.1), (r.2, r.1), (r.2, r.3), (r.0, r.3)]
-        .map(|(x, y)| healpix::face_to_vec(healpix::FacePoint { face, x, y }).unwrap_or(DVec3::Z));
-    let chord = corners[0]
-        .distance(corners[2])
-        .max(corners[1].distance(corners[3]));
-    let margin = 1.5 * chord;
-    let dots = corners.map(|c| c.dot(normal));
-    let lo = dots.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = dots.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    if hi < -margin {
-        Side::Below
-    } else if lo > margin {
-        Side::Above
-    } else {
-        Side::Straddles
-    }
-}
-
-/// The union of a pentomino's two rectangles.
-fn bounds(r: &[Rect; 2]) -> Rect {
-    (
-        r[0].0.min(r[1].0),
-        r[0].1.min(r[1].1),
-        r[0].2.max(r[1].2),
-        r[0].3.max(r[1].3),
-    )
 }
 
 /// The 20 level-0 pieces of one face's patch, with their ranks and energies.
