@@ -6,7 +6,7 @@
 
 use anyhow::{Context, bail};
 use polyomino::render::film::write_atomically;
-use polyomino::tables::optimize::{OptimizeConfig, Phase, optimize, plan, work_units};
+use polyomino::tables::optimize::{OptimizeConfig, Phase, optimize_planned, plan, work_units};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -71,7 +71,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         plans.iter().map(|p| p.patches.len()).collect::<Vec<_>>()
     );
     let start = Instant::now();
-    let generated = optimize(&config, &|phase, n| {
+    let generated = optimize_planned(&config, &plans, shown, &|phase, n| {
         bar.set_message(match phase {
             Phase::Uniform => "uniform",
             Phase::Ranking => "ranking",

@@ -2,7 +2,9 @@
 //! compare` draws for error against spp and against time, with 1-2-5 axis
 //! ranges and ticks. It shares the canvas helpers of [`super`].
 
-use super::{BOTTOM, HEIGHT, LEFT, RIGHT, TEXT_SCALE, TOP, WIDTH, draw_legend, line, put};
+use super::{
+    BOTTOM, GRID, HEIGHT, LEFT, RIGHT, TEXT_SCALE, TOP, WIDTH, draw_legend, line, put, y_tick,
+};
 use crate::analysis::font::{GLYPH_HEIGHT, draw_text, text_width};
 use image::{Rgb, RgbImage};
 
@@ -112,7 +114,7 @@ fn blend(image: &mut RgbImage, x: i64, y: i64, c: Rgb<u8>, alpha: f32) {
 pub fn log_log_band_plot(series: &[BandSeries<'_>], x_label: &str, y_label: &str) -> RgbImage {
     let mut image = RgbImage::from_pixel(WIDTH, HEIGHT, Rgb([255, 255, 255]));
     let black = Rgb([0, 0, 0]);
-    let grid = Rgb([225, 225, 225]);
+    let grid = GRID;
     let text_h = (GLYPH_HEIGHT * TEXT_SCALE) as i64;
     let left = LEFT + 20;
     let (x0, x1) = (left, WIDTH as i64 - RIGHT);
@@ -156,18 +158,7 @@ pub fn log_log_band_plot(series: &[BandSeries<'_>], x_label: &str, y_label: &str
     }
     for t in log_ticks(ya, yb) {
         let (_, y) = px(10f64.powf(xa), t);
-        line(&mut image, (x0, y), (x1, y), grid, 1, 0);
-        line(&mut image, (x0 - 6, y), (x0, y), black, 1, 0);
-        let label = log_tick_label(t);
-        let w = text_width(&label, TEXT_SCALE) as i64;
-        draw_text(
-            &mut image,
-            x0 - 10 - w,
-            y - text_h / 2,
-            &label,
-            black,
-            TEXT_SCALE,
-        );
+        y_tick(&mut image, (x0, x1), y, &log_tick_label(t), text_h);
     }
 
     let sorted: Vec<Vec<BandPoint>> = series

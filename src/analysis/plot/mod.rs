@@ -109,6 +109,8 @@ const RIGHT: i64 = 20;
 const TOP: i64 = 40;
 const BOTTOM: i64 = 60;
 const TEXT_SCALE: u32 = 2;
+/// Grid lines.
+const GRID: Rgb<u8> = Rgb([225, 225, 225]);
 
 fn put(image: &mut RgbImage, x: i64, y: i64, c: Rgb<u8>) {
     if x >= 0 && y >= 0 && (x as u32) < image.width() && (y as u32) < image.height() {
@@ -157,7 +159,7 @@ fn line(image: &mut RgbImage, a: (i64, i64), b: (i64, i64), c: Rgb<u8>, width: i
 pub fn radial_plot(curves: &[Curve<'_>], x_max: f64) -> RgbImage {
     let mut image = RgbImage::from_pixel(WIDTH, HEIGHT, Rgb([255, 255, 255]));
     let black = Rgb([0, 0, 0]);
-    let grid = Rgb([225, 225, 225]);
+    let grid = GRID;
     let (x0, x1) = (LEFT, WIDTH as i64 - RIGHT);
     let (y0, y1) = (HEIGHT as i64 - BOTTOM, TOP);
     let highest = curves
@@ -194,18 +196,7 @@ pub fn radial_plot(curves: &[Curve<'_>], x_max: f64) -> RgbImage {
     let mut t = 0.0;
     while t <= y_max + 1e-9 {
         let (_, y) = to_px(0.0, t);
-        line(&mut image, (x0, y), (x1, y), grid, 1, 0);
-        line(&mut image, (x0 - 6, y), (x0, y), black, 1, 0);
-        let label = format!("{t:.1}");
-        let w = text_width(&label, TEXT_SCALE) as i64;
-        draw_text(
-            &mut image,
-            x0 - 10 - w,
-            y - text_h / 2,
-            &label,
-            black,
-            TEXT_SCALE,
-        );
+        y_tick(&mut image, (x0, x1), y, &format!("{t:.1}"), text_h);
         t += 0.5;
     }
     // White-noise reference level.
@@ -260,6 +251,16 @@ pub fn radial_plot(curves: &[Curve<'_>], x_max: f64) -> RgbImage {
     let entries: Vec<_> = curves.iter().map(|c| (c.label, c.colour)).collect();
     draw_legend(&mut image, &entries, x1, y1, text_h);
     image
+}
+
+/// A horizontal grid line across `[x0, x1]` at `y`, a tick left of the axis,
+/// and its label right-aligned before it.
+fn y_tick(image: &mut RgbImage, (x0, x1): (i64, i64), y: i64, label: &str, text_h: i64) {
+    let black = Rgb([0, 0, 0]);
+    line(image, (x0, y), (x1, y), GRID, 1, 0);
+    line(image, (x0 - 6, y), (x0, y), black, 1, 0);
+    let w = text_width(label, TEXT_SCALE) as i64;
+    draw_text(image, x0 - 10 - w, y - text_h / 2, label, black, TEXT_SCALE);
 }
 
 /// A legend of coloured line samples and labels, right-aligned at `x1`,

@@ -204,6 +204,16 @@ impl PolyominoSampler {
         &all[start..start + 20]
     }
 
+    /// The level-0 pieces of `patch` under `symmetry` on `face`, with their
+    /// ranks and energies.
+    fn roots(&self, patch: usize, symmetry: Symmetry, face: u8) -> Roots<'_> {
+        Roots {
+            pieces: &self.patches[patch].pieces,
+            ranks: &self.root_rank[patch],
+            energies: self.root_energies(patch, symmetry, face),
+        }
+    }
+
     fn hemisphere_table(&self) -> &HemisphereEnergy {
         self.hemisphere
             .get_or_init(|| HemisphereEnergy::build(&self.pyramid))
@@ -494,11 +504,7 @@ impl PolyominoSampler {
         let mut stack = Vec::with_capacity(128);
         call.sample_face(
             PatchFrame { face, symmetry },
-            Roots {
-                pieces: &self.patches[patch].pieces,
-                ranks: &self.root_rank[patch],
-                energies: self.root_energies(patch, symmetry, face),
-            },
+            self.roots(patch, symmetry, face),
             &mut stack,
             rng,
             &mut |xy, _| out.push(xy),
@@ -565,11 +571,7 @@ impl EnvSampler for PolyominoSampler {
             let (patch, symmetry) = self.patch_choice(randomise, rng);
             call.sample_face(
                 PatchFrame { face, symmetry },
-                Roots {
-                    pieces: &self.patches[patch].pieces,
-                    ranks: &self.root_rank[patch],
-                    energies: self.root_energies(patch, symmetry, face),
-                },
+                self.roots(patch, symmetry, face),
                 &mut stack,
                 rng,
                 &mut |xy, weight| call.emit(face, xy, weight, out),

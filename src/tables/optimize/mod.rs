@@ -232,10 +232,22 @@ pub fn optimize(
     progress: &(dyn Fn(Phase, u64) + Sync),
 ) -> Result<GeneratedTables, OptimizeError> {
     check(config)?;
+    let (plans, indices_shown) = plan(config);
+    optimize_planned(config, &plans, indices_shown, progress)
+}
+
+/// [`optimize`] over test patches already chosen by [`plan`] (which showed
+/// `indices_shown` indices), for a caller that needed the plan first.
+pub fn optimize_planned(
+    config: &OptimizeConfig,
+    plans: &[LevelPlan],
+    indices_shown: usize,
+    progress: &(dyn Fn(Phase, u64) + Sync),
+) -> Result<GeneratedTables, OptimizeError> {
+    check(config)?;
     let n = hierarchy().index_count();
     let levels = config.levels;
     let patches = seed_patches();
-    let (plans, indices_shown) = plan(config);
     let jobs: Vec<(usize, u8)> = {
         let mut j: Vec<(usize, u8)> = plans
             .iter()
@@ -291,7 +303,7 @@ pub fn optimize(
 
     // 2. Ranking.
     let mut digits = vec![[0u8, 1, 2, 3]; n];
-    let rank_jobs = ranking::jobs(&plans);
+    let rank_jobs = ranking::jobs(plans);
     for sweep in 0..config.rank_sweeps {
         let working = RankTable::from_rows(digits.clone());
         let energies = Mutex::new(vec![ranking::RowEnergy::default(); n]);

@@ -236,8 +236,8 @@ pub fn add_energy(into: &mut RowEnergy, e: &RowEnergy) {
 
 /// The energy of a row under the digits `perm` (child ordinal → digit), in
 /// the fixed-point unit.
-pub fn row_energy(e: &RowEnergy, perm: [u8; 4]) -> f64 {
-    let w = window_counts();
+/// `w` is [`window_counts`], made once by the caller.
+fn row_energy(e: &RowEnergy, perm: [u8; 4], w: &[[[f64; 4]; 4]; 3]) -> f64 {
     let mut total = 0.0;
     for (o, &a) in perm.iter().enumerate() {
         total += e.cost[o][usize::from(a)] as f64;
@@ -257,6 +257,7 @@ pub fn row_energy(e: &RowEnergy, perm: [u8; 4]) -> f64 {
 /// 1) == 0` take their best permutation. Returns how many changed.
 pub fn improve_rows(digits: &mut [[u8; 4]], energies: &[RowEnergy], sweep: u64) -> usize {
     let perms = permutations();
+    let w = window_counts();
     let mut changed = 0;
     for (row, (d, e)) in digits.iter_mut().zip(energies).enumerate() {
         if e.count == 0 {
@@ -266,9 +267,9 @@ pub fn improve_rows(digits: &mut [[u8; 4]], energies: &[RowEnergy], sweep: u64) 
         if h & 1 != 0 {
             continue;
         }
-        let mut best = (row_energy(e, *d), *d);
+        let mut best = (row_energy(e, *d, &w), *d);
         for &p in &perms {
-            let v = row_energy(e, p);
+            let v = row_energy(e, p, &w);
             if v < best.0 {
                 best = (v, p);
             }
