@@ -39,6 +39,7 @@ mod roots;
 
 use crate::importance::ImportanceMap;
 use crate::probe::{Probe, healpix_to_world, world_to_healpix};
+use crate::sampler::warp::uniform_f64 as uniform;
 use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use crate::tiling::{Pentomino, SeedPatch, Symmetry, seed_patches};
 use face_sat::{FaceSat, positive};
@@ -48,7 +49,7 @@ use hemisphere::HemisphereEnergy;
 use horizon::{Side, bounds, side_of};
 use lattice::LatticeSums;
 use roots::face_ranks;
-pub use roots::root_ranks;
+pub use roots::{root_offset, root_ranks};
 use std::f64::consts::FRAC_PI_3;
 use std::sync::{Arc, OnceLock};
 
@@ -250,12 +251,6 @@ impl PolyominoSampler {
     }
 }
 
-/// A uniform f64 in [0,1) from the caller's RNG.
-#[inline]
-fn uniform(rng: &mut dyn rand::Rng) -> f64 {
-    (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-}
-
 /// The 20 level-0 pieces of one face's patch, with their ranks and energies.
 #[derive(Clone, Copy)]
 struct Roots<'a> {
@@ -295,17 +290,13 @@ impl Call<'_> {
             energies: root_energy,
         } = roots;
         stack.clear();
-        let face_rank = u128::from(self.sampler.face_rank[face]);
-        // Root i's threshold offset: (rank·12 + face rank)/240, as 0.64 fixed point.
+        let face_rank = self.sampler.face_rank[face];
         stack.extend(
             roots
                 .iter()
                 .zip(root_rank)
                 .zip(root_energy)
-                .map(|((&p, &r), &e)| {
-                    let k = u128::from(r) * 12 + face_rank;
-                    (p, self.normal.is_none(), ((k << 64) / 240) as u64, e)
-                }),
+                .map(|((&p, &r), &e)| (p, self.normal.is_none(), root_offset(r, face_rank), e)),
         );
         // `known` is the energy when already known (the roots), else NaN.
         while let Some((piece, known_above, root_offset, known)) = stack.pop() {

@@ -53,3 +53,43 @@ pub(super) fn face_ranks() -> [u8; 12] {
     let centres = std::array::from_fn(|f| healpix::center(0, f as u64).unwrap_or(DVec3::Z));
     farthest_point_order(&centres, DVec3::Z)
 }
+
+/// `OFFSETS[k]` = k/240 as 0.64 fixed point, exactly (floor).
+const OFFSETS: [u64; 240] = {
+    let mut table = [0u64; 240];
+    let mut k = 0;
+    while k < 240 {
+        table[k] = (((k as u128) << 64) / 240) as u64;
+        k += 1;
+    }
+    table
+};
+
+/// The threshold offset of a root of rank `rank` (of 20) on the face of rank
+/// `face_rank` (of 12): `(rank·12 + face rank)/240` as a 0.64 fixed-point
+/// fraction, the least significant part of the threshold of every piece
+/// below it. Out-of-range ranks wrap (never produced by the ranking).
+#[inline]
+pub fn root_offset(rank: u8, face_rank: u8) -> u64 {
+    OFFSETS[(usize::from(rank) * 12 + usize::from(face_rank)) % 240]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn root_offsets_are_exact_and_ordered() {
+        let mut last = None;
+        for k in 0..240u64 {
+            let (rank, face) = ((k / 12) as u8, (k % 12) as u8);
+            let offset = root_offset(rank, face);
+            // offset = floor(k·2^64 / 240): offset·240 ≤ k·2^64 < (offset + 1)·240.
+            let scaled = u128::from(k) << 64;
+            assert!(u128::from(offset) * 240 <= scaled);
+            assert!(scaled < (u128::from(offset) + 1) * 240);
+            assert!(last.is_none_or(|l| l < offset));
+            last = Some(offset);
+        }
+    }
+}

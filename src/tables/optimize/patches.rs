@@ -99,7 +99,7 @@ pub struct LevelPieces {
 /// The threshold offset of a root of rank `rank` (of 20) on the face of
 /// rank 0, as in the sampler: `(rank·12)/240` as 0.64 fixed point.
 pub fn root_offset(rank: u8) -> u64 {
-    (((u128::from(rank) * 12) << 64) / 240) as u64
+    crate::sampler::polyomino::root_offset(rank, 0)
 }
 
 impl LevelPieces {
