@@ -13,7 +13,7 @@
 use image::{Rgb, RgbImage};
 use polyomino::importance::ImportanceMap;
 use polyomino::probe::{Probe, ProbeOptions, world_to_healpix};
-use polyomino::sampler::polyomino::{Placement, PolyominoOptions, PolyominoSampler};
+use polyomino::sampler::polyomino::{Acceptance, Placement, PolyominoOptions, PolyominoSampler};
 use rand::SeedableRng;
 use std::sync::Arc;
 
@@ -55,6 +55,7 @@ fn main() -> anyhow::Result<()> {
             PolyominoOptions {
                 placement,
                 randomise: true,
+                acceptance: Acceptance::Threshold,
             },
         );
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);

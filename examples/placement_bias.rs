@@ -9,7 +9,7 @@ use glam::DVec3;
 use polyomino::importance::ImportanceMap;
 use polyomino::probe::{Probe, ProbeOptions};
 use polyomino::sampler::EnvSampler;
-use polyomino::sampler::polyomino::{Placement, PolyominoOptions, PolyominoSampler};
+use polyomino::sampler::polyomino::{Acceptance, Placement, PolyominoOptions, PolyominoSampler};
 use rand::SeedableRng;
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -29,6 +29,7 @@ fn main() {
             PolyominoOptions {
                 placement,
                 randomise: true,
+                acceptance: Acceptance::Threshold,
             },
         );
         for n in [16usize, 256] {

@@ -7,7 +7,7 @@
 use glam::{DVec3, Vec3};
 use polyomino::importance::ImportanceMap;
 use polyomino::probe::{Probe, ProbeOptions};
-use polyomino::sampler::polyomino::{Placement, PolyominoOptions, PolyominoSampler};
+use polyomino::sampler::polyomino::{Acceptance, Placement, PolyominoOptions, PolyominoSampler};
 use polyomino::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
@@ -22,6 +22,14 @@ fn load(name: &str) -> Arc<Probe> {
 }
 
 fn sampler(probe: &Arc<Probe>, placement: Placement) -> (PolyominoSampler, ImportanceMap) {
+    sampler_with(probe, placement, Acceptance::Threshold)
+}
+
+fn sampler_with(
+    probe: &Arc<Probe>,
+    placement: Placement,
+    acceptance: Acceptance,
+) -> (PolyominoSampler, ImportanceMap) {
     let map = ImportanceMap::build(probe);
     let s = PolyominoSampler::new(
         probe.clone(),
@@ -29,6 +37,7 @@ fn sampler(probe: &Arc<Probe>, placement: Placement) -> (PolyominoSampler, Impor
         PolyominoOptions {
             placement,
             randomise: true,
+            acceptance,
         },
     );
     (s, map)
@@ -61,9 +70,13 @@ fn erfc(x: f64) -> f64 {
 #[test]
 fn histogram_over_depth3_cells_passes_chi_square_for_every_probe() {
     let depth = 3u8;
-    for name in PROBES {
+    let runs = PROBES
+        .iter()
+        .map(|&name| (name, Acceptance::Threshold))
+        .chain([("courtyard.exr", Acceptance::Systematic)]);
+    for (name, acceptance) in runs {
         let probe = load(name);
-        let (s, map) = sampler(&probe, Placement::Density);
+        let (s, map) = sampler_with(&probe, Placement::Density, acceptance);
         let n = 4096usize;
         let calls = 256usize; // 10^6 samples
         let counts = (0..calls)
@@ -95,7 +108,7 @@ fn histogram_over_depth3_cells_passes_chi_square_for_every_probe() {
             }
         }
         let p = chi2_p_value(chi2, dof);
-        println!("{name}: chi2 = {chi2:.1} over {dof} cells, p = {p:.3}");
+        println!("{name} ({acceptance:?}): chi2 = {chi2:.1} over {dof} cells, p = {p:.3}");
         assert!(p > 0.01, "{name}: chi2 = {chi2:.1}, dof = {dof}, p = {p}");
     }
 }
@@ -361,6 +374,7 @@ fn deterministic_mode_repeats_and_random_mode_varies() {
         PolyominoOptions {
             placement: Placement::Tabulated,
             randomise: false,
+            acceptance: Acceptance::Threshold,
         },
     );
     let (mut a, mut b) = (vec![], vec![]);
@@ -473,4 +487,60 @@ fn tabulated_positions_lower_the_variance_and_hybrid_keeps_the_bias_small() {
         bias_t.is_finite() && bias_t.abs() < 0.1,
         "tabulated bias {bias_t}"
     );
+}
+
+/// The count of samples a call returns, over `calls` randomised calls: mean
+/// and standard deviation per call.
+fn count_spread(s: &PolyominoSampler, n: usize, h: Option<Hemisphere>, calls: usize) -> (f64, f64) {
+    let counts: Vec<usize> = (0..calls)
+        .into_par_iter()
+        .map(|c| {
+            let mut rng = Pcg64Mcg::seed_from_u64(0xC0 + c as u64);
+            let mut out = Vec::new();
+            s.sample(n, h, &mut rng, &mut out).unwrap();
+            out.len()
+        })
+        .collect();
+    let m = counts.iter().sum::<usize>() as f64 / calls as f64;
+    let var = counts.iter().map(|&k| (k as f64 - m).powi(2)).sum::<f64>() / calls as f64;
+    (m, var.sqrt())
+}
+
+#[test]
+fn systematic_acceptance_returns_exactly_n_on_the_sphere_and_stays_unbiased() {
+    let probe = load("courtyard.exr");
+    let (threshold, _) = sampler(&probe, Placement::Density);
+    let (systematic, _) = sampler_with(&probe, Placement::Density, Acceptance::Systematic);
+    for n in [1usize, 4, 16, 100, 4096] {
+        let mut rng = Pcg64Mcg::seed_from_u64(n as u64);
+        let mut out = Vec::new();
+        for _ in 0..200 {
+            systematic.sample(n, None, &mut rng, &mut out).unwrap();
+            assert_eq!(out.len(), n, "systematic acceptance, n = {n}");
+        }
+        let (mean, sd) = count_spread(&threshold, n, None, 4000);
+        println!("n = {n}: thresholds give {mean:.3} ± {sd:.3} samples per call, systematic exactly {n}");
+    }
+    // Restricted to a hemisphere, pieces across the horizon still lose the
+    // points that land below it, so the count varies, but by less.
+    let h = Hemisphere::new(Vec3::new(0.3, 1.0, -0.2)).unwrap();
+    let (m_t, sd_t) = count_spread(&threshold, 16, Some(h), 8000);
+    let (m_s, sd_s) = count_spread(&systematic, 16, Some(h), 8000);
+    println!("hemisphere, n = 16: thresholds {m_t:.3} ± {sd_t:.3}, systematic {m_s:.3} ± {sd_s:.3}");
+    assert!(sd_s < sd_t, "systematic {sd_s} vs thresholds {sd_t}");
+    for m in [m_t, m_s] {
+        assert!((m - 16.0).abs() < 0.1, "mean count {m}");
+    }
+    // Every piece is still accepted with probability v: unbiased for the
+    // same integrands as the thresholds.
+    check_unbiased(
+        &systematic,
+        "courtyard, systematic: probe",
+        probe.integral_luminance(),
+        &luminance_of,
+    );
+    let masked = probe.integral_luminance_weighted(|d| if d.x > 0.0 { 0.0 } else { 1.0 });
+    check_unbiased(&systematic, "courtyard, systematic: probe × half-sky mask", masked, &|e| {
+        if e.direction.x > 0.0 { 0.0 } else { luminance_of(e) }
+    });
 }

@@ -8,7 +8,7 @@ use crate::probe::Probe;
 use crate::sampler::EnvSampler;
 use crate::sampler::independent::IndependentSampler;
 use crate::sampler::jitter::JitterSampler;
-use crate::sampler::polyomino::{Placement, PolyominoOptions, PolyominoSampler};
+use crate::sampler::polyomino::{Acceptance, Placement, PolyominoOptions, PolyominoSampler};
 use crate::sampler::sobol::SobolSampler;
 use std::sync::Arc;
 
@@ -21,6 +21,7 @@ pub const SAMPLER_NAMES: &[&str] = &[
     "polyomino-tabulated",
     "polyomino-density",
     "polyomino-hybrid",
+    "polyomino-systematic",
 ];
 
 /// Why [`build`] could not make a sampler.
@@ -38,7 +39,11 @@ pub fn build(name: &str, probe: Arc<Probe>) -> Result<Box<dyn EnvSampler>, Build
             let map = Arc::new(ImportanceMap::build(&probe));
             Ok(Box::new(IndependentSampler::new(probe, map)))
         }
-        "polyomino" | "polyomino-tabulated" | "polyomino-density" | "polyomino-hybrid" => {
+        "polyomino"
+        | "polyomino-tabulated"
+        | "polyomino-density"
+        | "polyomino-hybrid"
+        | "polyomino-systematic" => {
             let placement = match name {
                 "polyomino-tabulated" => Placement::Tabulated,
                 "polyomino-density" => Placement::Density,
@@ -51,6 +56,11 @@ pub fn build(name: &str, probe: Arc<Probe>) -> Result<Box<dyn EnvSampler>, Build
                 &map,
                 PolyominoOptions {
                     placement,
+                    acceptance: if name == "polyomino-systematic" {
+                        Acceptance::Systematic
+                    } else {
+                        Acceptance::Threshold
+                    },
                     ..PolyominoOptions::default()
                 },
             )))

@@ -30,6 +30,7 @@
 //! density placement, and a point that lands below the horizon is dropped,
 //! which keeps the estimator unbiased.
 
+mod acceptance;
 pub mod face_sat;
 pub mod frame;
 pub mod hemisphere;
@@ -37,6 +38,8 @@ mod horizon;
 pub mod lattice;
 mod roots;
 
+pub use acceptance::Acceptance;
+use acceptance::Systematic;
 use crate::importance::ImportanceMap;
 use crate::probe::{Probe, healpix_to_world, world_to_healpix};
 use crate::sampler::warp::uniform_f64 as uniform;
@@ -48,7 +51,7 @@ use glam::{DVec2, DVec3, Vec3};
 use hemisphere::HemisphereEnergy;
 use horizon::{Side, bounds, side_of};
 use lattice::LatticeSums;
-use roots::face_ranks;
+use roots::{FACE_PATH, face_ranks, hilbert_root_order};
 pub use roots::{root_offset, root_ranks};
 use std::f64::consts::FRAC_PI_3;
 use std::sync::{Arc, OnceLock};
@@ -100,6 +103,8 @@ pub struct PolyominoOptions {
     /// face and a random threshold shift per call. Off: patch 0, the identity
     /// and a zero shift, so every call returns the same directions.
     pub randomise: bool,
+    /// How terminal pentominoes are accepted.
+    pub acceptance: Acceptance,
 }
 
 impl Default for PolyominoOptions {
@@ -107,6 +112,7 @@ impl Default for PolyominoOptions {
         Self {
             placement: Placement::Density,
             randomise: true,
+            acceptance: Acceptance::Threshold,
         }
     }
 }
@@ -132,6 +138,9 @@ pub struct PolyominoSampler {
     /// on the first call: each call visits all 240 roots, and this makes
     /// each visit one read.
     root_energy: OnceLock<Vec<f64>>,
+    /// Hilbert order of each patch's roots under each symmetry
+    /// (`[patch·8 + symmetry]`), built on the first systematic call.
+    root_order: OnceLock<Vec<[u8; 20]>>,
     /// The energy pyramid down to the hemisphere table's depth, kept for its
     /// lazy build.
     pyramid: Vec<Vec<f64>>,
@@ -171,6 +180,7 @@ impl PolyominoSampler {
             face_rank: face_ranks(),
             hemisphere: OnceLock::new(),
             root_energy: OnceLock::new(),
+            root_order: OnceLock::new(),
             pyramid,
         }
     }
@@ -208,10 +218,21 @@ impl PolyominoSampler {
     /// The level-0 pieces of `patch` under `symmetry` on `face`, with their
     /// ranks and energies.
     fn roots(&self, patch: usize, symmetry: Symmetry, face: u8) -> Roots<'_> {
+        let order = (self.options.acceptance == Acceptance::Systematic).then(|| {
+            let all = self.root_order.get_or_init(|| {
+                (0..self.patches.len() * 8)
+                    .map(|k| {
+                        hilbert_root_order(&self.patches[k / 8], Symmetry::from_index((k % 8) as u8))
+                    })
+                    .collect()
+            });
+            &all[patch * 8 + usize::from(symmetry.index())]
+        });
         Roots {
             pieces: &self.patches[patch].pieces,
             ranks: &self.root_rank[patch],
             energies: self.root_energies(patch, symmetry, face),
+            order,
         }
     }
 
@@ -257,6 +278,9 @@ struct Roots<'a> {
     pieces: &'a [Pentomino],
     ranks: &'a [u8; 20],
     energies: &'a [f64],
+    /// The visiting order of the roots (systematic acceptance only; else
+    /// the patch's own order).
+    order: Option<&'a [u8; 20]>,
 }
 
 /// One call's fixed state.
@@ -271,6 +295,9 @@ struct Call<'a> {
     /// HEALPix-frame horizon normal, if restricted.
     normal: Option<DVec3>,
     world_hemisphere: Option<Hemisphere>,
+    /// Systematic acceptance's running position, shared by all faces of
+    /// the call; `None` for the paper's thresholds.
+    systematic: Option<std::cell::Cell<Systematic>>,
 }
 
 impl Call<'_> {
@@ -288,16 +315,19 @@ impl Call<'_> {
             pieces: roots,
             ranks: root_rank,
             energies: root_energy,
+            order,
         } = roots;
         stack.clear();
         let face_rank = self.sampler.face_rank[face];
-        stack.extend(
-            roots
-                .iter()
-                .zip(root_rank)
-                .zip(root_energy)
-                .map(|((&p, &r), &e)| (p, self.normal.is_none(), root_offset(r, face_rank), e)),
-        );
+        let root = |k: usize| {
+            let offset = root_offset(root_rank[k], face_rank);
+            (roots[k], self.normal.is_none(), offset, root_energy[k])
+        };
+        match order {
+            // Pushed last to first: the stack pops them in order.
+            Some(order) => stack.extend(order.iter().rev().map(|&k| root(usize::from(k)))),
+            None => stack.extend((0..roots.len()).map(root)),
+        }
         // `known` is the energy when already known (the roots), else NaN.
         while let Some((piece, known_above, root_offset, known)) = stack.pop() {
             let energy = if known.is_nan() {
@@ -314,6 +344,14 @@ impl Call<'_> {
             // plus one more when the shifted threshold falls below frac(v).
             let count = if subdivide {
                 0
+            } else if let Some(cursor) = &self.systematic {
+                // Pieces below the horizon take their share too: their
+                // points are dropped, which keeps the test off the
+                // rejected pieces.
+                let mut c = cursor.get();
+                let count = c.accept(v);
+                cursor.set(c);
+                count
             } else {
                 let certain = v.floor();
                 let frac = v - certain;
@@ -491,6 +529,8 @@ impl PolyominoSampler {
             shift,
             normal: None,
             world_hemisphere: None,
+            systematic: (self.options.acceptance == Acceptance::Systematic)
+                .then(|| std::cell::Cell::new(Systematic::new(shift))),
         };
         let mut stack = Vec::with_capacity(128);
         call.sample_face(
@@ -522,6 +562,9 @@ impl EnvSampler for PolyominoSampler {
         match self.options.placement {
             Placement::Tabulated => "polyomino-tabulated",
             Placement::TabulatedUniform => "polyomino-tabulated-uniform",
+            Placement::Density if self.options.acceptance == Acceptance::Systematic => {
+                "polyomino-systematic"
+            }
             Placement::Density => "polyomino-density",
             Placement::Hybrid => "polyomino-hybrid",
         }
@@ -552,10 +595,16 @@ impl EnvSampler for PolyominoSampler {
             shift,
             normal: hemisphere.map(|h| world_to_healpix(h.normal())),
             world_hemisphere: hemisphere,
+            systematic: (self.options.acceptance == Acceptance::Systematic)
+                .then(|| std::cell::Cell::new(Systematic::new(shift))),
         };
         out.reserve(n + n / 4 + 4);
         let mut stack = Vec::with_capacity(128);
-        for face in 0..12u8 {
+        let faces: [u8; 12] = match self.options.acceptance {
+            Acceptance::Systematic => FACE_PATH,
+            Acceptance::Threshold => std::array::from_fn(|f| f as u8),
+        };
+        for face in faces {
             if !positive(self.sat.face_total(face as usize)) {
                 continue;
             }

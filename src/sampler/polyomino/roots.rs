@@ -74,9 +74,103 @@ pub fn root_offset(rank: u8, face_rank: u8) -> u64 {
     OFFSETS[(usize::from(rank) * 12 + usize::from(face_rank)) % 240]
 }
 
+/// The order in which systematic acceptance visits the base faces: a path
+/// through edge-adjacent faces (north polar faces f border the equatorial
+/// faces 4 + f and 4 + (f + 1) mod 4; the south polar faces likewise).
+pub(super) const FACE_PATH: [u8; 12] = [0, 5, 1, 6, 2, 7, 3, 4, 8, 9, 10, 11];
+
+/// The distance along a Hilbert curve over the `2^order × 2^order` grid of
+/// the cell `(x, y)`, so that cells close along the curve are close on
+/// the grid.
+pub(super) fn hilbert_index(order: u32, mut x: u32, mut y: u32) -> u64 {
+    let mut d = 0u64;
+    let mut s = 1u32 << order.saturating_sub(1);
+    while s > 0 {
+        let rx = u32::from(x & s > 0);
+        let ry = u32::from(y & s > 0);
+        d += u64::from(s) * u64::from(s) * u64::from((3 * rx) ^ ry);
+        // Rotate the quadrant so that the curve's sub-curves join end to end.
+        if ry == 0 {
+            if rx == 1 {
+                x = s.wrapping_sub(1).wrapping_sub(x) & (2 * s - 1);
+                y = s.wrapping_sub(1).wrapping_sub(y) & (2 * s - 1);
+            }
+            std::mem::swap(&mut x, &mut y);
+        }
+        s /= 2;
+    }
+    d
+}
+
+/// The 20 level-0 pieces of `patch` under `symmetry`, in Hilbert-curve order
+/// of their centroids on the face: the traversal order of systematic
+/// acceptance, which stratifies along it.
+pub(super) fn hilbert_root_order(patch: &SeedPatch, symmetry: crate::tiling::Symmetry) -> [u8; 20] {
+    let frame = frame::PatchFrame { face: 0, symmetry };
+    let key = |k: usize| {
+        let c = frame.position(&patch.pieces[k], crate::tables::P_CENTROID);
+        let cell = |t: f64| ((t * 1024.0) as u32).min(1023);
+        hilbert_index(10, cell(c.x), cell(c.y))
+    };
+    let mut order: [u8; 20] = std::array::from_fn(|k| k as u8);
+    order.sort_by_key(|&k| key(usize::from(k)));
+    order
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_hilbert_curve_steps_between_adjacent_cells() {
+        let order = 4;
+        let side = 1u32 << order;
+        let mut at = vec![(0u32, 0u32); (side * side) as usize];
+        for x in 0..side {
+            for y in 0..side {
+                at[hilbert_index(order, x, y) as usize] = (x, y);
+            }
+        }
+        // Every index is hit once, and consecutive indices are neighbours.
+        let mut seen = std::collections::HashSet::new();
+        for w in at.windows(2) {
+            assert!(seen.insert(w[0]));
+            let (a, b) = (w[0], w[1]);
+            assert_eq!(a.0.abs_diff(b.0) + a.1.abs_diff(b.1), 1, "{a:?} → {b:?}");
+        }
+    }
+
+    #[test]
+    fn the_face_path_steps_between_edge_adjacent_faces() {
+        let mut seen = [false; 12];
+        for &f in &FACE_PATH {
+            seen[usize::from(f)] = true;
+        }
+        assert!(seen.iter().all(|&s| s), "every face once");
+        // The face across each edge: step off the edge's midpoint, away
+        // from the face's centre.
+        let across = |f: u8| -> Vec<u8> {
+            let centre = healpix::center(0, u64::from(f)).unwrap();
+            [(0.5, 0.0), (1.0, 0.5), (0.5, 1.0), (0.0, 0.5)]
+                .iter()
+                .map(|&(x, y)| {
+                    let m = healpix::face_to_vec(healpix::FacePoint { face: f, x, y }).unwrap();
+                    let p = (m + 1e-3 * (m - centre)).normalize();
+                    healpix::vec_to_face(p).unwrap().face
+                })
+                .collect()
+        };
+        for f in 0..12u8 {
+            let mut n = across(f);
+            n.sort();
+            n.dedup();
+            assert_eq!(n.len(), 4, "face {f}: {n:?}");
+            assert!(!n.contains(&f));
+        }
+        for w in FACE_PATH.windows(2) {
+            assert!(across(w[0]).contains(&w[1]), "{} → {}", w[0], w[1]);
+        }
+    }
 
     #[test]
     fn root_offsets_are_exact_and_ordered() {

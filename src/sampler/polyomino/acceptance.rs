@@ -1,0 +1,83 @@
+//! How a terminal pentomino of expected count `v` is accepted: the paper's
+//! thresholding of its base-4 code, or systematic sampling along the
+//! traversal order.
+//!
+//! Both accept each terminal piece with probability exactly `v` over the
+//! call's random shift `s`, so both are unbiased with the same weights. They
+//! differ in the *joint* law of the accepted set:
+//!
+//! - [`Acceptance::Threshold`] (the paper): accept when `frac(code + s) < v`.
+//!   Where `v` is constant, the accepted pieces are a window of the
+//!   void-and-cluster ranking, which is what makes them blue noise; but where
+//!   `v` varies, the windows of neighbouring pieces no longer fit together,
+//!   and the number of samples a call returns fluctuates (on the courtyard
+//!   probe, a standard deviation of 1.5 samples at n = 4 and 2.4 at
+//!   n = 16). With the weight `1/(n·pdf)`, that fluctuation is error in
+//!   every estimate.
+//! - [`Acceptance::Systematic`]: the terminal pieces are laid end to end in
+//!   traversal order (depth first, so each parent's children are
+//!   consecutive and spatially together), each over a length `v`, and a
+//!   piece is accepted once for every point of `s + ℤ` that falls in its
+//!   length. The count is then `n` exactly on the sphere, and every stretch
+//!   of the traversal carrying mass 1 holds exactly one sample: a
+//!   stratification along the hierarchy, as systematic resampling along a
+//!   space-filling curve, in place of the code thresholds.
+
+/// The acceptance rule of terminal pentominoes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Acceptance {
+    /// The paper's code thresholds, shifted by the call's random offset.
+    #[default]
+    Threshold,
+    /// Systematic sampling along the traversal order: exact counts.
+    Systematic,
+}
+
+/// The running position of systematic acceptance within one call.
+#[derive(Clone, Copy, Debug)]
+pub struct Systematic {
+    position: f64,
+}
+
+impl Systematic {
+    /// Starts at the call's shift `s ∈ [0, 1)`, a 0.64 fixed-point fraction.
+    pub fn new(shift: u64) -> Self {
+        Self {
+            position: shift as f64 * (1.0 / 18_446_744_073_709_551_616.0),
+        }
+    }
+
+    /// Lays the next terminal piece (expected count `v ≥ 0`) and returns how
+    /// many points of `s + ℤ` fall in it: `floor(c + v) − floor(c)`.
+    #[inline]
+    pub fn accept(&mut self, v: f64) -> usize {
+        let before = self.position.floor();
+        self.position += v;
+        (self.position.floor() - before) as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn systematic_counts_are_exact_and_each_piece_has_probability_v() {
+        let v = [0.3, 0.05, 0.7, 0.45, 0.5, 1.6, 0.4];
+        let total: f64 = v.iter().sum(); // 4.0
+        let shifts = 4096u64;
+        let mut hits = [0u64; 7];
+        for k in 0..shifts {
+            let mut s = Systematic::new((k << 52) + (1 << 51));
+            let counts: Vec<usize> = v.iter().map(|&x| s.accept(x)).collect();
+            assert_eq!(counts.iter().sum::<usize>(), total.round() as usize);
+            for (h, c) in hits.iter_mut().zip(&counts) {
+                *h += *c as u64;
+            }
+        }
+        for (h, &x) in hits.iter().zip(&v) {
+            let mean = *h as f64 / shifts as f64;
+            assert!((mean - x).abs() < 1e-3, "{mean} vs {x}");
+        }
+    }
+}
