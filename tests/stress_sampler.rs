@@ -81,7 +81,8 @@ fn one_sample_over_the_sphere() {
                 assert!(s.pdf > 0.0 && s.weight > 0.0 && s.pdf.is_finite());
                 assert!((s.direction.length() - 1.0).abs() < 1e-4);
             }
-            if !sampler.name().starts_with("polyomino") {
+            // Systematic acceptance returns exactly n over the sphere.
+            if !sampler.name().starts_with("polyomino") || sampler.name() == "polyomino-systematic" {
                 assert_eq!(out.len(), 1, "{}", sampler.name());
             }
         }

@@ -56,7 +56,10 @@ pub fn build(name: &str, probe: Arc<Probe>) -> Result<Box<dyn EnvSampler>, Build
                 &map,
                 PolyominoOptions {
                     placement,
-                    acceptance: if name == "polyomino-systematic" {
+                    // `polyomino`, the renderer's default, is density
+                    // placement with systematic acceptance: exact counts,
+                    // 4–22 % lower RMSE than the paper's thresholds (README).
+                    acceptance: if matches!(name, "polyomino" | "polyomino-systematic") {
                         Acceptance::Systematic
                     } else {
                         Acceptance::Threshold
@@ -84,14 +87,12 @@ mod tests {
         let probe = Arc::new(Probe::constant(16, 8, Vec3::ONE).unwrap());
         for &name in SAMPLER_NAMES {
             let built = build(name, probe.clone()).unwrap().name();
-            // `polyomino` is the default placement, which has its own name too.
+            // `polyomino` is the default, which has its own name too.
             assert!(built == name || name == "polyomino", "{name} → {built}");
         }
-        assert!(
-            build("polyomino", probe.clone())
-                .unwrap()
-                .name()
-                .starts_with("polyomino")
+        assert_eq!(
+            build("polyomino", probe.clone()).unwrap().name(),
+            "polyomino-systematic"
         );
         let err = build("halton", probe).err().unwrap();
         let msg = err.to_string();

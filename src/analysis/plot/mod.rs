@@ -98,6 +98,7 @@ pub fn source_colour(name: &str) -> Rgb<u8> {
         "polyomino-tabulated" => Rgb([140, 86, 75]),
         "polyomino-density" => Rgb([227, 119, 194]),
         "polyomino-hybrid" => Rgb([188, 189, 34]),
+        "polyomino-systematic" => Rgb([23, 190, 207]),
         _ => Rgb([148, 103, 189]),
     }
 }
