@@ -519,14 +519,18 @@ fn systematic_acceptance_returns_exactly_n_on_the_sphere_and_stays_unbiased() {
             assert_eq!(out.len(), n, "systematic acceptance, n = {n}");
         }
         let (mean, sd) = count_spread(&threshold, n, None, 4000);
-        println!("n = {n}: thresholds give {mean:.3} ± {sd:.3} samples per call, systematic exactly {n}");
+        println!(
+            "n = {n}: thresholds give {mean:.3} ± {sd:.3} samples per call, systematic exactly {n}"
+        );
     }
     // Restricted to a hemisphere, pieces across the horizon still lose the
     // points that land below it, so the count varies, but by less.
     let h = Hemisphere::new(Vec3::new(0.3, 1.0, -0.2)).unwrap();
     let (m_t, sd_t) = count_spread(&threshold, 16, Some(h), 8000);
     let (m_s, sd_s) = count_spread(&systematic, 16, Some(h), 8000);
-    println!("hemisphere, n = 16: thresholds {m_t:.3} ± {sd_t:.3}, systematic {m_s:.3} ± {sd_s:.3}");
+    println!(
+        "hemisphere, n = 16: thresholds {m_t:.3} ± {sd_t:.3}, systematic {m_s:.3} ± {sd_s:.3}"
+    );
     assert!(sd_s < sd_t, "systematic {sd_s} vs thresholds {sd_t}");
     for m in [m_t, m_s] {
         assert!((m - 16.0).abs() < 0.1, "mean count {m}");
@@ -540,7 +544,16 @@ fn systematic_acceptance_returns_exactly_n_on_the_sphere_and_stays_unbiased() {
         &luminance_of,
     );
     let masked = probe.integral_luminance_weighted(|d| if d.x > 0.0 { 0.0 } else { 1.0 });
-    check_unbiased(&systematic, "courtyard, systematic: probe × half-sky mask", masked, &|e| {
-        if e.direction.x > 0.0 { 0.0 } else { luminance_of(e) }
-    });
+    check_unbiased(
+        &systematic,
+        "courtyard, systematic: probe × half-sky mask",
+        masked,
+        &|e| {
+            if e.direction.x > 0.0 {
+                0.0
+            } else {
+                luminance_of(e)
+            }
+        },
+    );
 }

@@ -82,7 +82,8 @@ fn one_sample_over_the_sphere() {
                 assert!((s.direction.length() - 1.0).abs() < 1e-4);
             }
             // Systematic acceptance returns exactly n over the sphere.
-            if !sampler.name().starts_with("polyomino") || sampler.name() == "polyomino-systematic" {
+            if !sampler.name().starts_with("polyomino") || sampler.name() == "polyomino-systematic"
+            {
                 assert_eq!(out.len(), 1, "{}", sampler.name());
             }
         }

@@ -38,13 +38,13 @@ mod horizon;
 pub mod lattice;
 mod roots;
 
-pub use acceptance::Acceptance;
-use acceptance::Systematic;
 use crate::importance::ImportanceMap;
 use crate::probe::{Probe, healpix_to_world, world_to_healpix};
 use crate::sampler::warp::uniform_f64 as uniform;
 use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use crate::tiling::{Pentomino, SeedPatch, Symmetry, seed_patches};
+pub use acceptance::Acceptance;
+use acceptance::Systematic;
 use face_sat::{FaceSat, positive};
 use frame::{PatchFrame, Rect, pentomino_face_area};
 use glam::{DVec2, DVec3, Vec3};
@@ -222,7 +222,10 @@ impl PolyominoSampler {
             let all = self.root_order.get_or_init(|| {
                 (0..self.patches.len() * 8)
                     .map(|k| {
-                        hilbert_root_order(&self.patches[k / 8], Symmetry::from_index((k % 8) as u8))
+                        hilbert_root_order(
+                            &self.patches[k / 8],
+                            Symmetry::from_index((k % 8) as u8),
+                        )
                     })
                     .collect()
             });
