@@ -33,17 +33,20 @@ pub enum Acceptance {
     Systematic,
 }
 
-/// The running position of systematic acceptance within one call.
+/// The running position of systematic acceptance within one call, kept as
+/// its fractional part (the integer part is the count so far, which the
+/// caller has), so that precision does not fall as the count grows.
 #[derive(Clone, Copy, Debug)]
 pub struct Systematic {
-    position: f64,
+    fraction: f64,
 }
 
 impl Systematic {
     /// Starts at the call's shift `s ∈ [0, 1)`, a 0.64 fixed-point fraction.
     pub fn new(shift: u64) -> Self {
         Self {
-            position: shift as f64 * (1.0 / 18_446_744_073_709_551_616.0),
+            // 53 significant bits, so that the start stays below 1.
+            fraction: (shift >> 11) as f64 * (1.0 / (1u64 << 53) as f64),
         }
     }
 
@@ -51,9 +54,11 @@ impl Systematic {
     /// many points of `s + ℤ` fall in it: `floor(c + v) − floor(c)`.
     #[inline]
     pub fn accept(&mut self, v: f64) -> usize {
-        let before = self.position.floor();
-        self.position += v;
-        (self.position.floor() - before) as usize
+        let end = self.fraction + v;
+        // `end ≥ 0`, so truncation is the floor (and cheaper than `floor`).
+        let count = end as usize;
+        self.fraction = end - count as f64;
+        count
     }
 }
 
