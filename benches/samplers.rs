@@ -12,7 +12,13 @@ use std::hint::black_box;
 use std::path::Path;
 use std::sync::Arc;
 
-const SAMPLERS: &[&str] = &["polyomino", "independent", "jitter", "sobol"];
+const SAMPLERS: &[&str] = &[
+    "polyomino",
+    "polyomino-density",
+    "independent",
+    "jitter",
+    "sobol",
+];
 
 fn samplers(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/probes/courtyard.exr");
