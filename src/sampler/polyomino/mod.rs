@@ -61,7 +61,11 @@ use std::sync::{Arc, OnceLock};
 pub const MAX_TABLE_DEPTH: u8 = 9;
 
 /// The finest depth of the pyramid the hemisphere-energy table descends.
-const HEMISPHERE_CELL_DEPTH: u8 = 8;
+/// Depth 7 (cells of 0.46°) is finer than the table's grid of normals
+/// (2.8°): the pdf integrals over the test hemispheres agree with depth 8's
+/// to 0.1 %, and the table builds in 0.14 s instead of 0.35 s, a cost every
+/// render pays on its first shading point.
+const HEMISPHERE_CELL_DEPTH: u8 = 7;
 
 /// The deepest tiling level whose lattice sums are tabulated (12 tables of
 /// (10·2^L+1)² f64 per level: 13 MB for levels 0–5).
