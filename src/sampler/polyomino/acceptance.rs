@@ -55,7 +55,13 @@ impl Systematic {
     #[inline]
     pub fn accept(&mut self, v: f64) -> usize {
         let end = self.fraction + v;
-        // `end ≥ 0`, so truncation is the floor (and cheaper than `floor`).
+        if end < 1.0 {
+            // The common case, kept off the float–integer round trip so that
+            // the chain from piece to piece is one addition.
+            self.fraction = end;
+            return 0;
+        }
+        // `end ≥ 1`, so truncation is the floor.
         let count = end as usize;
         self.fraction = end - count as f64;
         count

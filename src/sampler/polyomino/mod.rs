@@ -611,11 +611,21 @@ impl EnvSampler for PolyominoSampler {
             Acceptance::Systematic => FACE_PATH,
             Acceptance::Threshold => std::array::from_fn(|f| f as u8),
         };
-        for face in faces {
+        // All 12 faces' patches first, and one read of each face's root
+        // energies, so that the 12 cache misses overlap instead of stalling
+        // one face at a time.
+        let choices: [(usize, Symmetry); 12] =
+            std::array::from_fn(|_| self.patch_choice(randomise, rng));
+        let touched: f64 = faces
+            .iter()
+            .zip(&choices)
+            .map(|(&face, &(patch, symmetry))| self.root_energies(patch, symmetry, face)[19])
+            .sum();
+        std::hint::black_box(touched);
+        for (face, (patch, symmetry)) in faces.into_iter().zip(choices) {
             if !positive(self.sat.face_total(face as usize)) {
                 continue;
             }
-            let (patch, symmetry) = self.patch_choice(randomise, rng);
             call.sample_face(
                 PatchFrame { face, symmetry },
                 self.roots(patch, symmetry, face),
