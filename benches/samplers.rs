@@ -1,5 +1,7 @@
 //! Sampler throughput: every sampler in `SAMPLERS` at n = 16 and n = 65536
-//! per call, on the whole sphere and restricted to a hemisphere. Adding a
+//! per call, on the whole sphere and restricted to a hemisphere, and at
+//! n = 4 in the hemispheres of 1024 different normals in turn (the
+//! renderer's per-shading-point workload). Adding a
 //! sampler is one more name in `SAMPLERS` (built through `sampler::build::build`).
 //! Criterion reports time per call; the throughput line gives samples/s.
 
@@ -43,6 +45,27 @@ fn samplers(c: &mut Criterion) {
                 });
             }
         }
+        // The renderer's workload: 4 directions per shading point, each call
+        // with the next of 1024 different normals.
+        let normals: Vec<Hemisphere> = (0..1024)
+            .map(|i| {
+                let t = i as f32 * 0.37;
+                Hemisphere::new(Vec3::new(t.sin(), 0.5 + (t * 1.3).cos(), (t * 0.7).sin())).unwrap()
+            })
+            .collect();
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+        let mut out: Vec<EnvSample> = Vec::with_capacity(8);
+        let mut k = 0usize;
+        group.throughput(Throughput::Elements(4));
+        group.bench_function("shading-points/n4", |b| {
+            b.iter(|| {
+                k = (k + 1) % normals.len();
+                sampler
+                    .sample(4, Some(normals[k]), &mut rng, &mut out)
+                    .unwrap();
+                black_box(out.len())
+            })
+        });
         group.finish();
     }
 }
