@@ -68,9 +68,45 @@ impl Systematic {
     }
 }
 
+impl Systematic {
+    /// Passes over a whole region of expected count `v` (the sum of its
+    /// terminal pieces' counts, known only up to round-off) when no point of
+    /// `s + ℤ` can fall in it, without visiting its pieces: `true` if it was
+    /// skipped. The margin covers the round-off between `v` and the pieces'
+    /// own sum, so a skipped region really holds no sample.
+    #[inline]
+    pub fn skip(&mut self, v: f64) -> bool {
+        if self.fraction + v * (1.0 + 1e-9) < 1.0 {
+            self.fraction += v;
+            true
+        } else {
+            false
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_skipped_region_holds_no_sample_and_advances_the_position() {
+        let pieces = [0.1, 0.25, 0.2];
+        let total: f64 = pieces.iter().sum();
+        for k in 0..1000u64 {
+            let shift = k.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+            let (mut visited, mut skipping) = (Systematic::new(shift), Systematic::new(shift));
+            let count: usize = pieces.iter().map(|&v| visited.accept(v)).sum();
+            if skipping.skip(total) {
+                assert_eq!(count, 0, "a skipped region had a sample");
+            } else {
+                // Not skipped: a sample falls in it, or the margin was too close to call.
+                assert!(count > 0 || visited.fraction > 1.0 - 1e-8);
+                skipping = visited;
+            }
+            assert!((skipping.fraction - visited.fraction).abs() < 1e-12);
+        }
+    }
 
     #[test]
     fn systematic_counts_are_exact_and_each_piece_has_probability_v() {

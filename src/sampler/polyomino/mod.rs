@@ -623,8 +623,18 @@ impl EnvSampler for PolyominoSampler {
             .sum();
         std::hint::black_box(touched);
         for (face, (patch, symmetry)) in faces.into_iter().zip(choices) {
-            if !positive(self.sat.face_total(face as usize)) {
+            let face_total = self.sat.face_total(face as usize);
+            if !positive(face_total) {
                 continue;
+            }
+            // Systematic acceptance: a face whose mass holds no point of
+            // s + ℤ is passed over whole (at n = 4, most of the 12).
+            if let Some(cursor) = &call.systematic {
+                let mut c = cursor.get();
+                if c.skip(call.n * face_total / normaliser) {
+                    cursor.set(c);
+                    continue;
+                }
             }
             call.sample_face(
                 PatchFrame { face, symmetry },
