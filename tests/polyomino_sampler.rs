@@ -518,6 +518,9 @@ fn systematic_acceptance_returns_exactly_n_on_the_sphere_and_stays_unbiased() {
             systematic.sample(n, None, &mut rng, &mut out).unwrap();
             assert_eq!(out.len(), n, "systematic acceptance, n = {n}");
         }
+    }
+    // For the record (README): how much the thresholds' count spreads.
+    for n in [1usize, 4, 16, 100] {
         let (mean, sd) = count_spread(&threshold, n, None, 4000);
         println!(
             "n = {n}: thresholds give {mean:.3} ± {sd:.3} samples per call, systematic exactly {n}"
@@ -534,6 +537,34 @@ fn systematic_acceptance_returns_exactly_n_on_the_sphere_and_stays_unbiased() {
     assert!(sd_s < sd_t, "systematic {sd_s} vs thresholds {sd_t}");
     for m in [m_t, m_s] {
         assert!((m - 16.0).abs() < 0.1, "mean count {m}");
+    }
+    // The renderer's case: n = 4 in a hemisphere, where most faces are
+    // passed over whole. ∫_H L·cos dω by brute force.
+    for normal in [
+        Vec3::new(0.2, 0.3, -0.9),
+        Vec3::new(0.0, -1.0, 0.0),
+        Vec3::new(1.0, 1.0, 1.0),
+    ] {
+        let normal = normal.normalize();
+        let h = Hemisphere::new(normal).unwrap();
+        let truth = probe.integral_luminance_weighted(|d| d.dot(normal).max(0.0) as f64);
+        let (mean, se) = estimate(&systematic, 4, Some(h), 160_000, &|e| {
+            assert!(e.direction.dot(normal) > 0.0);
+            luminance_of(e) * e.direction.dot(normal) as f64
+        });
+        let bias = (mean - truth) / truth;
+        println!(
+            "systematic, hemisphere of {normal}, n = 4: bias {:+.4}% ± {:.4}%",
+            100.0 * bias,
+            100.0 * se / truth
+        );
+        assert!(
+            (mean - truth).abs() < 4.0 * se,
+            "{normal}: {mean} vs {truth} ± {se}"
+        );
+        if se < 1e-3 * truth {
+            assert!(bias.abs() < 0.005, "{normal}: bias {bias}");
+        }
     }
     // Every piece is still accepted with probability v: unbiased for the
     // same integrands as the thresholds.

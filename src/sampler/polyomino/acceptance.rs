@@ -66,9 +66,6 @@ impl Systematic {
         self.fraction = end - count as f64;
         count
     }
-}
-
-impl Systematic {
     /// Passes over a whole region of expected count `v` (the sum of its
     /// terminal pieces' counts, known only up to round-off) when no point of
     /// `s + ℤ` can fall in it, without visiting its pieces: `true` if it was
@@ -76,7 +73,8 @@ impl Systematic {
     /// own sum, so a skipped region really holds no sample.
     #[inline]
     pub fn skip(&mut self, v: f64) -> bool {
-        if self.fraction + v * (1.0 + 1e-9) < 1.0 {
+        // Relative for large v, absolute (a few ulps of 1) for tiny ones.
+        if self.fraction + v * (1.0 + 1e-9) + 4.0 * f64::EPSILON < 1.0 {
             self.fraction += v;
             true
         } else {
@@ -92,20 +90,28 @@ mod tests {
     #[test]
     fn a_skipped_region_holds_no_sample_and_advances_the_position() {
         let pieces = [0.1, 0.25, 0.2];
-        let total: f64 = pieces.iter().sum();
-        for k in 0..1000u64 {
+        let sum: f64 = pieces.iter().sum();
+        let (mut skipped, mut close_calls) = (0, 0);
+        for k in 0..4000u64 {
             let shift = k.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+            // The region's mass as the caller knows it: the pieces' sum up
+            // to round-off, either way.
+            let total = sum * (1.0 + if k % 2 == 0 { 1e-13 } else { -1e-13 });
             let (mut visited, mut skipping) = (Systematic::new(shift), Systematic::new(shift));
             let count: usize = pieces.iter().map(|&v| visited.accept(v)).sum();
             if skipping.skip(total) {
-                assert_eq!(count, 0, "a skipped region had a sample");
-            } else {
-                // Not skipped: a sample falls in it, or the margin was too close to call.
-                assert!(count > 0 || visited.fraction > 1.0 - 1e-8);
-                skipping = visited;
+                skipped += 1;
+                assert_eq!(count, 0, "shift {shift}: a skipped region had a sample");
+                assert!((skipping.fraction - visited.fraction).abs() < 1e-12);
+            } else if count == 0 {
+                // Not skipped though empty: only within the margin of 1.
+                assert!(visited.fraction > 1.0 - 1e-8, "{}", visited.fraction);
+                close_calls += 1;
             }
-            assert!((skipping.fraction - visited.fraction).abs() < 1e-12);
         }
+        // About 1 − 0.55 of the shifts leave room for the region.
+        assert!((1600..2000).contains(&skipped), "{skipped}");
+        assert!(close_calls < 4, "{close_calls}");
     }
 
     #[test]

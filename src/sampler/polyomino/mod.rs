@@ -3,11 +3,13 @@
 //! (in pseudo-non-deterministic mode a random patch and a random symmetry of
 //! the square per face, paper §4), subdivides every pentomino whose expected
 //! sample count `v = n·E(piece)/E` is at least 1, and accepts each terminal
-//! pentomino when its base-4 threshold, shifted by one random offset shared
-//! by the whole call, falls below `v`. Over the random shift that acceptance
-//! has probability exactly `v`, so the expected count of every terminal
-//! pentomino is exact; the shared shift keeps the thresholds' ranking, which is
-//! what spreads the accepted pieces like blue noise.
+//! pentomino with probability exactly `v` over one random shift shared by the
+//! whole call, by one of two rules ([`Acceptance`]): the paper's base-4
+//! thresholds, whose shared shift keeps the code ranking that spreads the
+//! accepted pieces like blue noise, or systematic sampling along the
+//! traversal, which makes a call over the sphere return exactly `n` samples.
+//! The sampler factory's `polyomino` uses the second; [`PolyominoOptions`]'s
+//! default, the paper's, is the first. One call's walk lives in `call.rs`.
 //!
 //! Placement inside an accepted pentomino, and the weights:
 //! - [`Placement::Density`] (default): a point drawn inside the pentomino
@@ -31,6 +33,7 @@
 //! which keeps the estimator unbiased.
 
 mod acceptance;
+mod call;
 pub mod face_sat;
 pub mod frame;
 pub mod hemisphere;
@@ -39,17 +42,15 @@ pub mod lattice;
 mod roots;
 
 use crate::importance::ImportanceMap;
-use crate::probe::{Probe, healpix_to_world, world_to_healpix};
-use crate::sampler::warp::uniform_f64 as uniform;
+use crate::probe::{Probe, world_to_healpix};
 use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
-use crate::tiling::{Pentomino, SeedPatch, Symmetry, seed_patches};
+use crate::tiling::{SeedPatch, Symmetry, seed_patches};
 pub use acceptance::Acceptance;
-use acceptance::Systematic;
+use call::{Call, Roots};
 use face_sat::{FaceSat, positive};
-use frame::{PatchFrame, Rect, pentomino_face_area};
+use frame::PatchFrame;
 use glam::{DVec2, DVec3, Vec3};
 use hemisphere::HemisphereEnergy;
-use horizon::{Side, bounds, side_of};
 use lattice::LatticeSums;
 use roots::{FACE_PATH, face_ranks, hilbert_root_order};
 pub use roots::{root_offset, root_ranks};
@@ -104,10 +105,12 @@ pub struct PolyominoOptions {
     /// Placement inside accepted pentominoes.
     pub placement: Placement,
     /// Pseudo-non-deterministic mode: a random seed patch and symmetry per
-    /// face and a random threshold shift per call. Off: patch 0, the identity
+    /// face and a random shift per call. Off: patch 0, the identity
     /// and a zero shift, so every call returns the same directions.
     pub randomise: bool,
-    /// How terminal pentominoes are accepted.
+    /// How terminal pentominoes are accepted. The default is the paper's
+    /// thresholds; the sampler factory's `polyomino` (the renderer's
+    /// default) asks for [`Acceptance::Systematic`].
     pub acceptance: Acceptance,
 }
 
@@ -279,234 +282,6 @@ impl PolyominoSampler {
     }
 }
 
-/// The 20 level-0 pieces of one face's patch, with their ranks and energies.
-#[derive(Clone, Copy)]
-struct Roots<'a> {
-    pieces: &'a [Pentomino],
-    ranks: &'a [u8; 20],
-    energies: &'a [f64],
-    /// The visiting order of the roots (systematic acceptance only; else
-    /// the patch's own order).
-    order: Option<&'a [u8; 20]>,
-}
-
-/// One call's fixed state.
-struct Call<'a> {
-    sampler: &'a PolyominoSampler,
-    /// Samples requested.
-    n: f64,
-    /// Normalising energy (sphere or hemisphere).
-    normaliser: f64,
-    /// Threshold shift, as a 0.64 fixed-point fraction.
-    shift: u64,
-    /// HEALPix-frame horizon normal, if restricted.
-    normal: Option<DVec3>,
-    world_hemisphere: Option<Hemisphere>,
-    /// Systematic acceptance's running position, shared by all faces of
-    /// the call; `None` for the paper's thresholds.
-    systematic: Option<std::cell::Cell<Systematic>>,
-}
-
-impl Call<'_> {
-    /// ADAPTIVESAMP over one face.
-    fn sample_face(
-        &self,
-        frame: PatchFrame,
-        roots: Roots<'_>,
-        stack: &mut Vec<(Pentomino, bool, u64, f64)>,
-        rng: &mut dyn rand::Rng,
-        emit: &mut dyn FnMut(DVec2, f64),
-    ) {
-        let face = frame.face as usize;
-        let Roots {
-            pieces: roots,
-            ranks: root_rank,
-            energies: root_energy,
-            order,
-        } = roots;
-        stack.clear();
-        let face_rank = self.sampler.face_rank[face];
-        let root = |k: usize| {
-            let offset = root_offset(root_rank[k], face_rank);
-            (roots[k], self.normal.is_none(), offset, root_energy[k])
-        };
-        match order {
-            // Pushed last to first: the stack pops them in order.
-            Some(order) => stack.extend(order.iter().rev().map(|&k| root(usize::from(k)))),
-            None => stack.extend((0..roots.len()).map(root)),
-        }
-        // `known` is the energy when already known (the roots), else NaN.
-        while let Some((piece, known_above, root_offset, known)) = stack.pop() {
-            let energy = if known.is_nan() {
-                self.piece_energy(frame, &piece)
-            } else {
-                known
-            };
-            if !positive(energy) {
-                continue; // zero-importance subtree: never visited
-            }
-            let v = self.n * energy / self.normaliser;
-            let subdivide = v >= 1.0 && piece.level < crate::tiling::MAX_LEVEL;
-            // Terminal: floor(v) certain samples (only past the depth limit)
-            // plus one more when the shifted threshold falls below frac(v).
-            let count = if subdivide {
-                0
-            } else if let Some(cursor) = &self.systematic {
-                // Pieces below the horizon take their share too: their
-                // points are dropped, which keeps the test off the
-                // rejected pieces.
-                let mut c = cursor.get();
-                let count = c.accept(v);
-                cursor.set(c);
-                count
-            } else {
-                let certain = v.floor();
-                let frac = v - certain;
-                // The root's rank is the least significant part of the threshold.
-                let offset = root_offset
-                    .checked_shr(2 * u32::from(piece.level))
-                    .unwrap_or(0);
-                let shifted = (piece.threshold_digits() + offset).wrapping_add(self.shift);
-                let extra = (shifted as f64) < frac * 18_446_744_073_709_551_616.0;
-                certain as usize + usize::from(extra)
-            };
-            if !subdivide && count == 0 {
-                continue; // rejected: no geometry needed
-            }
-            let rects = frame.rects(&piece);
-            let mut straddles = false;
-            let mut above = known_above;
-            if let (Some(normal), false) = (self.normal, known_above) {
-                match side_of(frame.face, bounds(&rects), normal) {
-                    Side::Below => continue,
-                    Side::Above => above = true,
-                    Side::Straddles => straddles = true,
-                }
-            }
-            if subdivide {
-                if let Ok(children) = piece.children() {
-                    stack.extend(children.iter().map(|&c| (c, above, root_offset, f64::NAN)));
-                }
-                continue;
-            }
-            for _ in 0..count {
-                if let Some((xy, weight)) =
-                    self.locate(frame, &piece, &rects, energy, v, straddles, rng)
-                {
-                    emit(xy, weight);
-                }
-            }
-        }
-    }
-
-    /// Where the point of an accepted pentomino goes, in face coordinates,
-    /// and its estimator weight (steradians per sample).
-    #[allow(clippy::too_many_arguments)]
-    fn locate(
-        &self,
-        frame: PatchFrame,
-        piece: &Pentomino,
-        rects: &[Rect; 2],
-        energy: f64,
-        v: f64,
-        straddles: bool,
-        rng: &mut dyn rand::Rng,
-    ) -> Option<(DVec2, f64)> {
-        let sat = &self.sampler.sat;
-        let face = frame.face as usize;
-        let tabulated = !straddles
-            && match self.sampler.options.placement {
-                Placement::Density => false,
-                Placement::Tabulated | Placement::TabulatedUniform => true,
-                Placement::Hybrid => self.nearly_uniform(frame, piece, energy),
-            };
-        if tabulated {
-            let table = crate::tables::positions();
-            let k = if self.sampler.options.placement == Placement::TabulatedUniform {
-                table.uniform_position(piece.structural_index)
-            } else {
-                table.position(piece.structural_index, table.importance_index(v))
-            };
-            let q = frame.position(piece, k);
-            let area = FRAC_PI_3 * pentomino_face_area(piece.level);
-            return Some((q, area / v));
-        }
-        let e0 = sat.rect(face, rects[0].0, rects[0].1, rects[0].2, rects[0].3);
-        let r = if uniform(rng) * energy < e0 {
-            rects[0]
-        } else {
-            rects[1]
-        };
-        let p = sat.sample_in_rect(face, r, uniform(rng), uniform(rng))?;
-        // pdf per sr = density / (π/3 · E); weight = 1 / (n · pdf).
-        let pdf = p.density / (FRAC_PI_3 * self.normaliser);
-        Some((DVec2::new(p.x, p.y), 1.0 / (self.n * pdf)))
-    }
-
-    /// The energy of a piece on its face.
-    fn piece_energy(&self, frame: PatchFrame, piece: &Pentomino) -> f64 {
-        let face = frame.face as usize;
-        if let Some(table) = self.sampler.lattice.get(usize::from(piece.level)) {
-            let fixed = frame.fixed_rects(piece);
-            table.rect(face, &fixed[0]) + table.rect(face, &fixed[1])
-        } else {
-            let r = frame.rects(piece);
-            let sat = &self.sampler.sat;
-            sat.rect(face, r[0].0, r[0].1, r[0].2, r[0].3)
-                + sat.rect(face, r[1].0, r[1].1, r[1].2, r[1].3)
-        }
-    }
-
-    /// Whether the importance is nearly constant over `piece` (energy
-    /// `energy`): its 4 children's energies within [`HYBRID_UNIFORMITY`] of
-    /// each other.
-    fn nearly_uniform(&self, frame: PatchFrame, piece: &Pentomino, energy: f64) -> bool {
-        let Ok(children) = piece.children() else {
-            return true; // past the deepest level: a point, uniform enough
-        };
-        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-        for c in &children {
-            let e = self.piece_energy(frame, c);
-            lo = lo.min(e);
-            hi = hi.max(e);
-        }
-        positive(lo) && hi <= HYBRID_UNIFORMITY * lo && positive(energy)
-    }
-
-    /// Turns a located face point into a sample on the sphere, or drops it
-    /// below the horizon.
-    fn emit(&self, face: u8, xy: DVec2, weight: f64, out: &mut Vec<EnvSample>) {
-        let Ok(v_h) = healpix::face_to_vec(healpix::FacePoint {
-            face,
-            x: xy.x,
-            y: xy.y,
-        }) else {
-            return;
-        };
-        if self.normal.is_some_and(|normal| v_h.dot(normal) <= 0.0) {
-            return;
-        }
-        let direction = healpix_to_world(v_h).normalize();
-        // The f32 world direction must be above the caller's horizon too.
-        if self
-            .world_hemisphere
-            .is_some_and(|h| !h.contains(direction))
-        {
-            return;
-        }
-        let pdf = self.sampler.pdf_healpix(v_h, self.normaliser) as f32;
-        if !(pdf.is_finite() && pdf > 0.0 && weight.is_finite() && weight > 0.0) {
-            return;
-        }
-        out.push(EnvSample {
-            direction,
-            pdf,
-            weight: weight as f32,
-            radiance: self.sampler.probe.eval(direction),
-        });
-    }
-}
-
 impl PolyominoSampler {
     /// The same ADAPTIVESAMP over one base face alone, as a planar sampler of
     /// the unit square: about `n` face-local points distributed like the
@@ -529,16 +304,7 @@ impl PolyominoSampler {
         let randomise = self.options.randomise;
         let shift = if randomise { rng.next_u64() } else { 0 };
         let (patch, symmetry) = self.patch_choice(randomise, rng);
-        let call = Call {
-            sampler: self,
-            n: n as f64,
-            normaliser,
-            shift,
-            normal: None,
-            world_hemisphere: None,
-            systematic: (self.options.acceptance == Acceptance::Systematic)
-                .then(|| std::cell::Cell::new(Systematic::new(shift))),
-        };
+        let call = Call::new(self, n, normaliser, shift, None);
         let mut stack = Vec::with_capacity(128);
         call.sample_face(
             PatchFrame { face, symmetry },
@@ -566,14 +332,16 @@ impl PolyominoSampler {
 
 impl EnvSampler for PolyominoSampler {
     fn name(&self) -> &'static str {
-        match self.options.placement {
-            Placement::Tabulated => "polyomino-tabulated",
-            Placement::TabulatedUniform => "polyomino-tabulated-uniform",
-            Placement::Density if self.options.acceptance == Acceptance::Systematic => {
-                "polyomino-systematic"
-            }
-            Placement::Density => "polyomino-density",
-            Placement::Hybrid => "polyomino-hybrid",
+        use Acceptance::{Systematic, Threshold};
+        match (self.options.placement, self.options.acceptance) {
+            (Placement::Density, Systematic) => "polyomino-systematic",
+            (Placement::Density, Threshold) => "polyomino-density",
+            (Placement::Tabulated, Threshold) => "polyomino-tabulated",
+            (Placement::Tabulated, Systematic) => "polyomino-tabulated-systematic",
+            (Placement::TabulatedUniform, Threshold) => "polyomino-tabulated-uniform",
+            (Placement::TabulatedUniform, Systematic) => "polyomino-tabulated-uniform-systematic",
+            (Placement::Hybrid, Threshold) => "polyomino-hybrid",
+            (Placement::Hybrid, Systematic) => "polyomino-hybrid-systematic",
         }
     }
 
@@ -595,16 +363,7 @@ impl EnvSampler for PolyominoSampler {
         }
         let randomise = self.options.randomise;
         let shift = if randomise { rng.next_u64() } else { 0 };
-        let call = Call {
-            sampler: self,
-            n: n as f64,
-            normaliser,
-            shift,
-            normal: hemisphere.map(|h| world_to_healpix(h.normal())),
-            world_hemisphere: hemisphere,
-            systematic: (self.options.acceptance == Acceptance::Systematic)
-                .then(|| std::cell::Cell::new(Systematic::new(shift))),
-        };
+        let call = Call::new(self, n, normaliser, shift, hemisphere);
         out.reserve(n + n / 4 + 4);
         let mut stack = Vec::with_capacity(128);
         let faces: [u8; 12] = match self.options.acceptance {

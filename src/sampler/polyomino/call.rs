@@ -1,0 +1,272 @@
+//! One call of the polyomino sampler: ADAPTIVESAMP over one face's seed
+//! patch (subdivision by expected count, acceptance by the paper's shifted
+//! thresholds or by the systematic cursor, the horizon test), the placement
+//! of each accepted pentomino's point and its weight, and the turning of a
+//! face point into an [`EnvSample`].
+
+use super::acceptance::{Acceptance, Systematic};
+use super::face_sat::positive;
+use super::frame::{PatchFrame, Rect, pentomino_face_area};
+use super::horizon::{Side, bounds, side_of};
+use super::roots::root_offset;
+use super::{HYBRID_UNIFORMITY, Placement, PolyominoSampler};
+use crate::probe::{healpix_to_world, world_to_healpix};
+use crate::sampler::warp::uniform_f64 as uniform;
+use crate::sampler::{EnvSample, Hemisphere};
+use crate::tiling::Pentomino;
+use glam::{DVec2, DVec3};
+use std::cell::Cell;
+use std::f64::consts::FRAC_PI_3;
+
+/// The 20 level-0 pieces of one face's patch, with their ranks and energies.
+#[derive(Clone, Copy)]
+pub(super) struct Roots<'a> {
+    pub(super) pieces: &'a [Pentomino],
+    pub(super) ranks: &'a [u8; 20],
+    pub(super) energies: &'a [f64],
+    /// The visiting order of the roots (systematic acceptance only; else
+    /// the patch's own order).
+    pub(super) order: Option<&'a [u8; 20]>,
+}
+
+/// One call's fixed state.
+pub(super) struct Call<'a> {
+    sampler: &'a PolyominoSampler,
+    /// Samples requested.
+    pub(super) n: f64,
+    /// Normalising energy (sphere or hemisphere).
+    normaliser: f64,
+    /// The call's random shift, a 0.64 fixed-point fraction: added to the
+    /// thresholds, or the systematic cursor's start.
+    shift: u64,
+    /// HEALPix-frame horizon normal, if restricted.
+    normal: Option<DVec3>,
+    world_hemisphere: Option<Hemisphere>,
+    /// Systematic acceptance's running position, shared by all faces of
+    /// the call; `None` for the paper's thresholds.
+    pub(super) systematic: Option<Cell<Systematic>>,
+}
+
+impl<'a> Call<'a> {
+    /// A call for `n` samples, normalised by `normaliser` (the energy of the
+    /// sphere or of the hemisphere), with random shift `shift`.
+    pub(super) fn new(
+        sampler: &'a PolyominoSampler,
+        n: usize,
+        normaliser: f64,
+        shift: u64,
+        hemisphere: Option<Hemisphere>,
+    ) -> Self {
+        Self {
+            sampler,
+            n: n as f64,
+            normaliser,
+            shift,
+            normal: hemisphere.map(|h| world_to_healpix(h.normal())),
+            world_hemisphere: hemisphere,
+            systematic: (sampler.options.acceptance == Acceptance::Systematic)
+                .then(|| Cell::new(Systematic::new(shift))),
+        }
+    }
+
+    /// ADAPTIVESAMP over one face.
+    pub(super) fn sample_face(
+        &self,
+        frame: PatchFrame,
+        roots: Roots<'_>,
+        stack: &mut Vec<(Pentomino, bool, u64, f64)>,
+        rng: &mut dyn rand::Rng,
+        emit: &mut dyn FnMut(DVec2, f64),
+    ) {
+        let face = frame.face as usize;
+        let Roots {
+            pieces: roots,
+            ranks: root_rank,
+            energies: root_energy,
+            order,
+        } = roots;
+        stack.clear();
+        let face_rank = self.sampler.face_rank[face];
+        let root = |k: usize| {
+            let offset = root_offset(root_rank[k], face_rank);
+            (roots[k], self.normal.is_none(), offset, root_energy[k])
+        };
+        match order {
+            // Pushed last to first: the stack pops them in order.
+            Some(order) => stack.extend(order.iter().rev().map(|&k| root(usize::from(k)))),
+            None => stack.extend((0..roots.len()).map(root)),
+        }
+        // `known` is the energy when already known (the roots), else NaN.
+        while let Some((piece, known_above, root_offset, known)) = stack.pop() {
+            let energy = if known.is_nan() {
+                self.piece_energy(frame, &piece)
+            } else {
+                known
+            };
+            if !positive(energy) {
+                continue; // zero-importance subtree: never visited
+            }
+            let v = self.n * energy / self.normaliser;
+            let subdivide = v >= 1.0 && piece.level < crate::tiling::MAX_LEVEL;
+            // Terminal: floor(v) certain samples (only past the depth limit)
+            // plus one more when the shifted threshold falls below frac(v).
+            let count = if subdivide {
+                0
+            } else if let Some(cursor) = &self.systematic {
+                // Terminal pieces below the horizon take their share too
+                // (their points are dropped), which keeps the horizon test
+                // off the rejected pieces. The face skip in `sample` relies
+                // on this: a face it passes over has no subdivided piece, so
+                // visiting it would have consumed all of its mass. Moving
+                // the horizon test before this line would break that.
+                let mut c = cursor.get();
+                let count = c.accept(v);
+                cursor.set(c);
+                count
+            } else {
+                let certain = v.floor();
+                let frac = v - certain;
+                // The root's rank is the least significant part of the threshold.
+                let offset = root_offset
+                    .checked_shr(2 * u32::from(piece.level))
+                    .unwrap_or(0);
+                let shifted = (piece.threshold_digits() + offset).wrapping_add(self.shift);
+                let extra = (shifted as f64) < frac * 18_446_744_073_709_551_616.0;
+                certain as usize + usize::from(extra)
+            };
+            if !subdivide && count == 0 {
+                continue; // rejected: no geometry needed
+            }
+            let rects = frame.rects(&piece);
+            let mut straddles = false;
+            let mut above = known_above;
+            if let (Some(normal), false) = (self.normal, known_above) {
+                match side_of(frame.face, bounds(&rects), normal) {
+                    Side::Below => continue,
+                    Side::Above => above = true,
+                    Side::Straddles => straddles = true,
+                }
+            }
+            if subdivide {
+                if let Ok(children) = piece.children() {
+                    stack.extend(children.iter().map(|&c| (c, above, root_offset, f64::NAN)));
+                }
+                continue;
+            }
+            for _ in 0..count {
+                if let Some((xy, weight)) =
+                    self.locate(frame, &piece, &rects, energy, v, straddles, rng)
+                {
+                    emit(xy, weight);
+                }
+            }
+        }
+    }
+
+    /// Where the point of an accepted pentomino goes, in face coordinates,
+    /// and its estimator weight (steradians per sample).
+    #[allow(clippy::too_many_arguments)]
+    fn locate(
+        &self,
+        frame: PatchFrame,
+        piece: &Pentomino,
+        rects: &[Rect; 2],
+        energy: f64,
+        v: f64,
+        straddles: bool,
+        rng: &mut dyn rand::Rng,
+    ) -> Option<(DVec2, f64)> {
+        let sat = &self.sampler.sat;
+        let face = frame.face as usize;
+        let tabulated = !straddles
+            && match self.sampler.options.placement {
+                Placement::Density => false,
+                Placement::Tabulated | Placement::TabulatedUniform => true,
+                Placement::Hybrid => self.nearly_uniform(frame, piece, energy),
+            };
+        if tabulated {
+            let table = crate::tables::positions();
+            let k = if self.sampler.options.placement == Placement::TabulatedUniform {
+                table.uniform_position(piece.structural_index)
+            } else {
+                table.position(piece.structural_index, table.importance_index(v))
+            };
+            let q = frame.position(piece, k);
+            let area = FRAC_PI_3 * pentomino_face_area(piece.level);
+            return Some((q, area / v));
+        }
+        let e0 = sat.rect(face, rects[0].0, rects[0].1, rects[0].2, rects[0].3);
+        let r = if uniform(rng) * energy < e0 {
+            rects[0]
+        } else {
+            rects[1]
+        };
+        let p = sat.sample_in_rect(face, r, uniform(rng), uniform(rng))?;
+        // pdf per sr = density / (π/3 · E); weight = 1 / (n · pdf).
+        let pdf = p.density / (FRAC_PI_3 * self.normaliser);
+        Some((DVec2::new(p.x, p.y), 1.0 / (self.n * pdf)))
+    }
+
+    /// The energy of a piece on its face.
+    fn piece_energy(&self, frame: PatchFrame, piece: &Pentomino) -> f64 {
+        let face = frame.face as usize;
+        if let Some(table) = self.sampler.lattice.get(usize::from(piece.level)) {
+            let fixed = frame.fixed_rects(piece);
+            table.rect(face, &fixed[0]) + table.rect(face, &fixed[1])
+        } else {
+            let r = frame.rects(piece);
+            let sat = &self.sampler.sat;
+            sat.rect(face, r[0].0, r[0].1, r[0].2, r[0].3)
+                + sat.rect(face, r[1].0, r[1].1, r[1].2, r[1].3)
+        }
+    }
+
+    /// Whether the importance is nearly constant over `piece` (energy
+    /// `energy`): its 4 children's energies within [`HYBRID_UNIFORMITY`] of
+    /// each other.
+    fn nearly_uniform(&self, frame: PatchFrame, piece: &Pentomino, energy: f64) -> bool {
+        let Ok(children) = piece.children() else {
+            return true; // past the deepest level: a point, uniform enough
+        };
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        for c in &children {
+            let e = self.piece_energy(frame, c);
+            lo = lo.min(e);
+            hi = hi.max(e);
+        }
+        positive(lo) && hi <= HYBRID_UNIFORMITY * lo && positive(energy)
+    }
+
+    /// Turns a located face point into a sample on the sphere, or drops it
+    /// below the horizon.
+    pub(super) fn emit(&self, face: u8, xy: DVec2, weight: f64, out: &mut Vec<EnvSample>) {
+        let Ok(v_h) = healpix::face_to_vec(healpix::FacePoint {
+            face,
+            x: xy.x,
+            y: xy.y,
+        }) else {
+            return;
+        };
+        if self.normal.is_some_and(|normal| v_h.dot(normal) <= 0.0) {
+            return;
+        }
+        let direction = healpix_to_world(v_h).normalize();
+        // The f32 world direction must be above the caller's horizon too.
+        if self
+            .world_hemisphere
+            .is_some_and(|h| !h.contains(direction))
+        {
+            return;
+        }
+        let pdf = self.sampler.pdf_healpix(v_h, self.normaliser) as f32;
+        if !(pdf.is_finite() && pdf > 0.0 && weight.is_finite() && weight > 0.0) {
+            return;
+        }
+        out.push(EnvSample {
+            direction,
+            pdf,
+            weight: weight as f32,
+            radiance: self.sampler.probe.eval(direction),
+        });
+    }
+}
