@@ -66,6 +66,21 @@ impl Systematic {
         self.fraction = end - count as f64;
         count
     }
+    /// Lays a piece of expected count `v` that takes no sample, if it takes
+    /// none: the same arithmetic as [`Systematic::accept`] returning 0, so a
+    /// caller may pass over the piece instead of visiting it. `false` (and
+    /// nothing changed) if a point of `s + ℤ` falls in it.
+    #[inline]
+    pub fn pass(&mut self, v: f64) -> bool {
+        let end = self.fraction + v;
+        if end < 1.0 {
+            self.fraction = end;
+            true
+        } else {
+            false
+        }
+    }
+
     /// Passes over a whole region of expected count `v` (the sum of its
     /// terminal pieces' counts, known only up to round-off) when no point of
     /// `s + ℤ` can fall in it, without visiting its pieces: `true` if it was
@@ -112,6 +127,22 @@ mod tests {
         // About 1 − 0.55 of the shifts leave room for the region.
         assert!((1600..2000).contains(&skipped), "{skipped}");
         assert!(close_calls < 4, "{close_calls}");
+    }
+
+    #[test]
+    fn passing_over_a_piece_is_visiting_it_when_it_takes_no_sample() {
+        for k in 0..2000u64 {
+            let start = Systematic::new(k.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            let v = (k % 97) as f64 / 97.0;
+            let (mut passed, mut visited) = (start, start);
+            let count = visited.accept(v);
+            assert_eq!(passed.pass(v), count == 0);
+            if count == 0 {
+                assert_eq!(passed.fraction.to_bits(), visited.fraction.to_bits());
+            } else {
+                assert_eq!(passed.fraction.to_bits(), start.fraction.to_bits());
+            }
+        }
     }
 
     #[test]

@@ -91,11 +91,46 @@ impl<'a> Call<'a> {
             let offset = root_offset(root_rank[k], face_rank);
             (roots[k], self.normal.is_none(), offset, root_energy[k])
         };
-        match order {
-            // Pushed last to first: the stack pops them in order.
-            Some(order) => stack.extend(order.iter().rev().map(|&k| root(usize::from(k)))),
-            None => stack.extend((0..roots.len()).map(root)),
+        match (order, &self.systematic) {
+            (Some(order), Some(cursor)) => {
+                // Root by root, each subtree walked before the next root, as
+                // the depth-first order requires.
+                for &k in order {
+                    let k = usize::from(k);
+                    let v = self.n * root_energy[k] / self.normaliser;
+                    // A terminal root that holds no point of s + ℤ: the
+                    // cursor moves on exactly as visiting it would.
+                    if positive(v) && v < 1.0 {
+                        let mut c = cursor.get();
+                        if c.pass(v) {
+                            cursor.set(c);
+                            continue;
+                        }
+                    }
+                    stack.push(root(k));
+                    self.walk(frame, stack, rng, emit);
+                }
+            }
+            (Some(order), None) => {
+                // Pushed last to first: the stack pops them in order.
+                stack.extend(order.iter().rev().map(|&k| root(usize::from(k))));
+                self.walk(frame, stack, rng, emit);
+            }
+            (None, _) => {
+                stack.extend((0..roots.len()).map(root));
+                self.walk(frame, stack, rng, emit);
+            }
         }
+    }
+
+    /// ADAPTIVESAMP from the pieces on `stack` until it is empty.
+    fn walk(
+        &self,
+        frame: PatchFrame,
+        stack: &mut Vec<(Pentomino, bool, u64, f64)>,
+        rng: &mut dyn rand::Rng,
+        emit: &mut dyn FnMut(DVec2, f64),
+    ) {
         // `known` is the energy when already known (the roots), else NaN.
         while let Some((piece, known_above, root_offset, known)) = stack.pop() {
             let energy = if known.is_nan() {
