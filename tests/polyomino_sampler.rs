@@ -257,22 +257,9 @@ fn expected_count_is_n() {
         let (mean, se) = estimate(&s, n, None, calls, &|_| 0.0);
         assert_eq!(mean, 0.0);
         let _ = se;
-        let counts: Vec<usize> = (0..calls)
-            .into_par_iter()
-            .map(|c| {
-                let mut rng = Pcg64Mcg::seed_from_u64(c as u64);
-                let mut out = Vec::new();
-                s.sample(n, None, &mut rng, &mut out).unwrap();
-                out.len()
-            })
-            .collect();
-        let m = counts.iter().sum::<usize>() as f64 / calls as f64;
-        let var = counts.iter().map(|&k| (k as f64 - m).powi(2)).sum::<f64>() / calls as f64;
-        let se = (var / calls as f64).sqrt();
-        println!(
-            "n = {n}: mean count {m:.4} ± {se:.4}, std per call {:.3}",
-            var.sqrt()
-        );
+        let (m, sd) = count_spread(&s, n, None, calls);
+        let se = sd / (calls as f64).sqrt();
+        println!("n = {n}: mean count {m:.4} ± {se:.4}, std per call {sd:.3}");
         assert!(
             (m - n as f64).abs() < 4.0 * se + 1e-9,
             "n = {n}: mean {m} ± {se}"

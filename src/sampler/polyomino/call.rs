@@ -44,7 +44,7 @@ pub(super) struct Call<'a> {
     world_hemisphere: Option<Hemisphere>,
     /// Systematic acceptance's running position, shared by all faces of
     /// the call; `None` for the paper's thresholds.
-    pub(super) systematic: Option<Cell<Systematic>>,
+    systematic: Option<Cell<Systematic>>,
 }
 
 impl<'a> Call<'a> {
@@ -91,36 +91,37 @@ impl<'a> Call<'a> {
             let offset = root_offset(root_rank[k], face_rank);
             (roots[k], self.normal.is_none(), offset, root_energy[k])
         };
-        match (order, &self.systematic) {
-            (Some(order), Some(cursor)) => {
-                // Root by root, each subtree walked before the next root, as
-                // the depth-first order requires.
+        match order {
+            // Systematic acceptance: root by root, each subtree walked before
+            // the next root, as the depth-first order requires.
+            Some(order) => {
                 for &k in order {
                     let k = usize::from(k);
                     let v = self.n * root_energy[k] / self.normaliser;
                     // A terminal root that holds no point of s + ℤ: the
                     // cursor moves on exactly as visiting it would.
-                    if positive(v) && v < 1.0 {
-                        let mut c = cursor.get();
-                        if c.pass(v) {
-                            cursor.set(c);
-                            continue;
-                        }
+                    if positive(v) && v < 1.0 && self.with_cursor(|c| c.pass(v)) == Some(true) {
+                        continue;
                     }
                     stack.push(root(k));
                     self.walk(frame, stack, rng, emit);
                 }
             }
-            (Some(order), None) => {
-                // Pushed last to first: the stack pops them in order.
-                stack.extend(order.iter().rev().map(|&k| root(usize::from(k))));
-                self.walk(frame, stack, rng, emit);
-            }
-            (None, _) => {
+            None => {
                 stack.extend((0..roots.len()).map(root));
                 self.walk(frame, stack, rng, emit);
             }
         }
+    }
+
+    /// Runs `f` on the systematic cursor, if this call has one.
+    pub(super) fn with_cursor<R>(&self, f: impl FnOnce(&mut Systematic) -> R) -> Option<R> {
+        self.systematic.as_ref().map(|cell| {
+            let mut cursor = cell.get();
+            let result = f(&mut cursor);
+            cell.set(cursor);
+            result
+        })
     }
 
     /// ADAPTIVESAMP from the pieces on `stack` until it is empty.
@@ -145,18 +146,15 @@ impl<'a> Call<'a> {
             let subdivide = v >= 1.0 && piece.level < crate::tiling::MAX_LEVEL;
             // Terminal: floor(v) certain samples (only past the depth limit)
             // plus one more when the shifted threshold falls below frac(v).
+            // Systematic acceptance: terminal pieces below the horizon take
+            // their share too (their points are dropped), which keeps the
+            // horizon test off the rejected pieces. The face skip in `sample`
+            // relies on this: a face it passes over has no subdivided piece,
+            // so visiting it would have consumed all of its mass. Moving the
+            // horizon test before the count would break that.
             let count = if subdivide {
                 0
-            } else if let Some(cursor) = &self.systematic {
-                // Terminal pieces below the horizon take their share too
-                // (their points are dropped), which keeps the horizon test
-                // off the rejected pieces. The face skip in `sample` relies
-                // on this: a face it passes over has no subdivided piece, so
-                // visiting it would have consumed all of its mass. Moving
-                // the horizon test before this line would break that.
-                let mut c = cursor.get();
-                let count = c.accept(v);
-                cursor.set(c);
+            } else if let Some(count) = self.with_cursor(|c| c.accept(v)) {
                 count
             } else {
                 let certain = v.floor();

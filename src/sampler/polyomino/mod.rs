@@ -388,12 +388,8 @@ impl EnvSampler for PolyominoSampler {
             }
             // Systematic acceptance: a face whose mass holds no point of
             // s + ℤ is passed over whole (at n = 4, most of the 12).
-            if let Some(cursor) = &call.systematic {
-                let mut c = cursor.get();
-                if c.skip(call.n * face_total / normaliser) {
-                    cursor.set(c);
-                    continue;
-                }
+            if call.with_cursor(|c| c.skip(call.n * face_total / normaliser)) == Some(true) {
+                continue;
             }
             call.sample_face(
                 PatchFrame { face, symmetry },
