@@ -5,9 +5,11 @@
 //! face point into an [`EnvSample`].
 
 use super::acceptance::{Acceptance, Systematic};
+use super::face_sat::FaceSat;
 use super::face_sat::positive;
-use super::frame::{PatchFrame, Rect, pentomino_face_area};
+use super::frame::{FixedRect, PATCH_UNITS, PatchFrame, Rect, pentomino_face_area};
 use super::horizon::{Side, bounds, side_of};
+use super::place::place_in_pentomino;
 use super::roots::root_offset;
 use super::{HYBRID_UNIFORMITY, Placement, PolyominoSampler};
 use crate::probe::{healpix_to_world, world_to_healpix};
@@ -17,6 +19,52 @@ use crate::tiling::Pentomino;
 use glam::{DVec2, DVec3};
 use std::cell::Cell;
 use std::f64::consts::FRAC_PI_3;
+
+/// The share of its parent's energy below which a last child's energy is
+/// looked up rather than taken as the parent's remainder: the remainder of
+/// sums near the parent's magnitude carries an error of about 1e-16 of the
+/// parent, so this keeps the child's relative error below about 1e-10.
+const REMAINDER_SHARE: f64 = 1e-6;
+
+/// The energy of a pentomino's two rectangles (exact patch units) from the
+/// summed-area table. Of their 8 signed corner sums, the corner the P's square
+/// and cell share enters once with each sign, so it is left out: 6 lookups.
+fn union_energy(sat: &FaceSat, face: usize, fixed: &[FixedRect; 2]) -> f64 {
+    let corners = |r: &FixedRect| {
+        [
+            (r[2], r[3], 1.0),
+            (r[0], r[3], -1.0),
+            (r[2], r[1], -1.0),
+            (r[0], r[1], 1.0),
+        ]
+    };
+    let (a, b) = (corners(&fixed[0]), corners(&fixed[1]));
+    let cancels = |(x, y, s): (i64, i64, f64), other: &[(i64, i64, f64); 4]| {
+        other
+            .iter()
+            .any(|&(x2, y2, s2)| x == x2 && y == y2 && s == -s2)
+    };
+    let scale = 1.0 / PATCH_UNITS;
+    let lookup =
+        |(x, y, s): (i64, i64, f64)| s * sat.cumulative(face, x as f64 * scale, y as f64 * scale);
+    let sum: f64 = a
+        .iter()
+        .filter(|&&c| !cancels(c, &b))
+        .chain(b.iter().filter(|&&c| !cancels(c, &a)))
+        .map(|&c| lookup(c))
+        .sum();
+    sum.max(0.0)
+}
+
+/// An accepted pentomino's point on its face, with its estimator weight
+/// (steradians per sample) and the importance density there (energy per
+/// unit face area), from which its pdf follows without a second lookup.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Located {
+    pub(super) xy: DVec2,
+    pub(super) weight: f64,
+    pub(super) density: f64,
+}
 
 /// The 20 level-0 pieces of one face's patch, with their ranks and energies.
 #[derive(Clone, Copy)]
@@ -76,7 +124,7 @@ impl<'a> Call<'a> {
         roots: Roots<'_>,
         stack: &mut Vec<(Pentomino, bool, u64, f64)>,
         rng: &mut dyn rand::Rng,
-        emit: &mut dyn FnMut(DVec2, f64),
+        emit: &mut dyn FnMut(Located),
     ) {
         let face = frame.face as usize;
         let Roots {
@@ -130,15 +178,11 @@ impl<'a> Call<'a> {
         frame: PatchFrame,
         stack: &mut Vec<(Pentomino, bool, u64, f64)>,
         rng: &mut dyn rand::Rng,
-        emit: &mut dyn FnMut(DVec2, f64),
+        emit: &mut dyn FnMut(Located),
     ) {
-        // `known` is the energy when already known (the roots), else NaN.
-        while let Some((piece, known_above, root_offset, known)) = stack.pop() {
-            let energy = if known.is_nan() {
-                self.piece_energy(frame, &piece)
-            } else {
-                known
-            };
+        // Every piece comes with its energy: the roots' from their table,
+        // the children's from their parent's subdivision.
+        while let Some((piece, known_above, root_offset, energy)) = stack.pop() {
             if !positive(energy) {
                 continue; // zero-importance subtree: never visited
             }
@@ -182,15 +226,20 @@ impl<'a> Call<'a> {
             }
             if subdivide {
                 if let Ok(children) = piece.children() {
-                    stack.extend(children.iter().map(|&c| (c, above, root_offset, f64::NAN)));
+                    let energies = self.children_energies(frame, &children, energy);
+                    stack.extend(
+                        children
+                            .iter()
+                            .zip(energies)
+                            .map(|(&c, e)| (c, above, root_offset, e)),
+                    );
                 }
                 continue;
             }
             for _ in 0..count {
-                if let Some((xy, weight)) =
-                    self.locate(frame, &piece, &rects, energy, v, straddles, rng)
+                if let Some(located) = self.locate(frame, &piece, &rects, energy, v, straddles, rng)
                 {
-                    emit(xy, weight);
+                    emit(located);
                 }
             }
         }
@@ -208,7 +257,7 @@ impl<'a> Call<'a> {
         v: f64,
         straddles: bool,
         rng: &mut dyn rand::Rng,
-    ) -> Option<(DVec2, f64)> {
+    ) -> Option<Located> {
         let sat = &self.sampler.sat;
         let face = frame.face as usize;
         let tabulated = !straddles
@@ -226,32 +275,56 @@ impl<'a> Call<'a> {
             };
             let q = frame.position(piece, k);
             let area = FRAC_PI_3 * pentomino_face_area(piece.level);
-            return Some((q, area / v));
+            return Some(Located {
+                xy: q,
+                weight: area / v,
+                density: sat.density(face, q.x, q.y),
+            });
         }
-        let e0 = sat.rect(face, rects[0].0, rects[0].1, rects[0].2, rects[0].3);
-        let r = if uniform(rng) * energy < e0 {
-            rects[0]
-        } else {
-            rects[1]
-        };
-        let p = sat.sample_in_rect(face, r, uniform(rng), uniform(rng))?;
+        let u = [uniform(rng), uniform(rng), uniform(rng)];
+        let p = place_in_pentomino(sat, face, rects, energy, u)?;
         // pdf per sr = density / (π/3 · E); weight = 1 / (n · pdf).
         let pdf = p.density / (FRAC_PI_3 * self.normaliser);
-        Some((DVec2::new(p.x, p.y), 1.0 / (self.n * pdf)))
+        Some(Located {
+            xy: DVec2::new(p.x, p.y),
+            weight: 1.0 / (self.n * pdf),
+            density: p.density,
+        })
     }
 
     /// The energy of a piece on its face.
     fn piece_energy(&self, frame: PatchFrame, piece: &Pentomino) -> f64 {
         let face = frame.face as usize;
+        let fixed = frame.fixed_rects(piece);
         if let Some(table) = self.sampler.lattice.get(usize::from(piece.level)) {
-            let fixed = frame.fixed_rects(piece);
             table.rect(face, &fixed[0]) + table.rect(face, &fixed[1])
         } else {
-            let r = frame.rects(piece);
-            let sat = &self.sampler.sat;
-            sat.rect(face, r[0].0, r[0].1, r[0].2, r[0].3)
-                + sat.rect(face, r[1].0, r[1].1, r[1].2, r[1].3)
+            union_energy(&self.sampler.sat, face, &fixed)
         }
+    }
+
+    /// The energies of the 4 children of a piece of energy `parent`. They tile
+    /// the parent, so the last is the parent's remainder, which saves a
+    /// quarter of the lookups of every subdivision; when that remainder is a
+    /// small share of the parent (where the subtraction would lose its
+    /// digits) the last child is looked up too.
+    fn children_energies(
+        &self,
+        frame: PatchFrame,
+        children: &[Pentomino; 4],
+        parent: f64,
+    ) -> [f64; 4] {
+        let mut e = [0.0; 4];
+        for (e, c) in e.iter_mut().zip(&children[..3]) {
+            *e = self.piece_energy(frame, c);
+        }
+        let rest = parent - (e[0] + e[1] + e[2]);
+        e[3] = if rest > REMAINDER_SHARE * parent {
+            rest
+        } else {
+            self.piece_energy(frame, &children[3])
+        };
+        e
     }
 
     /// Whether the importance is nearly constant over `piece` (energy
@@ -272,7 +345,12 @@ impl<'a> Call<'a> {
 
     /// Turns a located face point into a sample on the sphere, or drops it
     /// below the horizon.
-    pub(super) fn emit(&self, face: u8, xy: DVec2, weight: f64, out: &mut Vec<EnvSample>) {
+    pub(super) fn emit(&self, face: u8, located: Located, out: &mut Vec<EnvSample>) {
+        let Located {
+            xy,
+            weight,
+            density,
+        } = located;
         let Ok(v_h) = healpix::face_to_vec(healpix::FacePoint {
             face,
             x: xy.x,
@@ -291,7 +369,9 @@ impl<'a> Call<'a> {
         {
             return;
         }
-        let pdf = self.sampler.pdf_healpix(v_h, self.normaliser) as f32;
+        // The density of the cell the point was placed in: what `pdf` finds
+        // for this direction, without a second cell lookup.
+        let pdf = (density / (FRAC_PI_3 * self.normaliser)) as f32;
         if !(pdf.is_finite() && pdf > 0.0 && weight.is_finite() && weight > 0.0) {
             return;
         }
@@ -301,5 +381,54 @@ impl<'a> Call<'a> {
             weight: weight as f32,
             radiance: self.sampler.probe.eval(direction),
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tiling::{Symmetry, seed_patches};
+
+    #[test]
+    fn six_corner_energy_matches_both_rectangles_and_children_tile_their_parent() {
+        // Depth 7: pieces of levels 2–4 straddle many cells of 1/128.
+        let sat = FaceSat::from_cell_energies(7, |i| {
+            let h = i.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(29);
+            if h.is_multiple_of(5) {
+                0.0
+            } else {
+                (h % 1013) as f64
+            }
+        });
+        let scale = (0..12).map(|f| sat.face_total(f)).fold(0.0, f64::max);
+        let mut checked = 0;
+        for (k, patch) in seed_patches().iter().step_by(97).enumerate() {
+            for symmetry in Symmetry::ALL {
+                let frame = PatchFrame {
+                    face: (k * 5 % 12) as u8,
+                    symmetry,
+                };
+                let face = usize::from(frame.face);
+                for piece in patch.pieces_at(2).unwrap().iter().step_by(11) {
+                    let r = frame.rects(piece);
+                    let both = sat.rect(face, r[0].0, r[0].1, r[0].2, r[0].3)
+                        + sat.rect(face, r[1].0, r[1].1, r[1].2, r[1].3);
+                    let six = union_energy(&sat, face, &frame.fixed_rects(piece));
+                    assert!((six - both).abs() <= 1e-13 * scale, "{six} vs {both}");
+                    let children: f64 = piece
+                        .children()
+                        .unwrap()
+                        .iter()
+                        .map(|c| union_energy(&sat, face, &frame.fixed_rects(c)))
+                        .sum();
+                    assert!(
+                        (children - six).abs() <= 1e-13 * scale,
+                        "children {children} vs parent {six}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 100, "{checked} pieces checked");
     }
 }

@@ -136,7 +136,15 @@ impl FaceSat {
         self.cell_energy(face, ix, iy) * (self.side * self.side) as f64
     }
 
-    fn cell_energy(&self, face: usize, ix: usize, iy: usize) -> f64 {
+    /// Cells per face side.
+    #[inline]
+    pub(super) fn side(&self) -> usize {
+        self.side
+    }
+
+    /// The energy of cell (ix, iy) of `face` (≥ 0).
+    #[inline]
+    pub(super) fn cell_energy(&self, face: usize, ix: usize, iy: usize) -> f64 {
         let t = self.table(face);
         let stride = self.side + 1;
         let e = t[(iy + 1) * stride + ix + 1] - t[iy * stride + ix + 1] - t[(iy + 1) * stride + ix]

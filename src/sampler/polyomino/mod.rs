@@ -39,6 +39,7 @@ pub mod frame;
 pub mod hemisphere;
 mod horizon;
 pub mod lattice;
+mod place;
 mod roots;
 
 use crate::importance::ImportanceMap;
@@ -311,7 +312,7 @@ impl PolyominoSampler {
             self.roots(patch, symmetry, face),
             &mut stack,
             rng,
-            &mut |xy, _| out.push(xy),
+            &mut |located| out.push(located.xy),
         );
         Ok(())
     }
@@ -396,7 +397,7 @@ impl EnvSampler for PolyominoSampler {
                 self.roots(patch, symmetry, face),
                 &mut stack,
                 rng,
-                &mut |xy, weight| call.emit(face, xy, weight, out),
+                &mut |located| call.emit(face, located, out),
             );
         }
         Ok(())

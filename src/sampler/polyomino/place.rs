@@ -1,0 +1,239 @@
+//! Density placement: a point inside an accepted pentomino (the union of its
+//! two face rectangles) with density exactly proportional to the importance.
+//!
+//! The importance is constant inside each HEALPix cell of the summed-area
+//! table, so the pentomino is a union of clipped cells, each uniform. A small
+//! pentomino (the bulk of a large call) spans a few dozen cells at most: they
+//! are enumerated, one is drawn by its mass and the point is uniform inside it,
+//! from one pass over a few adjacent table rows. A large pentomino (the first
+//! levels of a small call) would touch thousands of cells, so it is placed by
+//! inverting the marginal and conditional CDFs of the summed-area table instead
+//! ([`FaceSat::sample_in_rect`]). Both give the same distribution.
+
+use super::face_sat::{FaceSat, Placed, positive};
+use super::frame::Rect;
+
+/// The most clipped cells enumerated for one pentomino; past it the CDF
+/// inversion is cheaper (it reads about 80 table entries whatever the size).
+const MAX_CELLS: usize = 48;
+
+/// The cells `[i0, i1)` that overlap `[lo, hi]` with positive length, for
+/// `side` cells over [0, 1].
+#[inline]
+fn span(lo: f64, hi: f64, side: usize) -> (usize, usize) {
+    let s = side as f64;
+    let i0 = ((lo.clamp(0.0, 1.0) * s) as usize).min(side - 1);
+    let i1 = ((hi.clamp(0.0, 1.0) * s).ceil() as usize).clamp(i0 + 1, side);
+    (i0, i1)
+}
+
+/// Places a point in the union of the two disjoint rectangles `rects` of
+/// `face`, with density proportional to the importance, from three uniform
+/// numbers in [0, 1): `u[0]` chooses where, `u[1]` and `u[2]` place the point
+/// there. `energy` is the pentomino's energy as the caller knows it (used only
+/// on the inversion path). `None` when the pentomino holds no energy.
+pub(super) fn place_in_pentomino(
+    sat: &FaceSat,
+    face: usize,
+    rects: &[Rect; 2],
+    energy: f64,
+    u: [f64; 3],
+) -> Option<Placed> {
+    let side = sat.side();
+    let spans = rects.map(|r| (span(r.0, r.2, side), span(r.1, r.3, side)));
+    let cells: usize = spans
+        .iter()
+        .map(|((i0, i1), (j0, j1))| (i1 - i0) * (j1 - j0))
+        .sum();
+    if cells > MAX_CELLS {
+        return place_by_inversion(sat, face, rects, energy, u);
+    }
+    let s = side as f64;
+    let cell_area = 1.0 / (s * s);
+    let clip = |r: &Rect, i: usize, j: usize| {
+        (
+            r.0.max(i as f64 / s),
+            r.1.max(j as f64 / s),
+            r.2.min((i + 1) as f64 / s),
+            r.3.min((j + 1) as f64 / s),
+        )
+    };
+    // Running masses of the clipped cells and which cell each is (rectangle,
+    // column, row); only the chosen cell's bounds are needed again.
+    let mut cumulative = [0.0f64; MAX_CELLS];
+    let mut which = [(0u8, 0u16, 0u16); MAX_CELLS];
+    let mut count = 0;
+    let mut total = 0.0f64;
+    for (k, (r, &((i0, i1), (j0, j1)))) in rects.iter().zip(&spans).enumerate() {
+        for j in j0..j1 {
+            for i in i0..i1 {
+                let (x0, y0, x1, y1) = clip(r, i, j);
+                let mass = sat.cell_energy(face, i, j) * (x1 - x0).max(0.0) * (y1 - y0).max(0.0);
+                if !positive(mass) {
+                    continue;
+                }
+                total += mass;
+                cumulative[count] = total;
+                // side ≤ 2^MAX_TABLE_DEPTH, so the indices fit in u16.
+                which[count] = (k as u8, i as u16, j as u16);
+                count += 1;
+            }
+        }
+    }
+    if count == 0 {
+        return None;
+    }
+    let target = u[0] * total;
+    // The first cell whose running mass passes the target; round-off past the
+    // end falls on the last cell.
+    let chosen = cumulative[..count]
+        .iter()
+        .position(|&c| c > target)
+        .unwrap_or(count - 1);
+    let (k, i, j) = which[chosen];
+    let (i, j) = (usize::from(i), usize::from(j));
+    let (x0, y0, x1, y1) = clip(&rects[usize::from(k)], i, j);
+    Some(Placed {
+        x: x0 + u[1] * (x1 - x0),
+        y: y0 + u[2] * (y1 - y0),
+        density: sat.cell_energy(face, i, j) / cell_area,
+    })
+}
+
+/// The large-pentomino path: one rectangle by its share of `energy`, then the
+/// summed-area table's CDF inversion inside it.
+fn place_by_inversion(
+    sat: &FaceSat,
+    face: usize,
+    rects: &[Rect; 2],
+    energy: f64,
+    u: [f64; 3],
+) -> Option<Placed> {
+    let e0 = sat.rect(face, rects[0].0, rects[0].1, rects[0].2, rects[0].3);
+    let r = if u[0] * energy < e0 {
+        rects[0]
+    } else {
+        rects[1]
+    };
+    sat.sample_in_rect(face, r, u[1], u[2])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A pseudo-random energy per nested cell, a seventh of them zero.
+    fn sat(depth: u8) -> FaceSat {
+        FaceSat::from_cell_energies(depth, |i| {
+            let h = i.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(23);
+            if h.is_multiple_of(7) {
+                0.0
+            } else {
+                1.0 + (h % 97) as f64
+            }
+        })
+    }
+
+    fn next(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Histograms placed points over a grid of sub-rectangles and checks
+    /// each against its share of the pentomino's energy; also checks that
+    /// every point lies in one of the rectangles, on a cell of positive
+    /// density equal to the one reported.
+    fn check_follows_density(sat: &FaceSat, face: usize, rects: [Rect; 2]) {
+        let energy: f64 = rects
+            .iter()
+            .map(|r| sat.rect(face, r.0, r.1, r.2, r.3))
+            .sum();
+        let bins = 6usize;
+        // Bins: a bins×bins grid over each rectangle.
+        let bin_of = |r: &Rect, x: f64, y: f64| {
+            let bx = (((x - r.0) / (r.2 - r.0)) * bins as f64) as usize;
+            let by = (((y - r.1) / (r.3 - r.1)) * bins as f64) as usize;
+            by.min(bins - 1) * bins + bx.min(bins - 1)
+        };
+        let mut hist = vec![0usize; 2 * bins * bins];
+        let n = 120_000;
+        let mut state = 99u64;
+        for _ in 0..n {
+            let u = [next(&mut state), next(&mut state), next(&mut state)];
+            let p = place_in_pentomino(sat, face, &rects, energy, u).expect("energy > 0");
+            let k = rects
+                .iter()
+                .position(|r| p.x >= r.0 && p.x <= r.2 && p.y >= r.1 && p.y <= r.3)
+                .unwrap_or_else(|| panic!("{p:?} outside {rects:?}"));
+            assert!(p.density > 0.0, "{p:?}");
+            assert_eq!(p.density, sat.density(face, p.x, p.y), "{p:?}");
+            hist[k * bins * bins + bin_of(&rects[k], p.x, p.y)] += 1;
+        }
+        for (k, r) in rects.iter().enumerate() {
+            let (w, h) = ((r.2 - r.0) / bins as f64, (r.3 - r.1) / bins as f64);
+            for by in 0..bins {
+                for bx in 0..bins {
+                    let (x0, y0) = (r.0 + bx as f64 * w, r.1 + by as f64 * h);
+                    let want = n as f64 * sat.rect(face, x0, y0, x0 + w, y0 + h) / energy;
+                    let got = hist[k * bins * bins + by * bins + bx] as f64;
+                    assert!(
+                        (got - want).abs() <= 5.0 * want.sqrt() + 2.0,
+                        "rect {k} bin ({bx},{by}): {got} vs {want}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn small_pentominoes_enumerate_cells_and_follow_the_density() {
+        // Depth 5: 32 cells per side. A 2×2 square of side 0.1 and its 1×1
+        // neighbour span 4–5 and 2–3 cells per side: the enumeration path.
+        let sat = sat(5);
+        let rects = [(0.31, 0.42, 0.41, 0.52), (0.31, 0.52, 0.36, 0.57)];
+        let cells: usize = rects
+            .iter()
+            .map(|r| {
+                let (a, b) = span(r.0, r.2, 32);
+                let (c, d) = span(r.1, r.3, 32);
+                (b - a) * (d - c)
+            })
+            .sum();
+        assert!(
+            cells <= MAX_CELLS,
+            "{cells} cells: not the enumeration path"
+        );
+        check_follows_density(&sat, 3, rects);
+    }
+
+    #[test]
+    fn large_pentominoes_invert_the_cdf_and_follow_the_density() {
+        let sat = sat(5);
+        let rects = [(0.1, 0.2, 0.5, 0.6), (0.1, 0.6, 0.3, 0.8)];
+        check_follows_density(&sat, 7, rects);
+    }
+
+    #[test]
+    fn rectangles_on_cell_edges_enumerate_only_overlapping_cells() {
+        // [0.25, 0.5] at 4 cells per side is exactly cell 1: one cell, not 2.
+        assert_eq!(span(0.25, 0.5, 4), (1, 2));
+        assert_eq!(span(0.0, 1.0, 4), (0, 4));
+        assert_eq!(span(1.0, 1.0, 4), (3, 4));
+        let sat = FaceSat::from_cell_energies(2, |i| 1.0 + i as f64);
+        let rects = [(0.25, 0.25, 0.5, 0.5), (0.5, 0.25, 0.75, 0.5)];
+        for u0 in [0.0, 0.3, 0.7, 1.0 - 1e-16] {
+            let p = place_in_pentomino(&sat, 0, &rects, 1.0, [u0, 0.5, 0.5]).unwrap();
+            assert!(p.x > 0.25 && p.x < 0.75 && p.y > 0.25 && p.y < 0.5, "{p:?}");
+            assert_eq!(p.density, sat.density(0, p.x, p.y));
+        }
+    }
+
+    #[test]
+    fn an_empty_pentomino_places_nothing() {
+        let sat = FaceSat::from_cell_energies(4, |_| 0.0);
+        let rects = [(0.31, 0.42, 0.41, 0.52), (0.31, 0.52, 0.36, 0.57)];
+        assert_eq!(place_in_pentomino(&sat, 0, &rects, 0.0, [0.5; 3]), None);
+    }
+}
