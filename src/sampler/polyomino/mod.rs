@@ -34,6 +34,7 @@
 
 mod acceptance;
 mod call;
+mod cell_alias;
 pub mod face_sat;
 pub mod frame;
 pub mod hemisphere;
@@ -48,6 +49,7 @@ use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use crate::tiling::{SeedPatch, Symmetry, seed_patches};
 pub use acceptance::Acceptance;
 use call::{Call, Roots};
+use cell_alias::LatticeCellAlias;
 use face_sat::{FaceSat, positive};
 use frame::PatchFrame;
 use glam::{DVec2, DVec3, Vec3};
@@ -152,6 +154,9 @@ pub struct PolyominoSampler {
     /// The energy pyramid down to the hemisphere table's depth, kept for its
     /// lazy build.
     pyramid: Vec<Vec<f64>>,
+    /// Alias tables per level-0 lattice cell, built on the first placement
+    /// in a level-0 pentomino.
+    cell_alias: OnceLock<LatticeCellAlias>,
 }
 
 impl PolyominoSampler {
@@ -190,7 +195,14 @@ impl PolyominoSampler {
             root_energy: OnceLock::new(),
             root_order: OnceLock::new(),
             pyramid,
+            cell_alias: OnceLock::new(),
         }
+    }
+
+    /// The alias tables of the level-0 lattice cells, built on first use.
+    fn cell_alias(&self) -> &LatticeCellAlias {
+        self.cell_alias
+            .get_or_init(|| LatticeCellAlias::new(&self.sat))
     }
 
     /// The summed-area tables (for tests and analysis).

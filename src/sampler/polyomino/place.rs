@@ -27,6 +27,22 @@ fn span(lo: f64, hi: f64, side: usize) -> (usize, usize) {
     (i0, i1)
 }
 
+/// Whether a pentomino is small enough that [`place_in_pentomino`]
+/// enumerates its cells rather than inverting the CDF.
+#[inline]
+pub(super) fn enumerable(sat: &FaceSat, rects: &[Rect; 2]) -> bool {
+    let side = sat.side();
+    rects
+        .iter()
+        .map(|r| {
+            let (i0, i1) = span(r.0, r.2, side);
+            let (j0, j1) = span(r.1, r.3, side);
+            (i1 - i0) * (j1 - j0)
+        })
+        .sum::<usize>()
+        <= MAX_CELLS
+}
+
 /// Places a point in the union of the two disjoint rectangles `rects` of
 /// `face`, with density proportional to the importance, from three uniform
 /// numbers in [0, 1): `u[0]` chooses where, `u[1]` and `u[2]` place the point

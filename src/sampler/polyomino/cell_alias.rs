@@ -1,0 +1,354 @@
+//! Alias tables over the HEALPix cells of each level-0 lattice cell, for
+//! placing the point of a level-0 pentomino in constant time.
+//!
+//! A level-0 pentomino is the union of 5 cells of the 10 × 10 lattice of its
+//! face, and it is too large (about 100 HEALPix cells across at depth 9) for
+//! [`place_in_pentomino`](super::place::place_in_pentomino) to enumerate, so
+//! it would be placed by bisecting the summed-area table: some twenty
+//! dependent cache misses, which at a few samples per call (the renderer's
+//! case) were most of the sampler's time. Here each of the 1200 lattice cells
+//! has a Walker–Vose alias table over the HEALPix cells it overlaps, each
+//! clipped to it: the point's lattice cell is chosen by energy, then one
+//! alias lookup chooses its HEALPix cell, and the point is uniform there.
+//! The alias thresholds are 32-bit fixed point, so a cell's probability is
+//! exact to 2^-32 of its lattice cell's mass.
+//!
+//! The tables hold one entry per clipped cell (26 MB at depth 9) and are
+//! built on the first call that places a level-0 pentomino.
+
+use super::face_sat::{FaceSat, Placed, positive};
+use crate::tiling::PATCH_SIDE;
+
+/// Lattice cells per face side.
+const LATTICE: usize = PATCH_SIDE as usize;
+
+/// The clipped HEALPix cells of one lattice cell: a block of entries.
+#[derive(Clone, Copy, Debug, Default)]
+struct Block {
+    /// Index of the block's first entry.
+    offset: usize,
+    /// The HEALPix cells `[i0, i0 + ni) × [j0, j0 + nj)` it overlaps.
+    i0: usize,
+    j0: usize,
+    ni: usize,
+    nj: usize,
+    /// The lattice cell's energy.
+    energy: f64,
+}
+
+/// One alias-table column: keep it when the fraction's 32 bits fall below
+/// `threshold`, else take `alias` (both local to the block).
+#[derive(Clone, Copy, Debug, Default)]
+struct Entry {
+    threshold: u32,
+    alias: u32,
+}
+
+/// Alias tables for all 12 × 100 level-0 lattice cells.
+#[derive(Debug)]
+pub struct LatticeCellAlias {
+    side: usize,
+    /// `blocks[face · 100 + cy · 10 + cx]`.
+    blocks: Vec<Block>,
+    entries: Vec<Entry>,
+}
+
+/// The cells `[i0, i1)` of `side` per unit that overlap `[lo, hi]` with
+/// positive length (at least one).
+fn span(lo: f64, hi: f64, side: usize) -> (usize, usize) {
+    let s = side as f64;
+    let i0 = ((lo.clamp(0.0, 1.0) * s) as usize).min(side - 1);
+    let i1 = ((hi.clamp(0.0, 1.0) * s).ceil() as usize).clamp(i0 + 1, side);
+    (i0, i1)
+}
+
+/// The bounds of lattice cell (cx, cy) in face coordinates.
+fn lattice_bounds(cx: usize, cy: usize) -> (f64, f64, f64, f64) {
+    let l = LATTICE as f64;
+    (
+        cx as f64 / l,
+        cy as f64 / l,
+        (cx + 1) as f64 / l,
+        (cy + 1) as f64 / l,
+    )
+}
+
+/// HEALPix cell (i, j) of `side` per unit clipped to `bounds`.
+fn clip(bounds: (f64, f64, f64, f64), i: usize, j: usize, side: usize) -> (f64, f64, f64, f64) {
+    let s = side as f64;
+    (
+        bounds.0.max(i as f64 / s),
+        bounds.1.max(j as f64 / s),
+        bounds.2.min((i + 1) as f64 / s),
+        bounds.3.min((j + 1) as f64 / s),
+    )
+}
+
+/// Walker–Vose alias table of `masses` (non-negative, positive sum), in a
+/// fixed order, so the table is the same on every build.
+fn alias_table(masses: &[f64], total: f64, out: &mut [Entry]) {
+    let m = masses.len();
+    let scale = m as f64 / total;
+    let mut p: Vec<f64> = masses.iter().map(|&x| x * scale).collect();
+    let (mut small, mut large): (Vec<usize>, Vec<usize>) = (0..m).partition(|&k| p[k] < 1.0);
+    while let (Some(&s), Some(&l)) = (small.last(), large.last()) {
+        small.pop();
+        out[s] = Entry {
+            threshold: fixed_point(p[s]),
+            alias: l as u32,
+        };
+        p[l] -= 1.0 - p[s];
+        if p[l] < 1.0 {
+            large.pop();
+            small.push(l);
+        }
+    }
+    // What is left holds a full column up to round-off: it keeps itself.
+    for k in small.into_iter().chain(large) {
+        out[k] = Entry {
+            threshold: u32::MAX,
+            alias: k as u32,
+        };
+    }
+}
+
+/// A probability in [0, 1] as 32-bit fixed point, rounded.
+fn fixed_point(p: f64) -> u32 {
+    (p.clamp(0.0, 1.0) * 4_294_967_296.0)
+        .round()
+        .min(u32::MAX as f64) as u32
+}
+
+impl LatticeCellAlias {
+    /// Builds the tables from the summed-area tables' cells, one rayon task
+    /// per face (the result does not depend on the thread count).
+    pub fn new(sat: &FaceSat) -> Self {
+        use rayon::prelude::*;
+        let side = sat.side();
+        let mut blocks = Vec::with_capacity(12 * LATTICE * LATTICE);
+        let mut offset = 0;
+        for _face in 0..12 {
+            for cy in 0..LATTICE {
+                for cx in 0..LATTICE {
+                    let b = lattice_bounds(cx, cy);
+                    let (i0, i1) = span(b.0, b.2, side);
+                    let (j0, j1) = span(b.1, b.3, side);
+                    let (ni, nj) = (i1 - i0, j1 - j0);
+                    blocks.push(Block {
+                        offset,
+                        i0,
+                        j0,
+                        ni,
+                        nj,
+                        energy: 0.0,
+                    });
+                    offset += ni * nj;
+                }
+            }
+        }
+        let mut entries = vec![Entry::default(); offset];
+        // Split the entries into one slice per face, in block order.
+        let per_face = LATTICE * LATTICE;
+        let mut slices = Vec::with_capacity(12);
+        let mut rest = entries.as_mut_slice();
+        for face in 0..12 {
+            let first = blocks[face * per_face].offset;
+            let last = &blocks[face * per_face + per_face - 1];
+            let (head, tail) = rest.split_at_mut(last.offset + last.ni * last.nj - first);
+            slices.push(head);
+            rest = tail;
+        }
+        let energies: Vec<Vec<f64>> = slices
+            .into_par_iter()
+            .enumerate()
+            .map(|(face, slice)| {
+                let first = blocks[face * per_face].offset;
+                let mut masses = Vec::new();
+                (0..per_face)
+                    .map(|k| {
+                        let block = blocks[face * per_face + k];
+                        let bounds = lattice_bounds(k % LATTICE, k / LATTICE);
+                        masses.clear();
+                        let s = side as f64;
+                        for j in block.j0..block.j0 + block.nj {
+                            for i in block.i0..block.i0 + block.ni {
+                                let (x0, y0, x1, y1) = clip(bounds, i, j, side);
+                                let overlap = (x1 - x0).max(0.0) * (y1 - y0).max(0.0) * s * s;
+                                masses.push(sat.cell_energy(face, i, j) * overlap);
+                            }
+                        }
+                        let total: f64 = masses.iter().sum();
+                        let out = &mut slice[block.offset - first..][..masses.len()];
+                        if positive(total) {
+                            alias_table(&masses, total, out);
+                        }
+                        total
+                    })
+                    .collect()
+            })
+            .collect();
+        for (face, energies) in energies.iter().enumerate() {
+            for (k, &e) in energies.iter().enumerate() {
+                blocks[face * per_face + k].energy = e;
+            }
+        }
+        Self {
+            side,
+            blocks,
+            entries,
+        }
+    }
+
+    /// The energy of lattice cell (cx, cy) of `face`.
+    pub fn energy(&self, face: usize, cx: usize, cy: usize) -> f64 {
+        self.blocks[(face * LATTICE + cy) * LATTICE + cx].energy
+    }
+
+    /// A point in lattice cell (cx, cy) of `face` with density proportional
+    /// to the importance, from uniform numbers in [0, 1): `u[0]` chooses the
+    /// HEALPix cell, `u[1]` and `u[2]` place the point in it. `None` when the
+    /// lattice cell holds no energy.
+    pub fn sample(
+        &self,
+        sat: &FaceSat,
+        face: usize,
+        cx: usize,
+        cy: usize,
+        u: [f64; 3],
+    ) -> Option<Placed> {
+        let block = self.blocks.get((face * LATTICE + cy) * LATTICE + cx)?;
+        if !positive(block.energy) {
+            return None;
+        }
+        let m = block.ni * block.nj;
+        let column = u[0] * m as f64;
+        let k = (column as usize).min(m - 1);
+        let bits = ((column - k as f64) * 4_294_967_296.0) as u64;
+        let entry = self.entries[block.offset + k];
+        let chosen = if bits < u64::from(entry.threshold) {
+            k
+        } else {
+            entry.alias as usize
+        };
+        let (i, j) = (block.i0 + chosen % block.ni, block.j0 + chosen / block.ni);
+        let (x0, y0, x1, y1) = clip(lattice_bounds(cx, cy), i, j, self.side);
+        let s = self.side as f64;
+        Some(Placed {
+            x: x0 + u[1] * (x1 - x0),
+            y: y0 + u[2] * (y1 - y0),
+            density: sat.cell_energy(face, i, j) * s * s,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sat(depth: u8) -> FaceSat {
+        FaceSat::from_cell_energies(depth, |i| {
+            let h = i.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(31);
+            if h.is_multiple_of(6) {
+                0.0
+            } else {
+                1.0 + (h % 89) as f64
+            }
+        })
+    }
+
+    #[test]
+    fn alias_tables_reproduce_their_masses_exactly() {
+        let masses = [0.0, 3.0, 1.0, 0.5, 0.0, 2.5, 1.0];
+        let total: f64 = masses.iter().sum();
+        let mut table = vec![Entry::default(); masses.len()];
+        alias_table(&masses, total, &mut table);
+        // Each column is worth 1/m; its threshold keeps a share, the rest
+        // goes to its alias.
+        let m = masses.len() as f64;
+        let mut got = vec![0.0f64; masses.len()];
+        for (k, e) in table.iter().enumerate() {
+            let keep = e.threshold as f64 / 4_294_967_296.0;
+            got[k] += keep / m;
+            got[e.alias as usize] += (1.0 - keep) / m;
+        }
+        for (k, (&g, &w)) in got.iter().zip(&masses).enumerate() {
+            assert!(
+                (g - w / total).abs() < 1e-9,
+                "cell {k}: {g} vs {}",
+                w / total
+            );
+        }
+    }
+
+    #[test]
+    fn lattice_cell_energies_match_the_summed_area_tables() {
+        for depth in [2u8, 5, 7] {
+            let sat = sat(depth);
+            let alias = LatticeCellAlias::new(&sat);
+            for face in [0usize, 6, 11] {
+                for (cx, cy) in [(0, 0), (3, 7), (9, 9), (5, 0)] {
+                    let b = lattice_bounds(cx, cy);
+                    let want = sat.rect(face, b.0, b.1, b.2, b.3);
+                    let got = alias.energy(face, cx, cy);
+                    assert!(
+                        (got - want).abs() <= 1e-12 * want.max(1.0),
+                        "depth {depth} face {face} ({cx},{cy}): {got} vs {want}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn samples_follow_the_density_inside_a_lattice_cell() {
+        let sat = sat(6); // 6.4 HEALPix cells per lattice cell
+        let alias = LatticeCellAlias::new(&sat);
+        let (face, cx, cy) = (4, 2, 6);
+        let b = lattice_bounds(cx, cy);
+        let bins = 8usize;
+        let mut hist = vec![0usize; bins * bins];
+        let n = 200_000;
+        let mut state = 7u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..n {
+            let p = alias
+                .sample(&sat, face, cx, cy, [next(), next(), next()])
+                .unwrap();
+            assert!(
+                p.x >= b.0 && p.x <= b.2 && p.y >= b.1 && p.y <= b.3,
+                "{p:?}"
+            );
+            assert!(p.density > 0.0);
+            assert_eq!(p.density, sat.density(face, p.x, p.y), "{p:?}");
+            let bx = (((p.x - b.0) / (b.2 - b.0)) * bins as f64) as usize;
+            let by = (((p.y - b.1) / (b.3 - b.1)) * bins as f64) as usize;
+            hist[by.min(bins - 1) * bins + bx.min(bins - 1)] += 1;
+        }
+        let energy = alias.energy(face, cx, cy);
+        let (w, h) = ((b.2 - b.0) / bins as f64, (b.3 - b.1) / bins as f64);
+        for by in 0..bins {
+            for bx in 0..bins {
+                let (x0, y0) = (b.0 + bx as f64 * w, b.1 + by as f64 * h);
+                let want = n as f64 * sat.rect(face, x0, y0, x0 + w, y0 + h) / energy;
+                let got = hist[by * bins + bx] as f64;
+                assert!(
+                    (got - want).abs() <= 5.0 * want.sqrt() + 2.0,
+                    "bin ({bx},{by}): {got} vs {want}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn an_empty_lattice_cell_places_nothing() {
+        let sat = FaceSat::from_cell_energies(4, |_| 0.0);
+        let alias = LatticeCellAlias::new(&sat);
+        assert_eq!(alias.energy(3, 1, 1), 0.0);
+        assert_eq!(alias.sample(&sat, 3, 1, 1, [0.5; 3]), None);
+    }
+}
