@@ -5,6 +5,7 @@
 //! face point into an [`EnvSample`].
 
 use super::acceptance::{Acceptance, Systematic};
+use super::cell_alias::LatticeCellAlias;
 use super::face_sat::FaceSat;
 use super::face_sat::{Placed, positive};
 use super::frame::{FixedRect, PATCH_UNITS, PatchFrame, Rect, pentomino_face_area};
@@ -15,7 +16,7 @@ use super::{HYBRID_UNIFORMITY, Placement, PolyominoSampler};
 use crate::probe::{healpix_to_world, world_to_healpix};
 use crate::sampler::warp::uniform_f64 as uniform;
 use crate::sampler::{EnvSample, Hemisphere};
-use crate::tiling::{Pentomino, UNITS_PER_LEVEL0_CELL};
+use crate::tiling::Pentomino;
 use glam::{DVec2, DVec3};
 use std::cell::Cell;
 use std::f64::consts::FRAC_PI_3;
@@ -54,6 +55,48 @@ fn union_energy(sat: &FaceSat, face: usize, fixed: &[FixedRect; 2]) -> f64 {
         .map(|&c| lookup(c))
         .sum();
     sum.max(0.0)
+}
+
+/// Density placement in a coarse piece: one of its 5 lattice cells by
+/// energy, then that cell's alias table (`alias`, of the piece's level).
+fn place_by_alias(
+    alias: &LatticeCellAlias,
+    sat: &FaceSat,
+    frame: PatchFrame,
+    piece: &Pentomino,
+    rng: &mut dyn rand::Rng,
+) -> Option<Placed> {
+    let face = frame.face as usize;
+    let unit = piece.cell_size();
+    // (cx, cy, running energy) of the piece's lattice cells.
+    let mut cells = [(0usize, 0usize, 0.0f64); 5];
+    let mut count = 0;
+    let mut running = 0.0;
+    for r in frame.fixed_rects(piece) {
+        for cy in r[1] / unit..r[3] / unit {
+            for cx in r[0] / unit..r[2] / unit {
+                let (cx, cy) = (cx as usize, cy as usize);
+                if let Some(cell) = cells.get_mut(count) {
+                    running += alias.energy(face, cx, cy);
+                    *cell = (cx, cy, running);
+                    count += 1;
+                }
+            }
+        }
+    }
+    let cells = &cells[..count];
+    let target = uniform(rng) * running;
+    // Round-off past the end falls on the last cell that holds energy.
+    let &(cx, cy, _) = cells.iter().find(|c| c.2 > target).or_else(|| {
+        cells
+            .iter()
+            .enumerate()
+            .rev()
+            .find(|&(k, c)| k == 0 || c.2 > cells[k - 1].2)
+            .map(|(_, c)| c)
+    })?;
+    let u = [uniform(rng), uniform(rng), uniform(rng)];
+    alias.sample(sat, face, cx, cy, u)
 }
 
 /// An accepted pentomino's point on its face, with its estimator weight
@@ -281,8 +324,11 @@ impl<'a> Call<'a> {
                 density: sat.density(face, q.x, q.y),
             });
         }
-        let p = if piece.level == 0 && !enumerable(sat, rects) {
-            self.place_in_root(frame, piece, rng)?
+        let alias = (!enumerable(sat, rects))
+            .then(|| self.sampler.cell_alias(piece.level))
+            .flatten();
+        let p = if let Some(alias) = alias {
+            place_by_alias(alias, sat, frame, piece, rng)?
         } else {
             let u = [uniform(rng), uniform(rng), uniform(rng)];
             place_in_pentomino(sat, face, rects, energy, u)?
@@ -294,48 +340,6 @@ impl<'a> Call<'a> {
             weight: 1.0 / (self.n * pdf),
             density: p.density,
         })
-    }
-
-    /// Density placement in a level-0 piece: one of its 5 lattice cells by
-    /// energy, then that cell's alias table.
-    fn place_in_root(
-        &self,
-        frame: PatchFrame,
-        piece: &Pentomino,
-        rng: &mut dyn rand::Rng,
-    ) -> Option<Placed> {
-        let alias = self.sampler.cell_alias();
-        let face = frame.face as usize;
-        let unit = UNITS_PER_LEVEL0_CELL;
-        // (cx, cy, running energy) of the piece's lattice cells.
-        let mut cells = [(0usize, 0usize, 0.0f64); 5];
-        let mut count = 0;
-        let mut running = 0.0;
-        for r in frame.fixed_rects(piece) {
-            for cy in r[1] / unit..r[3] / unit {
-                for cx in r[0] / unit..r[2] / unit {
-                    let (cx, cy) = (cx as usize, cy as usize);
-                    if let Some(cell) = cells.get_mut(count) {
-                        running += alias.energy(face, cx, cy);
-                        *cell = (cx, cy, running);
-                        count += 1;
-                    }
-                }
-            }
-        }
-        let cells = &cells[..count];
-        let target = uniform(rng) * running;
-        // Round-off past the end falls on the last cell that holds energy.
-        let &(cx, cy, _) = cells.iter().find(|c| c.2 > target).or_else(|| {
-            cells
-                .iter()
-                .enumerate()
-                .rev()
-                .find(|&(k, c)| k == 0 || c.2 > cells[k - 1].2)
-                .map(|(_, c)| c)
-        })?;
-        let u = [uniform(rng), uniform(rng), uniform(rng)];
-        alias.sample(&self.sampler.sat, face, cx, cy, u)
     }
 
     /// The energy of a piece on its face.

@@ -1,26 +1,24 @@
-//! Alias tables over the HEALPix cells of each level-0 lattice cell, for
-//! placing the point of a level-0 pentomino in constant time.
+//! Alias tables over the HEALPix cells of each cell of one level's tiling
+//! lattice, for placing the point of a coarse pentomino in constant time.
 //!
-//! A level-0 pentomino is the union of 5 cells of the 10 × 10 lattice of its
-//! face, and it is too large (about 100 HEALPix cells across at depth 9) for
+//! A level-L pentomino is the union of 5 cells of the (10·2^L)² lattice of
+//! its face. At the coarse levels it is too large (about 100 HEALPix cells
+//! across at level 0 and depth 9) for
 //! [`place_in_pentomino`](super::place::place_in_pentomino) to enumerate, so
 //! it would be placed by bisecting the summed-area table: some twenty
 //! dependent cache misses, which at a few samples per call (the renderer's
-//! case) were most of the sampler's time. Here each of the 1200 lattice cells
-//! has a Walker–Vose alias table over the HEALPix cells it overlaps, each
-//! clipped to it: the point's lattice cell is chosen by energy, then one
-//! alias lookup chooses its HEALPix cell, and the point is uniform there.
-//! The alias thresholds are 32-bit fixed point, so a cell's probability is
-//! exact to 2^-32 of its lattice cell's mass.
+//! case) were most of the sampler's time. Here each lattice cell has a
+//! Walker–Vose alias table over the HEALPix cells it overlaps, each clipped to
+//! it: the point's lattice cell is chosen by energy, then one alias lookup
+//! chooses its HEALPix cell, and the point is uniform there. The alias
+//! thresholds are 32-bit fixed point, so a cell's probability is exact to
+//! 2^-32 of its lattice cell's mass.
 //!
-//! The tables hold one entry per clipped cell (26 MB at depth 9) and are
-//! built on the first call that places a level-0 pentomino.
+//! One level's tables hold an entry per clipped cell (26–35 MB at depth 9);
+//! each level is built on the first call that places a pentomino of it.
 
 use super::face_sat::{FaceSat, Placed, positive};
 use crate::tiling::PATCH_SIDE;
-
-/// Lattice cells per face side.
-const LATTICE: usize = PATCH_SIDE as usize;
 
 /// The clipped HEALPix cells of one lattice cell: a block of entries.
 #[derive(Clone, Copy, Debug, Default)]
@@ -44,11 +42,14 @@ struct Entry {
     alias: u32,
 }
 
-/// Alias tables for all 12 × 100 level-0 lattice cells.
+/// Alias tables for all 12 · (10·2^level)² cells of one level's lattice.
 #[derive(Debug)]
 pub struct LatticeCellAlias {
+    /// HEALPix cells per face side.
     side: usize,
-    /// `blocks[face · 100 + cy · 10 + cx]`.
+    /// Lattice cells per face side.
+    lattice: usize,
+    /// `blocks[(face · lattice + cy) · lattice + cx]`.
     blocks: Vec<Block>,
     entries: Vec<Entry>,
 }
@@ -62,9 +63,10 @@ fn span(lo: f64, hi: f64, side: usize) -> (usize, usize) {
     (i0, i1)
 }
 
-/// The bounds of lattice cell (cx, cy) in face coordinates.
-fn lattice_bounds(cx: usize, cy: usize) -> (f64, f64, f64, f64) {
-    let l = LATTICE as f64;
+/// The bounds of cell (cx, cy) of a lattice of `lattice` cells per side, in
+/// face coordinates.
+fn lattice_bounds(lattice: usize, cx: usize, cy: usize) -> (f64, f64, f64, f64) {
+    let l = lattice as f64;
     (
         cx as f64 / l,
         cy as f64 / l,
@@ -120,17 +122,19 @@ fn fixed_point(p: f64) -> u32 {
 }
 
 impl LatticeCellAlias {
-    /// Builds the tables from the summed-area tables' cells, one rayon task
-    /// per face (the result does not depend on the thread count).
-    pub fn new(sat: &FaceSat) -> Self {
+    /// Builds the tables of tiling level `level` from the summed-area
+    /// tables' cells, one rayon task per face (the result does not depend on
+    /// the thread count).
+    pub fn new(sat: &FaceSat, level: u8) -> Self {
         use rayon::prelude::*;
         let side = sat.side();
-        let mut blocks = Vec::with_capacity(12 * LATTICE * LATTICE);
+        let lattice = PATCH_SIDE as usize * (1usize << level);
+        let mut blocks = Vec::with_capacity(12 * lattice * lattice);
         let mut offset = 0;
         for _face in 0..12 {
-            for cy in 0..LATTICE {
-                for cx in 0..LATTICE {
-                    let b = lattice_bounds(cx, cy);
+            for cy in 0..lattice {
+                for cx in 0..lattice {
+                    let b = lattice_bounds(lattice, cx, cy);
                     let (i0, i1) = span(b.0, b.2, side);
                     let (j0, j1) = span(b.1, b.3, side);
                     let (ni, nj) = (i1 - i0, j1 - j0);
@@ -148,7 +152,7 @@ impl LatticeCellAlias {
         }
         let mut entries = vec![Entry::default(); offset];
         // Split the entries into one slice per face, in block order.
-        let per_face = LATTICE * LATTICE;
+        let per_face = lattice * lattice;
         let mut slices = Vec::with_capacity(12);
         let mut rest = entries.as_mut_slice();
         for face in 0..12 {
@@ -167,7 +171,7 @@ impl LatticeCellAlias {
                 (0..per_face)
                     .map(|k| {
                         let block = blocks[face * per_face + k];
-                        let bounds = lattice_bounds(k % LATTICE, k / LATTICE);
+                        let bounds = lattice_bounds(lattice, k % lattice, k / lattice);
                         masses.clear();
                         let s = side as f64;
                         for j in block.j0..block.j0 + block.nj {
@@ -194,14 +198,23 @@ impl LatticeCellAlias {
         }
         Self {
             side,
+            lattice,
             blocks,
             entries,
         }
     }
 
-    /// The energy of lattice cell (cx, cy) of `face`.
+    /// The energy of lattice cell (cx, cy) of `face` (0 outside the face).
     pub fn energy(&self, face: usize, cx: usize, cy: usize) -> f64 {
-        self.blocks[(face * LATTICE + cy) * LATTICE + cx].energy
+        self.block(face, cx, cy).map_or(0.0, |b| b.energy)
+    }
+
+    fn block(&self, face: usize, cx: usize, cy: usize) -> Option<&Block> {
+        if cx >= self.lattice || cy >= self.lattice {
+            return None;
+        }
+        self.blocks
+            .get((face * self.lattice + cy) * self.lattice + cx)
     }
 
     /// A point in lattice cell (cx, cy) of `face` with density proportional
@@ -216,7 +229,7 @@ impl LatticeCellAlias {
         cy: usize,
         u: [f64; 3],
     ) -> Option<Placed> {
-        let block = self.blocks.get((face * LATTICE + cy) * LATTICE + cx)?;
+        let block = self.block(face, cx, cy)?;
         if !positive(block.energy) {
             return None;
         }
@@ -231,7 +244,7 @@ impl LatticeCellAlias {
             entry.alias as usize
         };
         let (i, j) = (block.i0 + chosen % block.ni, block.j0 + chosen / block.ni);
-        let (x0, y0, x1, y1) = clip(lattice_bounds(cx, cy), i, j, self.side);
+        let (x0, y0, x1, y1) = clip(lattice_bounds(self.lattice, cx, cy), i, j, self.side);
         let s = self.side as f64;
         Some(Placed {
             x: x0 + u[1] * (x1 - x0),
@@ -282,17 +295,18 @@ mod tests {
 
     #[test]
     fn lattice_cell_energies_match_the_summed_area_tables() {
-        for depth in [2u8, 5, 7] {
+        for (depth, level) in [(2u8, 0u8), (5, 0), (7, 0), (7, 2), (4, 3)] {
             let sat = sat(depth);
-            let alias = LatticeCellAlias::new(&sat);
+            let alias = LatticeCellAlias::new(&sat, level);
+            let lattice = 10 << level;
             for face in [0usize, 6, 11] {
-                for (cx, cy) in [(0, 0), (3, 7), (9, 9), (5, 0)] {
-                    let b = lattice_bounds(cx, cy);
+                for (cx, cy) in [(0, 0), (3, 7), (lattice - 1, lattice - 1), (lattice / 2, 0)] {
+                    let b = lattice_bounds(lattice, cx, cy);
                     let want = sat.rect(face, b.0, b.1, b.2, b.3);
                     let got = alias.energy(face, cx, cy);
                     assert!(
                         (got - want).abs() <= 1e-12 * want.max(1.0),
-                        "depth {depth} face {face} ({cx},{cy}): {got} vs {want}"
+                        "depth {depth} level {level} face {face} ({cx},{cy}): {got} vs {want}"
                     );
                 }
             }
@@ -301,10 +315,17 @@ mod tests {
 
     #[test]
     fn samples_follow_the_density_inside_a_lattice_cell() {
-        let sat = sat(6); // 6.4 HEALPix cells per lattice cell
-        let alias = LatticeCellAlias::new(&sat);
-        let (face, cx, cy) = (4, 2, 6);
-        let b = lattice_bounds(cx, cy);
+        // 6.4 HEALPix cells per level-0 lattice cell, 3.2 per level-1 cell.
+        for (level, cx, cy) in [(0u8, 2, 6), (1, 13, 5)] {
+            check_density(level, cx, cy);
+        }
+    }
+
+    fn check_density(level: u8, cx: usize, cy: usize) {
+        let sat = sat(6);
+        let alias = LatticeCellAlias::new(&sat, level);
+        let face = 4;
+        let b = lattice_bounds(10 << level, cx, cy);
         let bins = 8usize;
         let mut hist = vec![0usize; bins * bins];
         let n = 200_000;
@@ -347,8 +368,9 @@ mod tests {
     #[test]
     fn an_empty_lattice_cell_places_nothing() {
         let sat = FaceSat::from_cell_energies(4, |_| 0.0);
-        let alias = LatticeCellAlias::new(&sat);
+        let alias = LatticeCellAlias::new(&sat, 0);
         assert_eq!(alias.energy(3, 1, 1), 0.0);
+        assert_eq!(alias.energy(3, 10, 1), 0.0, "outside the lattice");
         assert_eq!(alias.sample(&sat, 3, 1, 1, [0.5; 3]), None);
     }
 }

@@ -75,6 +75,11 @@ const HEMISPHERE_CELL_DEPTH: u8 = 7;
 /// (10·2^L+1)² f64 per level: 13 MB for levels 0–5).
 const LATTICE_LEVEL: u8 = 5;
 
+/// The deepest tiling level whose pentominoes are placed through the
+/// lattice cells' alias tables (below it they span few enough HEALPix cells
+/// to enumerate).
+const ALIAS_LEVEL: u8 = 3;
+
 /// The most samples one call may ask for.
 pub const MAX_SAMPLES: usize = 1 << 28;
 
@@ -154,9 +159,9 @@ pub struct PolyominoSampler {
     /// The energy pyramid down to the hemisphere table's depth, kept for its
     /// lazy build.
     pyramid: Vec<Vec<f64>>,
-    /// Alias tables per level-0 lattice cell, built on the first placement
-    /// in a level-0 pentomino.
-    cell_alias: OnceLock<LatticeCellAlias>,
+    /// Alias tables per lattice cell of levels 0..=[`ALIAS_LEVEL`], each
+    /// level built on the first placement in a pentomino of that level.
+    cell_alias: [OnceLock<LatticeCellAlias>; ALIAS_LEVEL as usize + 1],
 }
 
 impl PolyominoSampler {
@@ -195,14 +200,15 @@ impl PolyominoSampler {
             root_energy: OnceLock::new(),
             root_order: OnceLock::new(),
             pyramid,
-            cell_alias: OnceLock::new(),
+            cell_alias: Default::default(),
         }
     }
 
-    /// The alias tables of the level-0 lattice cells, built on first use.
-    fn cell_alias(&self) -> &LatticeCellAlias {
-        self.cell_alias
-            .get_or_init(|| LatticeCellAlias::new(&self.sat))
+    /// The alias tables of level `level`'s lattice cells, built on first
+    /// use; `None` past [`ALIAS_LEVEL`].
+    fn cell_alias(&self, level: u8) -> Option<&LatticeCellAlias> {
+        let cell = self.cell_alias.get(usize::from(level))?;
+        Some(cell.get_or_init(|| LatticeCellAlias::new(&self.sat, level)))
     }
 
     /// The summed-area tables (for tests and analysis).

@@ -14,8 +14,10 @@ use super::face_sat::{FaceSat, Placed, positive};
 use super::frame::Rect;
 
 /// The most clipped cells enumerated for one pentomino; past it the CDF
-/// inversion is cheaper (it reads about 80 table entries whatever the size).
-const MAX_CELLS: usize = 48;
+/// inversion (about 80 table reads, whatever the size) takes over. 96 covers
+/// the level-4 pieces at depth 9 (up to 80 cells) and was 4–10 % faster in
+/// bulk calls than 48.
+const MAX_CELLS: usize = 96;
 
 /// The cells `[i0, i1)` that overlap `[lo, hi]` with positive length, for
 /// `side` cells over [0, 1].
