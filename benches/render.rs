@@ -8,7 +8,8 @@
 //! the `independent` baseline sampling the whole sphere (culling what falls
 //! below the horizon), and the probe behind `sobol` restricted to the
 //! shading hemisphere (the integrator's default mode; smaller image, as the
-//! baselines' hemisphere restriction is costly per call).
+//! baselines' hemisphere restriction is costly per call), and the same with
+//! the `polyomino` sampler, the renderer's default, at the same size.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use polyomino::render::environment::build_sampler;
@@ -50,6 +51,13 @@ fn bench_render(c: &mut Criterion) {
             96,
         ),
         ("knot-studio-sobol-hemisphere", false, "sobol", true, 48),
+        (
+            "knot-studio-polyomino-hemisphere",
+            false,
+            "polyomino",
+            true,
+            48,
+        ),
     ];
     for (label, constant, sampler, env_hemisphere, size) in workloads {
         let scene = knot_scene(size, constant);
