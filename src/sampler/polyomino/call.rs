@@ -438,6 +438,71 @@ impl<'a> Call<'a> {
 mod tests {
     use super::*;
     use crate::tiling::{Symmetry, seed_patches};
+    use proptest::prelude::*;
+    use rand::SeedableRng;
+    use std::sync::OnceLock;
+
+    /// Summed-area tables at depths 5 and 8 with zero and non-zero cells,
+    /// and their lattice-cell alias tables for levels 0..=3.
+    fn tables() -> &'static [(FaceSat, Vec<LatticeCellAlias>)] {
+        static TABLES: OnceLock<Vec<(FaceSat, Vec<LatticeCellAlias>)>> = OnceLock::new();
+        TABLES.get_or_init(|| {
+            [5u8, 8]
+                .iter()
+                .map(|&depth| {
+                    let sat = FaceSat::from_cell_energies(depth, |i| {
+                        let h = i.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(19);
+                        if h % 4 == 0 { 0.0 } else { (h % 1000) as f64 }
+                    });
+                    let alias = (0..=3).map(|l| LatticeCellAlias::new(&sat, l)).collect();
+                    (sat, alias)
+                })
+                .collect()
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+        /// Both density placements put the point inside the piece, on a cell
+        /// of positive density, and report the density `pdf` finds there.
+        #[test]
+        fn density_placements_land_inside_the_piece_with_its_density(
+            depth_index in 0usize..2,
+            patch in 0usize..1024,
+            symmetry in 0u8..8,
+            face in 0u8..12,
+            level in 0u8..6,
+            pick in 0usize..1_000_000,
+            seed in any::<u64>(),
+        ) {
+            let (sat, aliases) = &tables()[depth_index];
+            let frame = PatchFrame { face, symmetry: Symmetry::from_index(symmetry) };
+            let pieces = seed_patches()[patch % seed_patches().len()].pieces_at(level).unwrap();
+            let piece = pieces[pick % pieces.len()];
+            let rects = frame.rects(&piece);
+            let energy = union_energy(sat, usize::from(face), &frame.fixed_rects(&piece));
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+            let u = [uniform(&mut rng), uniform(&mut rng), uniform(&mut rng)];
+            let mut placed = vec![place_in_pentomino(sat, usize::from(face), &rects, energy, u)];
+            if let Some(alias) = aliases.get(usize::from(level)) {
+                placed.push(place_by_alias(alias, sat, frame, &piece, &mut rng));
+            }
+            for p in placed {
+                // A piece with no energy places nothing; one with energy
+                // always places a point (round-off aside: 1e-9 of the face).
+                let Some(p) = p else {
+                    prop_assert!(energy <= 1e-9 * sat.face_total(usize::from(face)), "energy {energy}, nothing placed");
+                    continue;
+                };
+                let inside = rects.iter().any(|r| {
+                    p.x >= r.0 - 1e-12 && p.x <= r.2 + 1e-12 && p.y >= r.1 - 1e-12 && p.y <= r.3 + 1e-12
+                });
+                prop_assert!(inside, "{p:?} outside {rects:?}");
+                prop_assert!(p.density > 0.0, "{p:?}");
+                prop_assert_eq!(p.density, sat.density(usize::from(face), p.x, p.y));
+            }
+        }
+    }
 
     #[test]
     fn six_corner_energy_matches_both_rectangles_and_children_tile_their_parent() {
