@@ -114,7 +114,7 @@ pub(super) struct Located {
 pub(super) struct Roots<'a> {
     pub(super) pieces: &'a [Pentomino],
     pub(super) ranks: &'a [u8; 20],
-    pub(super) energies: &'a [f64],
+    pub(super) energies: [f64; 20],
     /// The visiting order of the roots (systematic acceptance only; else
     /// the patch's own order).
     pub(super) order: Option<&'a [u8; 20]>,

@@ -46,7 +46,7 @@ mod roots;
 use crate::importance::ImportanceMap;
 use crate::probe::{Probe, world_to_healpix};
 use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
-use crate::tiling::{SeedPatch, Symmetry, seed_patches};
+use crate::tiling::{SeedPatch, Symmetry, UNITS_PER_LEVEL0_CELL, seed_patches};
 pub use acceptance::Acceptance;
 use call::{Call, Roots};
 use cell_alias::LatticeCellAlias;
@@ -55,7 +55,7 @@ use frame::PatchFrame;
 use glam::{DVec2, DVec3, Vec3};
 use hemisphere::HemisphereEnergy;
 use lattice::LatticeSums;
-use roots::{FACE_PATH, face_ranks, hilbert_root_order};
+use roots::{FACE_PATH, face_ranks, hilbert_root_order, root_cells, symmetric_cells};
 pub use roots::{root_offset, root_ranks};
 use std::f64::consts::FRAC_PI_3;
 use std::sync::{Arc, OnceLock};
@@ -148,11 +148,15 @@ pub struct PolyominoSampler {
     face_rank: [u8; 12],
     /// Built on the first hemisphere-restricted call only.
     hemisphere: OnceLock<HemisphereEnergy>,
-    /// The energy of every level-0 piece of every patch under every symmetry
-    /// on every face, `[((patch·8 + symmetry)·12 + face)·20 + piece]`, built
-    /// on the first call: each call visits all 240 roots, and this makes
-    /// each visit one read.
-    root_energy: OnceLock<Vec<f64>>,
+    /// `root_cells[patch][piece]`: the level-0 lattice cells of each root,
+    /// in the patch's frame (see [`root_cells`]).
+    root_cells: Vec<[[u8; 5]; 20]>,
+    /// `symmetric_cells[symmetry][cell]`: where a lattice cell goes under
+    /// each symmetry of a patch.
+    symmetric_cells: [[u8; 100]; 8],
+    /// The energy of each level-0 lattice cell, `[face · 100 + cy · 10 + cx]`:
+    /// 9.6 kB, so a root's energy (5 of them) costs no cache miss.
+    lattice_cell_energy: Vec<f64>,
     /// Hilbert order of each patch's roots under each symmetry
     /// (`[patch·8 + symmetry]`), built on the first systematic call.
     root_order: OnceLock<Vec<[u8; 20]>>,
@@ -186,18 +190,32 @@ impl PolyominoSampler {
                 }
             })
             .collect();
+        let lattice: Vec<LatticeSums> = (0..=LATTICE_LEVEL)
+            .map(|l| LatticeSums::new(&sat, l))
+            .collect();
+        let unit = UNITS_PER_LEVEL0_CELL;
+        let lattice_cell_energy = (0..12 * 100)
+            .map(|k| {
+                let (face, cell) = (k / 100, (k % 100) as i64);
+                let (cx, cy) = (cell % 10, cell / 10);
+                lattice[0].rect(
+                    face,
+                    &[cx * unit, cy * unit, (cx + 1) * unit, (cy + 1) * unit],
+                )
+            })
+            .collect();
         Self {
             probe,
-            lattice: (0..=LATTICE_LEVEL)
-                .map(|l| LatticeSums::new(&sat, l))
-                .collect(),
+            lattice,
             sat,
             options,
             patches: seed_patches(),
             root_rank: seed_patches().iter().map(root_ranks).collect(),
             face_rank: face_ranks(),
             hemisphere: OnceLock::new(),
-            root_energy: OnceLock::new(),
+            root_cells: seed_patches().iter().map(root_cells).collect(),
+            symmetric_cells: symmetric_cells(),
+            lattice_cell_energy,
             root_order: OnceLock::new(),
             pyramid,
             cell_alias: Default::default(),
@@ -216,29 +234,18 @@ impl PolyominoSampler {
         &self.sat
     }
 
-    /// The 20 root energies of `patch` under `symmetry` on `face`.
-    fn root_energies(&self, patch: usize, symmetry: Symmetry, face: u8) -> &[f64] {
-        let all = self.root_energy.get_or_init(|| {
-            use rayon::prelude::*;
-            let table = &self.lattice[0];
-            (0..self.patches.len() * 8 * 12)
-                .into_par_iter()
-                .flat_map_iter(|k| {
-                    let (patch, rest) = (k / 96, k % 96);
-                    let frame = PatchFrame {
-                        face: (rest % 12) as u8,
-                        symmetry: Symmetry::from_index((rest / 12) as u8),
-                    };
-                    self.patches[patch].pieces.iter().map(move |p| {
-                        let r = frame.fixed_rects(p);
-                        table.rect(usize::from(frame.face), &r[0])
-                            + table.rect(usize::from(frame.face), &r[1])
-                    })
-                })
-                .collect()
-        });
-        let start = ((patch * 8 + usize::from(symmetry.index())) * 12 + usize::from(face)) * 20;
-        &all[start..start + 20]
+    /// The 20 root energies of `patch` under `symmetry` on `face`: sums of
+    /// their lattice cells' energies.
+    fn root_energies(&self, patch: usize, symmetry: Symmetry, face: u8) -> [f64; 20] {
+        let cells = &self.root_cells[patch];
+        let map = &self.symmetric_cells[usize::from(symmetry.index())];
+        let energy = &self.lattice_cell_energy[usize::from(face) * 100..][..100];
+        std::array::from_fn(|k| {
+            cells[k]
+                .iter()
+                .map(|&c| energy[usize::from(map[usize::from(c)])])
+                .sum()
+        })
     }
 
     /// The level-0 pieces of `patch` under `symmetry` on `face`, with their
@@ -389,17 +396,8 @@ impl EnvSampler for PolyominoSampler {
             Acceptance::Systematic => FACE_PATH,
             Acceptance::Threshold => std::array::from_fn(|f| f as u8),
         };
-        // All 12 faces' patches first, and one read of each face's root
-        // energies, so that the 12 cache misses overlap instead of stalling
-        // one face at a time.
         let choices: [(usize, Symmetry); 12] =
             std::array::from_fn(|_| self.patch_choice(randomise, rng));
-        let touched: f64 = faces
-            .iter()
-            .zip(&choices)
-            .map(|(&face, &(patch, symmetry))| self.root_energies(patch, symmetry, face)[19])
-            .sum();
-        std::hint::black_box(touched);
         for (face, (patch, symmetry)) in faces.into_iter().zip(choices) {
             let face_total = self.sat.face_total(face as usize);
             if !positive(face_total) {

@@ -5,8 +5,51 @@
 //! so any prefix of the order is spread evenly.
 
 use super::frame;
-use crate::tiling::SeedPatch;
-use glam::DVec3;
+use crate::tiling::{PATCH_SIDE, SeedPatch, Symmetry, UNITS_PER_LEVEL0_CELL};
+use glam::{DVec3, IVec2};
+
+/// Level-0 lattice cells per patch (and face) side.
+const SIDE: usize = PATCH_SIDE as usize;
+
+/// The level-0 lattice cells (`cy · 10 + cx`) of each of a patch's 20
+/// pieces, in the patch's own frame: a root's energy is the sum of its 5
+/// cells', read from a per-face table of 100 that stays in cache.
+pub(super) fn root_cells(patch: &SeedPatch) -> [[u8; 5]; 20] {
+    let frame = frame::PatchFrame {
+        face: 0,
+        symmetry: Symmetry::IDENTITY,
+    };
+    std::array::from_fn(|k| {
+        let mut cells = [0u8; 5];
+        let mut count = 0;
+        for r in frame.fixed_rects(&patch.pieces[k]) {
+            for cy in r[1] / UNITS_PER_LEVEL0_CELL..r[3] / UNITS_PER_LEVEL0_CELL {
+                for cx in r[0] / UNITS_PER_LEVEL0_CELL..r[2] / UNITS_PER_LEVEL0_CELL {
+                    if let Some(cell) = cells.get_mut(count) {
+                        *cell = (cy as usize * SIDE + cx as usize) as u8;
+                        count += 1;
+                    }
+                }
+            }
+        }
+        cells
+    })
+}
+
+/// `symmetric_cells()[s][c]`: the lattice cell that cell `c` (`cy · 10 + cx`)
+/// becomes under symmetry `s` about the patch centre, as
+/// [`frame::PatchFrame`] maps the patch onto its face.
+pub(super) fn symmetric_cells() -> [[u8; SIDE * SIDE]; 8] {
+    let half = PATCH_SIDE / 2;
+    std::array::from_fn(|s| {
+        let symmetry = Symmetry::from_index(s as u8);
+        std::array::from_fn(|c| {
+            let cell = IVec2::new((c % SIDE) as i32, (c / SIDE) as i32) - IVec2::splat(half);
+            let image = symmetry.apply_cell(cell) + IVec2::splat(half);
+            (image.y as usize * SIDE + image.x as usize) as u8
+        })
+    })
+}
 
 /// Farthest-point order of `points` (starting nearest to `start`): each next
 /// point is the one farthest from all chosen so far, which spreads any prefix
@@ -120,6 +163,37 @@ pub(super) fn hilbert_root_order(patch: &SeedPatch, symmetry: crate::tiling::Sym
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn root_cells_under_each_symmetry_are_the_cells_of_the_framed_piece() {
+        let map = symmetric_cells();
+        for patch in crate::tiling::seed_patches().iter().step_by(61) {
+            let cells = root_cells(patch);
+            for s in 0..8u8 {
+                let frame = frame::PatchFrame {
+                    face: 3,
+                    symmetry: Symmetry::from_index(s),
+                };
+                for (k, piece) in patch.pieces.iter().enumerate() {
+                    let mut want: Vec<u8> = Vec::new();
+                    for r in frame.fixed_rects(piece) {
+                        for cy in r[1] / UNITS_PER_LEVEL0_CELL..r[3] / UNITS_PER_LEVEL0_CELL {
+                            for cx in r[0] / UNITS_PER_LEVEL0_CELL..r[2] / UNITS_PER_LEVEL0_CELL {
+                                want.push((cy as usize * SIDE + cx as usize) as u8);
+                            }
+                        }
+                    }
+                    let mut got: Vec<u8> = cells[k]
+                        .iter()
+                        .map(|&c| map[usize::from(s)][usize::from(c)])
+                        .collect();
+                    want.sort_unstable();
+                    got.sort_unstable();
+                    assert_eq!(got, want, "symmetry {s}, piece {k}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn the_hilbert_curve_steps_between_adjacent_cells() {
