@@ -225,3 +225,61 @@ fn same_seed_same_samples_other_seed_other_samples() {
         }
     }
 }
+
+/// Regression: the polyomino sampler's lazily built tables (the hemisphere
+/// energies, the lattice cells' alias tables) were built with rayon inside
+/// `OnceLock::get_or_init`. A rayon worker waiting for that build could steal
+/// another task that called the sampler, re-enter the same lock and wait for
+/// itself forever. First calls from many tasks of a rayon pool, over the
+/// sphere and in hemispheres, at counts that reach every alias level, must
+/// all return.
+#[test]
+fn first_calls_from_many_rayon_tasks_do_not_deadlock_on_lazy_tables() {
+    use rayon::prelude::*;
+    let probe = Arc::new(
+        Probe::load(
+            concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/probes/courtyard.exr"),
+            ProbeOptions::default(),
+        )
+        .unwrap(),
+    );
+    for round in 0..4u64 {
+        let sampler: Arc<dyn EnvSampler> = Arc::from(build("polyomino", probe.clone()).unwrap());
+        // Odd rounds: one call first, so that the pool's tasks find some
+        // tables built and others not.
+        if round % 2 == 1 {
+            let mut rng = Pcg64Mcg::seed_from_u64(round);
+            sampler.sample(1, None, &mut rng, &mut Vec::new()).unwrap();
+        }
+        let (done, finished) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(12)
+                .build()
+                .unwrap();
+            let returned = pool.install(|| {
+                (0..4000u64)
+                    .into_par_iter()
+                    .map(|k| {
+                        let mut rng = Pcg64Mcg::seed_from_u64(k + 10_000 * round);
+                        let mut out: Vec<EnvSample> = Vec::new();
+                        let h = (round >= 2 && k % 3 == 0).then(|| {
+                            Hemisphere::new(Vec3::new(0.3, 1.0, k as f32 * 0.01 - 0.2)).unwrap()
+                        });
+                        let n = 1 + (k as usize) % 512;
+                        sampler.sample(n, h, &mut rng, &mut out).map(|_| out.len())
+                    })
+                    .filter(Result::is_ok)
+                    .count()
+            });
+            done.send(returned).ok();
+        });
+        let returned = finished.recv_timeout(std::time::Duration::from_secs(120));
+        assert_eq!(
+            returned,
+            Ok(4000),
+            "round {round}: calls from a rayon pool did not all return within 120 s \
+             (a lazily built table deadlocked)"
+        );
+    }
+}

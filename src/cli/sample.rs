@@ -80,6 +80,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let sampler = build(&args.sampler, probe.clone())?;
     let mut rng = rand_pcg::Pcg64::seed_from_u64(args.seed);
     let mut samples = Vec::new();
+    sampler.prepare(hemisphere.is_some());
     sampler.sample(args.count, hemisphere, &mut rng, &mut samples)?;
 
     if let Some(path) = &args.csv {

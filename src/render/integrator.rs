@@ -370,6 +370,9 @@ pub fn render(
             reason: "must be at least 1 unless only BSDF sampling is used",
         });
     }
+    // The sampler's tables are built here, on all threads, rather than by
+    // the first tiles one at a time.
+    env.prepare(settings.env_hemisphere);
     let tracer = Tracer {
         scene,
         env,

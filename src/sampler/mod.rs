@@ -115,6 +115,18 @@ pub trait EnvSampler: Send + Sync {
 
     /// The probe's radiance in `direction`.
     fn eval(&self, direction: Vec3) -> Vec3;
+
+    /// Builds ahead of time, on all of rayon's threads, the tables that the
+    /// first calls would otherwise build one at a time (over the sphere, and
+    /// in hemispheres when `hemispheres` is set). Optional and idempotent: a
+    /// sampler builds whatever it lacks when first called, serially, since a
+    /// rayon join inside a lazily initialised table can deadlock when the
+    /// calls themselves run in rayon tasks. Call it before the parallel loop
+    /// that shares the sampler, as the renderer does; a call that races with
+    /// sampling is safe, but may build a table twice.
+    fn prepare(&self, hemispheres: bool) {
+        let _ = hemispheres;
+    }
 }
 
 #[cfg(test)]

@@ -454,7 +454,9 @@ mod tests {
                         let h = i.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(19);
                         if h % 4 == 0 { 0.0 } else { (h % 1000) as f64 }
                     });
-                    let alias = (0..=3).map(|l| LatticeCellAlias::new(&sat, l)).collect();
+                    let alias = (0..=3)
+                        .map(|l| LatticeCellAlias::new(&sat, l, false))
+                        .collect();
                     (sat, alias)
                 })
                 .collect()

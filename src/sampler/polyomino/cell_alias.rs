@@ -123,10 +123,12 @@ fn fixed_point(p: f64) -> u32 {
 
 impl LatticeCellAlias {
     /// Builds the tables of tiling level `level` from the summed-area
-    /// tables' cells, one rayon task per face (the result does not depend on
-    /// the thread count).
-    pub fn new(sat: &FaceSat, level: u8) -> Self {
-        use rayon::prelude::*;
+    /// tables' cells, one face per rayon task when `parallel` (the same
+    /// tables either way). The sampler's lazy build inside a `OnceLock` is
+    /// serial: it often runs from a rayon task, where a rayon join would let
+    /// the waiting worker steal a task that re-enters the same lock (see
+    /// [`HemisphereEnergy::build`](super::hemisphere::HemisphereEnergy::build)).
+    pub fn new(sat: &FaceSat, level: u8, parallel: bool) -> Self {
         let side = sat.side();
         let lattice = PATCH_SIDE as usize * (1usize << level);
         let mut blocks = Vec::with_capacity(12 * lattice * lattice);
@@ -162,35 +164,37 @@ impl LatticeCellAlias {
             slices.push(head);
             rest = tail;
         }
-        let energies: Vec<Vec<f64>> = slices
-            .into_par_iter()
-            .enumerate()
-            .map(|(face, slice)| {
-                let first = blocks[face * per_face].offset;
-                let mut masses = Vec::new();
-                (0..per_face)
-                    .map(|k| {
-                        let block = blocks[face * per_face + k];
-                        let bounds = lattice_bounds(lattice, k % lattice, k / lattice);
-                        masses.clear();
-                        let s = side as f64;
-                        for j in block.j0..block.j0 + block.nj {
-                            for i in block.i0..block.i0 + block.ni {
-                                let (x0, y0, x1, y1) = clip(bounds, i, j, side);
-                                let overlap = (x1 - x0).max(0.0) * (y1 - y0).max(0.0) * s * s;
-                                masses.push(sat.cell_energy(face, i, j) * overlap);
-                            }
+        let build_face = |(face, slice): (usize, &mut [Entry])| -> Vec<f64> {
+            let first = blocks[face * per_face].offset;
+            let mut masses = Vec::new();
+            (0..per_face)
+                .map(|k| {
+                    let block = blocks[face * per_face + k];
+                    let bounds = lattice_bounds(lattice, k % lattice, k / lattice);
+                    masses.clear();
+                    let s = side as f64;
+                    for j in block.j0..block.j0 + block.nj {
+                        for i in block.i0..block.i0 + block.ni {
+                            let (x0, y0, x1, y1) = clip(bounds, i, j, side);
+                            let overlap = (x1 - x0).max(0.0) * (y1 - y0).max(0.0) * s * s;
+                            masses.push(sat.cell_energy(face, i, j) * overlap);
                         }
-                        let total: f64 = masses.iter().sum();
-                        let out = &mut slice[block.offset - first..][..masses.len()];
-                        if positive(total) {
-                            alias_table(&masses, total, out);
-                        }
-                        total
-                    })
-                    .collect()
-            })
-            .collect();
+                    }
+                    let total: f64 = masses.iter().sum();
+                    let out = &mut slice[block.offset - first..][..masses.len()];
+                    if positive(total) {
+                        alias_table(&masses, total, out);
+                    }
+                    total
+                })
+                .collect()
+        };
+        let energies: Vec<Vec<f64>> = if parallel {
+            use rayon::prelude::*;
+            slices.into_par_iter().enumerate().map(build_face).collect()
+        } else {
+            slices.into_iter().enumerate().map(build_face).collect()
+        };
         for (face, energies) in energies.iter().enumerate() {
             for (k, &e) in energies.iter().enumerate() {
                 blocks[face * per_face + k].energy = e;
@@ -297,7 +301,7 @@ mod tests {
     fn lattice_cell_energies_match_the_summed_area_tables() {
         for (depth, level) in [(2u8, 0u8), (5, 0), (7, 0), (7, 2), (4, 3)] {
             let sat = sat(depth);
-            let alias = LatticeCellAlias::new(&sat, level);
+            let alias = LatticeCellAlias::new(&sat, level, level.is_multiple_of(2));
             let lattice = 10 << level;
             for face in [0usize, 6, 11] {
                 for (cx, cy) in [(0, 0), (3, 7), (lattice - 1, lattice - 1), (lattice / 2, 0)] {
@@ -323,7 +327,7 @@ mod tests {
 
     fn check_density(level: u8, cx: usize, cy: usize) {
         let sat = sat(6);
-        let alias = LatticeCellAlias::new(&sat, level);
+        let alias = LatticeCellAlias::new(&sat, level, level.is_multiple_of(2));
         let face = 4;
         let b = lattice_bounds(10 << level, cx, cy);
         let bins = 8usize;
@@ -366,9 +370,30 @@ mod tests {
     }
 
     #[test]
+    fn parallel_and_serial_builds_give_the_same_tables() {
+        let sat = sat(6);
+        for level in [0u8, 2] {
+            let (a, b) = (
+                LatticeCellAlias::new(&sat, level, true),
+                LatticeCellAlias::new(&sat, level, false),
+            );
+            assert_eq!(a.entries.len(), b.entries.len());
+            assert!(
+                a.entries
+                    .iter()
+                    .zip(&b.entries)
+                    .all(|(x, y)| { x.threshold == y.threshold && x.alias == y.alias })
+            );
+            assert!(a.blocks.iter().zip(&b.blocks).all(|(x, y)| {
+                x.offset == y.offset && x.energy.to_bits() == y.energy.to_bits()
+            }));
+        }
+    }
+
+    #[test]
     fn an_empty_lattice_cell_places_nothing() {
         let sat = FaceSat::from_cell_energies(4, |_| 0.0);
-        let alias = LatticeCellAlias::new(&sat, 0);
+        let alias = LatticeCellAlias::new(&sat, 0, false);
         assert_eq!(alias.energy(3, 1, 1), 0.0);
         assert_eq!(alias.energy(3, 10, 1), 0.0, "outside the lattice");
         assert_eq!(alias.sample(&sat, 3, 1, 1, [0.5; 3]), None);

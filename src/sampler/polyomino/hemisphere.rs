@@ -10,7 +10,6 @@
 
 use super::face_sat::positive;
 use glam::DVec3;
-use rayon::prelude::*;
 
 /// Energy above the horizon on a latitude-longitude grid of normals in the
 /// HEALPix frame, bilinearly interpolated. The grid has rows at θ = jπ/64
@@ -40,13 +39,19 @@ impl HemisphereEnergy {
     /// normal descends the pyramid: a cell farther from the horizon than its
     /// radius is wholly above or below; only cells the horizon may cross are
     /// refined, down to the finest level, where the centre decides.
-    pub fn build(levels: &[Vec<f64>]) -> Self {
+    ///
+    /// `parallel` spreads the normals over rayon's threads. The sampler's
+    /// lazy build inside a `OnceLock` is serial on purpose: it often runs
+    /// from a rayon task, and a rayon join in there lets the waiting worker
+    /// steal a task that re-enters the same lock and waits for itself (the
+    /// regression test is in `tests/stress_sampler.rs`). The result is the
+    /// same either way.
+    pub fn build(levels: &[Vec<f64>], parallel: bool) -> Self {
         let finest = levels.len().saturating_sub(1);
         // Cell centres of every level, so that the descent does no trigonometry.
         let centres: Vec<Vec<DVec3>> = (0..=finest)
             .map(|d| {
                 (0..healpix::n_cells(d as u8))
-                    .into_par_iter()
                     .map(|i| healpix::center(d as u8, i).unwrap_or(DVec3::Z))
                     .collect()
             })
@@ -61,35 +66,38 @@ impl HemisphereEnergy {
                     .sin()
             })
             .collect();
-        let energy = (0..ROWS * COLS)
-            .into_par_iter()
-            .map(|k| {
-                let n = grid_normal(k / COLS, k % COLS);
-                let mut sum = 0.0;
-                let mut stack: Vec<(usize, u64)> = (0..12).map(|f| (0, f)).collect();
-                while let Some((d, i)) = stack.pop() {
-                    let e = levels[d][i as usize];
-                    if !positive(e) {
-                        continue;
-                    }
-                    let dot = n.dot(centres[d][i as usize]);
-                    if dot > reach[d] {
-                        sum += e;
-                    } else if dot < -reach[d] {
-                    } else if d == finest {
-                        // Centres on the horizon (up to round-off) count half.
-                        if dot > 1e-12 {
-                            sum += e;
-                        } else if dot >= -1e-12 {
-                            sum += 0.5 * e;
-                        }
-                    } else {
-                        stack.extend((0..4).map(|c| (d + 1, 4 * i + c)));
-                    }
+        let energy_above = |k: usize| {
+            let n = grid_normal(k / COLS, k % COLS);
+            let mut sum = 0.0;
+            let mut stack: Vec<(usize, u64)> = (0..12).map(|f| (0, f)).collect();
+            while let Some((d, i)) = stack.pop() {
+                let e = levels[d][i as usize];
+                if !positive(e) {
+                    continue;
                 }
-                sum
-            })
-            .collect();
+                let dot = n.dot(centres[d][i as usize]);
+                if dot > reach[d] {
+                    sum += e;
+                } else if dot < -reach[d] {
+                } else if d == finest {
+                    // Centres on the horizon (up to round-off) count half.
+                    if dot > 1e-12 {
+                        sum += e;
+                    } else if dot >= -1e-12 {
+                        sum += 0.5 * e;
+                    }
+                } else {
+                    stack.extend((0..4).map(|c| (d + 1, 4 * i + c)));
+                }
+            }
+            sum
+        };
+        let energy = if parallel {
+            use rayon::prelude::*;
+            (0..ROWS * COLS).into_par_iter().map(energy_above).collect()
+        } else {
+            (0..ROWS * COLS).map(energy_above).collect()
+        };
         Self { energy }
     }
 
@@ -140,7 +148,17 @@ mod tests {
             let parent = levels[0].chunks(4).map(|c| c.iter().sum()).collect();
             levels.insert(0, parent);
         }
-        let table = HemisphereEnergy::build(&levels);
+        let table = HemisphereEnergy::build(&levels, true);
+        // The serial build (the sampler's lazy one) gives the same table.
+        let serial = HemisphereEnergy::build(&levels, false);
+        assert!(
+            table
+                .energy
+                .iter()
+                .zip(&serial.energy)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "parallel and serial builds differ"
+        );
         let fine = 9u8;
         let e = energy(fine);
         for n in [

@@ -226,7 +226,7 @@ impl PolyominoSampler {
     /// use; `None` past [`ALIAS_LEVEL`].
     fn cell_alias(&self, level: u8) -> Option<&LatticeCellAlias> {
         let cell = self.cell_alias.get(usize::from(level))?;
-        Some(cell.get_or_init(|| LatticeCellAlias::new(&self.sat, level)))
+        Some(cell.get_or_init(|| LatticeCellAlias::new(&self.sat, level, false)))
     }
 
     /// The summed-area tables (for tests and analysis).
@@ -252,16 +252,7 @@ impl PolyominoSampler {
     /// ranks and energies.
     fn roots(&self, patch: usize, symmetry: Symmetry, face: u8) -> Roots<'_> {
         let order = (self.options.acceptance == Acceptance::Systematic).then(|| {
-            let all = self.root_order.get_or_init(|| {
-                (0..self.patches.len() * 8)
-                    .map(|k| {
-                        hilbert_root_order(
-                            &self.patches[k / 8],
-                            Symmetry::from_index((k % 8) as u8),
-                        )
-                    })
-                    .collect()
-            });
+            let all = self.root_order.get_or_init(|| self.build_root_order(false));
             &all[patch * 8 + usize::from(symmetry.index())]
         });
         Roots {
@@ -272,9 +263,26 @@ impl PolyominoSampler {
         }
     }
 
+    /// The Hilbert order of every patch's roots under every symmetry,
+    /// `[patch · 8 + symmetry]` (see [`EnvSampler::prepare`] for `parallel`).
+    fn build_root_order(&self, parallel: bool) -> Vec<[u8; 20]> {
+        let order = |k: usize| {
+            hilbert_root_order(&self.patches[k / 8], Symmetry::from_index((k % 8) as u8))
+        };
+        if parallel {
+            use rayon::prelude::*;
+            (0..self.patches.len() * 8)
+                .into_par_iter()
+                .map(order)
+                .collect()
+        } else {
+            (0..self.patches.len() * 8).map(order).collect()
+        }
+    }
+
     fn hemisphere_table(&self) -> &HemisphereEnergy {
         self.hemisphere
-            .get_or_init(|| HemisphereEnergy::build(&self.pyramid))
+            .get_or_init(|| HemisphereEnergy::build(&self.pyramid, false))
     }
 
     /// The normalising energy of a call: the whole sphere's, or the
@@ -431,5 +439,23 @@ impl EnvSampler for PolyominoSampler {
 
     fn eval(&self, direction: Vec3) -> Vec3 {
         self.probe.eval(direction)
+    }
+
+    /// Builds the roots' Hilbert order (systematic acceptance), the level-0
+    /// alias tables (every call places in level-0 pieces) and, for
+    /// `hemispheres`, the hemisphere-energy table, in parallel and outside
+    /// their locks, so that a racing lazy build cannot wait on them.
+    fn prepare(&self, hemispheres: bool) {
+        if self.options.acceptance == Acceptance::Systematic && self.root_order.get().is_none() {
+            let _ = self.root_order.set(self.build_root_order(true));
+        }
+        if self.cell_alias[0].get().is_none() {
+            let _ = self.cell_alias[0].set(LatticeCellAlias::new(&self.sat, 0, true));
+        }
+        if hemispheres && self.hemisphere.get().is_none() {
+            let _ = self
+                .hemisphere
+                .set(HemisphereEnergy::build(&self.pyramid, true));
+        }
     }
 }
