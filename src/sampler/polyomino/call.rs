@@ -21,11 +21,19 @@ use glam::{DVec2, DVec3};
 use std::cell::Cell;
 use std::f64::consts::FRAC_PI_3;
 
-/// The share of its parent's energy below which a last child's energy is
-/// looked up rather than taken as the parent's remainder: the remainder of
-/// sums near the parent's magnitude carries an error of about 1e-16 of the
-/// parent, so this keeps the child's relative error below about 1e-10.
+/// A last child's energy is looked up rather than taken as its parent's
+/// remainder when the remainder is below this share of the parent, or below
+/// [`REMAINDER_FLOOR`] of the face. Both carry about the same absolute error,
+/// a few ulps of the face's summed-area values (relative errors up to 1e-4
+/// were measured for children holding 1e-11 of a face, either way), so this
+/// is not about accuracy: a remainder of round-off would give a child with
+/// no energy a positive one (1.8e-12 in the unit test), and have a
+/// zero-importance subtree visited. A direct lookup of it gives 0.
 const REMAINDER_SHARE: f64 = 1e-6;
+
+/// The share of the face's energy below which a remainder is round-off (see
+/// [`REMAINDER_SHARE`]): far above the summed-area tables' 1e-16.
+const REMAINDER_FLOOR: f64 = 1e-12;
 
 /// The energy of a pentomino's two rectangles (exact patch units) from the
 /// summed-area table. Of their 8 signed corner sums, the corner the P's square
@@ -97,6 +105,30 @@ fn place_by_alias(
     })?;
     let u = [uniform(rng), uniform(rng), uniform(rng)];
     alias.sample(sat, face, cx, cy, u)
+}
+
+/// The energies of the 4 children of a piece of energy `parent`, from
+/// `energy` of a piece. They tile the parent, so the last is the parent's
+/// remainder, which saves a quarter of the lookups of every subdivision;
+/// when that remainder is under [`REMAINDER_SHARE`] of the parent or under
+/// `floor` (round-off), the last child is looked up too.
+fn children_energies(
+    children: &[Pentomino; 4],
+    parent: f64,
+    floor: f64,
+    energy: impl Fn(&Pentomino) -> f64,
+) -> [f64; 4] {
+    let mut e = [0.0; 4];
+    for (e, c) in e.iter_mut().zip(&children[..3]) {
+        *e = energy(c);
+    }
+    let rest = parent - (e[0] + e[1] + e[2]);
+    e[3] = if rest > REMAINDER_SHARE * parent && rest > floor {
+        rest
+    } else {
+        energy(&children[3])
+    };
+    e
 }
 
 /// An accepted pentomino's point on its face, with its estimator weight
@@ -353,28 +385,16 @@ impl<'a> Call<'a> {
         }
     }
 
-    /// The energies of the 4 children of a piece of energy `parent`. They tile
-    /// the parent, so the last is the parent's remainder, which saves a
-    /// quarter of the lookups of every subdivision; when that remainder is a
-    /// small share of the parent (where the subtraction would lose its
-    /// digits) the last child is looked up too.
+    /// The energies of the 4 children of a piece of energy `parent` (see
+    /// [`children_energies`]).
     fn children_energies(
         &self,
         frame: PatchFrame,
         children: &[Pentomino; 4],
         parent: f64,
     ) -> [f64; 4] {
-        let mut e = [0.0; 4];
-        for (e, c) in e.iter_mut().zip(&children[..3]) {
-            *e = self.piece_energy(frame, c);
-        }
-        let rest = parent - (e[0] + e[1] + e[2]);
-        e[3] = if rest > REMAINDER_SHARE * parent {
-            rest
-        } else {
-            self.piece_energy(frame, &children[3])
-        };
-        e
+        let floor = REMAINDER_FLOOR * self.sampler.sat.face_total(usize::from(frame.face));
+        children_energies(children, parent, floor, |c| self.piece_energy(frame, c))
     }
 
     /// Whether the importance is nearly constant over `piece` (energy
@@ -547,5 +567,45 @@ mod tests {
             }
         }
         assert!(checked > 100, "{checked} pieces checked");
+    }
+
+    #[test]
+    fn the_last_child_is_the_remainder_unless_that_is_a_tiny_share() {
+        // Energy only left of x = 0.5 on face 2: some children of the pieces
+        // straddling it hold nothing, and must get exactly 0.
+        let sat = FaceSat::from_cell_energies(7, |i| {
+            // The cell's column: the even bits of its nested index.
+            let x: u64 = (0..7).map(|k| ((i >> (2 * k)) & 1) << k).sum();
+            if x < 64 { 1.0 + (i % 7) as f64 } else { 0.0 }
+        });
+        let frame = PatchFrame {
+            face: 2,
+            symmetry: Symmetry::IDENTITY,
+        };
+        let scale = sat.face_total(2);
+        let (mut remainders, mut zeros) = (0, 0);
+        for piece in seed_patches()[5].pieces_at(3).unwrap() {
+            let energy = |p: &Pentomino| union_energy(&sat, 2, &frame.fixed_rects(p));
+            let parent = energy(&piece);
+            let children = piece.children().unwrap();
+            let looked_up = children.map(|c| energy(&c));
+            let got = children_energies(&children, parent, REMAINDER_FLOOR * scale, energy);
+            assert_eq!(got[..3], looked_up[..3]);
+            assert!(got.iter().all(|e| e.is_finite() && *e >= 0.0), "{got:?}");
+            assert!(
+                (got[3] - looked_up[3]).abs() <= 1e-13 * scale,
+                "{got:?} vs {looked_up:?}"
+            );
+            if looked_up[3] == 0.0 {
+                assert_eq!(got[3], 0.0, "a child with no energy got {}", got[3]);
+                zeros += 1;
+            } else if got[3].to_bits() != looked_up[3].to_bits() {
+                remainders += 1;
+            }
+        }
+        assert!(
+            zeros > 0 && remainders > 0,
+            "zeros {zeros}, remainders {remainders}"
+        );
     }
 }

@@ -6,9 +6,10 @@
 //! summed-area table per face answers "energy inside this rectangle" with four
 //! bilinear lookups, and because the importance is constant inside each HEALPix
 //! cell (and the projection is equal-area), bilinear interpolation of the
-//! prefix sums is *exact*, not an approximation. The same table inverts the
-//! marginal and conditional CDFs inside a rectangle, which is how a point is
-//! placed with density exactly proportional to the importance.
+//! prefix sums is *exact*, not an approximation. The same table gives each
+//! cell's energy, from which `place.rs` and `cell_alias.rs` place points with
+//! density exactly proportional to the importance, and it inverts the
+//! marginal and conditional CDFs inside a rectangle, their fallback.
 
 /// Per-face summed-area tables of cell energies at one HEALPix depth.
 #[derive(Clone, Debug)]

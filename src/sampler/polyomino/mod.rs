@@ -13,8 +13,11 @@
 //!
 //! Placement inside an accepted pentomino, and the weights:
 //! - [`Placement::Density`] (default): a point drawn inside the pentomino
-//!   with density proportional to the importance (exact, through the
-//!   per-face summed-area tables of [`face_sat`]). The expected sample density
+//!   with density proportional to the importance (exact: one of its HEALPix
+//!   cells by mass, uniform inside it; the cells enumerated from the
+//!   summed-area tables of [`face_sat`] for small pieces, `place.rs`, or one
+//!   of its lattice cells and then that cell's alias table for pieces of
+//!   levels 0–3, `cell_alias.rs`). The expected sample density
 //!   is then exactly `n·pdf(ω)` everywhere, and the weight `1/(n·pdf(ω))` makes
 //!   `Σ w f` unbiased for every integrand.
 //! - [`Placement::Tabulated`]: the paper's `lut[structural index][importance
@@ -67,8 +70,9 @@ pub const MAX_TABLE_DEPTH: u8 = 9;
 /// The finest depth of the pyramid the hemisphere-energy table descends.
 /// Depth 7 (cells of 0.46°) is finer than the table's grid of normals
 /// (2.8°): the pdf integrals over the test hemispheres agree with depth 8's
-/// to 0.1 %, and the table builds in 0.14 s instead of 0.35 s, a cost every
-/// render pays on its first shading point.
+/// to 0.1 %, and the table builds in 0.14 s instead of 0.35 s on 2 threads
+/// (in `prepare`; a lazy, serial build takes about 0.5 s), a cost every
+/// render pays once.
 const HEMISPHERE_CELL_DEPTH: u8 = 7;
 
 /// The deepest tiling level whose lattice sums are tabulated (12 tables of

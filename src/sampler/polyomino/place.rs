@@ -1,22 +1,26 @@
-//! Density placement: a point inside an accepted pentomino (the union of its
-//! two face rectangles) with density exactly proportional to the importance.
+//! Density placement in a small pentomino: a point inside it (the union of
+//! its two face rectangles) with density exactly proportional to the
+//! importance, by enumerating its cells.
 //!
 //! The importance is constant inside each HEALPix cell of the summed-area
 //! table, so the pentomino is a union of clipped cells, each uniform. A small
-//! pentomino (the bulk of a large call) spans a few dozen cells at most: they
-//! are enumerated, one is drawn by its mass and the point is uniform inside it,
-//! from one pass over a few adjacent table rows. A large pentomino (the first
-//! levels of a small call) would touch thousands of cells, so it is placed by
-//! inverting the marginal and conditional CDFs of the summed-area table instead
-//! ([`FaceSat::sample_in_rect`]). Both give the same distribution.
+//! pentomino (the bulk of a large call) spans at most [`MAX_CELLS`] of them:
+//! they are enumerated, one is drawn by its mass and the point is uniform
+//! inside it, from one pass over a few adjacent table rows. The coarse
+//! pentominoes (tiling levels 0–3) go through the lattice cells' alias tables
+//! instead ([`super::cell_alias`], chosen in `call.rs`). Inverting the marginal
+//! and conditional CDFs of the summed-area table
+//! ([`FaceSat::sample_in_rect`]) remains as the fallback for a piece that
+//! neither covers, which no table depth up to 9 produces. All three give the
+//! same distribution.
 
 use super::face_sat::{FaceSat, Placed, positive};
 use super::frame::Rect;
 
-/// The most clipped cells enumerated for one pentomino; past it the CDF
-/// inversion (about 80 table reads, whatever the size) takes over. 96 covers
-/// the level-4 pieces at depth 9 (up to 80 cells) and was 4–10 % faster in
-/// bulk calls than 48.
+/// The most clipped cells enumerated for one pentomino. 96 covers the
+/// level-4 pieces at depth 9 (up to 80 cells), so that the alias tables are
+/// needed for levels 0–3 only, and it was 4–10 % faster in bulk calls than
+/// 48 (enumeration against CDF inversion at level 4).
 const MAX_CELLS: usize = 96;
 
 /// The cells `[i0, i1)` that overlap `[lo, hi]` with positive length, for
