@@ -18,9 +18,11 @@ use super::face_sat::{FaceSat, Placed, positive};
 use super::frame::Rect;
 
 /// The most clipped cells enumerated for one pentomino. 96 covers the
-/// level-4 pieces at depth 9 (up to 80 cells), so that the alias tables are
-/// needed for levels 0–3 only, and it was 4–10 % faster in bulk calls than
-/// 48 (enumeration against CDF inversion at level 4).
+/// level-3 pieces at depth 8 (the shipped probes' depth) and the level-4
+/// pieces at depth 9 (up to 80 cells), so that the alias tables are needed
+/// for levels 0–2 and 0–3. In bulk calls on the courtyard probe it was 4–10 %
+/// faster than 48, with which the level-3 pieces went through the alias
+/// tables.
 const MAX_CELLS: usize = 96;
 
 /// The cells `[i0, i1)` that overlap `[lo, hi]` with positive length, for
