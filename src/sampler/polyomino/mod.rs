@@ -43,6 +43,7 @@ pub mod frame;
 pub mod hemisphere;
 mod horizon;
 pub mod lattice;
+mod piece_energy;
 mod place;
 mod roots;
 

@@ -1,21 +1,25 @@
-//! Density placement in a small pentomino: a point inside it (the union of
+//! Density placement: a point inside an accepted pentomino (the union of
 //! its two face rectangles) with density exactly proportional to the
-//! importance, by enumerating its cells.
+//! importance.
 //!
 //! The importance is constant inside each HEALPix cell of the summed-area
-//! table, so the pentomino is a union of clipped cells, each uniform. A small
-//! pentomino (the bulk of a large call) spans at most [`MAX_CELLS`] of them:
-//! they are enumerated, one is drawn by its mass and the point is uniform
-//! inside it, from one pass over a few adjacent table rows. The coarse
-//! pentominoes (tiling levels 0–3) go through the lattice cells' alias tables
-//! instead ([`super::cell_alias`], chosen in `call.rs`). Inverting the marginal
-//! and conditional CDFs of the summed-area table
+//! table, so the pentomino is a union of clipped cells, each uniform: the
+//! point goes into one of them, chosen by mass, uniformly. A small pentomino
+//! (the bulk of a large call) spans at most [`MAX_CELLS`] of them, and they
+//! are enumerated in one pass over a few adjacent table rows
+//! ([`place_in_pentomino`]). A coarse one (tiling levels 0–3) chooses one of
+//! its 5 lattice cells by energy, then that lattice cell's alias table
+//! ([`place_by_alias`], tables in [`super::cell_alias`]). Inverting the
+//! marginal and conditional CDFs of the summed-area table
 //! ([`FaceSat::sample_in_rect`]) remains as the fallback for a piece that
 //! neither covers, which no table depth up to 9 produces. All three give the
 //! same distribution.
 
+use super::cell_alias::LatticeCellAlias;
 use super::face_sat::{FaceSat, Placed, positive};
-use super::frame::Rect;
+use super::frame::{PatchFrame, Rect};
+use crate::sampler::warp::uniform_f64 as uniform;
+use crate::tiling::Pentomino;
 
 /// The most clipped cells enumerated for one pentomino. 96 covers the
 /// level-3 pieces at depth 8 (the shipped probes' depth) and the level-4
@@ -142,9 +146,56 @@ fn place_by_inversion(
     sat.sample_in_rect(face, r, u[1], u[2])
 }
 
+/// Density placement in a coarse piece: one of its 5 lattice cells by
+/// energy, then that cell's alias table (`alias`, of the piece's level).
+pub(super) fn place_by_alias(
+    alias: &LatticeCellAlias,
+    sat: &FaceSat,
+    frame: PatchFrame,
+    piece: &Pentomino,
+    rng: &mut dyn rand::Rng,
+) -> Option<Placed> {
+    let face = frame.face as usize;
+    let unit = piece.cell_size();
+    // (cx, cy, running energy) of the piece's lattice cells.
+    let mut cells = [(0usize, 0usize, 0.0f64); 5];
+    let mut count = 0;
+    let mut running = 0.0;
+    for r in frame.fixed_rects(piece) {
+        for cy in r[1] / unit..r[3] / unit {
+            for cx in r[0] / unit..r[2] / unit {
+                let (cx, cy) = (cx as usize, cy as usize);
+                if let Some(cell) = cells.get_mut(count) {
+                    running += alias.energy(face, cx, cy);
+                    *cell = (cx, cy, running);
+                    count += 1;
+                }
+            }
+        }
+    }
+    let cells = &cells[..count];
+    let target = uniform(rng) * running;
+    // Round-off past the end falls on the last cell that holds energy.
+    let &(cx, cy, _) = cells.iter().find(|c| c.2 > target).or_else(|| {
+        cells
+            .iter()
+            .enumerate()
+            .rev()
+            .find(|&(k, c)| k == 0 || c.2 > cells[k - 1].2)
+            .map(|(_, c)| c)
+    })?;
+    let u = [uniform(rng), uniform(rng), uniform(rng)];
+    alias.sample(sat, face, cx, cy, u)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sampler::polyomino::piece_energy::union_energy;
+    use crate::tiling::{Symmetry, seed_patches};
+    use proptest::prelude::*;
+    use rand::SeedableRng;
+    use std::sync::OnceLock;
 
     /// A pseudo-random energy per nested cell, a seventh of them zero.
     fn sat(depth: u8) -> FaceSat {
@@ -259,5 +310,69 @@ mod tests {
         let sat = FaceSat::from_cell_energies(4, |_| 0.0);
         let rects = [(0.31, 0.42, 0.41, 0.52), (0.31, 0.52, 0.36, 0.57)];
         assert_eq!(place_in_pentomino(&sat, 0, &rects, 0.0, [0.5; 3]), None);
+    }
+
+    /// Summed-area tables at depths 5 and 8 with zero and non-zero cells,
+    /// and their lattice-cell alias tables for levels 0..=3.
+    fn tables() -> &'static [(FaceSat, Vec<LatticeCellAlias>)] {
+        static TABLES: OnceLock<Vec<(FaceSat, Vec<LatticeCellAlias>)>> = OnceLock::new();
+        TABLES.get_or_init(|| {
+            [5u8, 8]
+                .iter()
+                .map(|&depth| {
+                    let sat = FaceSat::from_cell_energies(depth, |i| {
+                        let h = i.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(19);
+                        if h % 4 == 0 { 0.0 } else { (h % 1000) as f64 }
+                    });
+                    let alias = (0..=3)
+                        .map(|l| LatticeCellAlias::new(&sat, l, false))
+                        .collect();
+                    (sat, alias)
+                })
+                .collect()
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+        /// Both density placements put the point inside the piece, on a cell
+        /// of positive density, and report the density `pdf` finds there.
+        #[test]
+        fn density_placements_land_inside_the_piece_with_its_density(
+            depth_index in 0usize..2,
+            patch in 0usize..1024,
+            symmetry in 0u8..8,
+            face in 0u8..12,
+            level in 0u8..6,
+            pick in 0usize..1_000_000,
+            seed in any::<u64>(),
+        ) {
+            let (sat, aliases) = &tables()[depth_index];
+            let frame = PatchFrame { face, symmetry: Symmetry::from_index(symmetry) };
+            let pieces = seed_patches()[patch % seed_patches().len()].pieces_at(level).unwrap();
+            let piece = pieces[pick % pieces.len()];
+            let rects = frame.rects(&piece);
+            let energy = union_energy(sat, usize::from(face), &frame.fixed_rects(&piece));
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+            let u = [uniform(&mut rng), uniform(&mut rng), uniform(&mut rng)];
+            let mut placed = vec![place_in_pentomino(sat, usize::from(face), &rects, energy, u)];
+            if let Some(alias) = aliases.get(usize::from(level)) {
+                placed.push(place_by_alias(alias, sat, frame, &piece, &mut rng));
+            }
+            for p in placed {
+                // A piece with no energy places nothing; one with energy
+                // always places a point (round-off aside: 1e-9 of the face).
+                let Some(p) = p else {
+                    prop_assert!(energy <= 1e-9 * sat.face_total(usize::from(face)), "energy {energy}, nothing placed");
+                    continue;
+                };
+                let inside = rects.iter().any(|r| {
+                    p.x >= r.0 - 1e-12 && p.x <= r.2 + 1e-12 && p.y >= r.1 - 1e-12 && p.y <= r.3 + 1e-12
+                });
+                prop_assert!(inside, "{p:?} outside {rects:?}");
+                prop_assert!(p.density > 0.0, "{p:?}");
+                prop_assert_eq!(p.density, sat.density(usize::from(face), p.x, p.y));
+            }
+        }
     }
 }
