@@ -17,7 +17,7 @@
 //! One level's tables hold an entry per clipped cell (26–35 MB at depth 9);
 //! each level is built on the first call that places a pentomino of it.
 
-use super::face_sat::{FaceSat, Placed, positive};
+use super::face_sat::{FaceSat, Placed, cell_span, positive};
 use crate::tiling::PATCH_SIDE;
 
 /// The clipped HEALPix cells of one lattice cell: a block of entries.
@@ -52,15 +52,6 @@ pub struct LatticeCellAlias {
     /// `blocks[(face · lattice + cy) · lattice + cx]`.
     blocks: Vec<Block>,
     entries: Vec<Entry>,
-}
-
-/// The cells `[i0, i1)` of `side` per unit that overlap `[lo, hi]` with
-/// positive length (at least one).
-fn span(lo: f64, hi: f64, side: usize) -> (usize, usize) {
-    let s = side as f64;
-    let i0 = ((lo.clamp(0.0, 1.0) * s) as usize).min(side - 1);
-    let i1 = ((hi.clamp(0.0, 1.0) * s).ceil() as usize).clamp(i0 + 1, side);
-    (i0, i1)
 }
 
 /// The bounds of cell (cx, cy) of a lattice of `lattice` cells per side, in
@@ -137,8 +128,8 @@ impl LatticeCellAlias {
             for cy in 0..lattice {
                 for cx in 0..lattice {
                     let b = lattice_bounds(lattice, cx, cy);
-                    let (i0, i1) = span(b.0, b.2, side);
-                    let (j0, j1) = span(b.1, b.3, side);
+                    let (i0, i1) = cell_span(b.0, b.2, side);
+                    let (j0, j1) = cell_span(b.1, b.3, side);
                     let (ni, nj) = (i1 - i0, j1 - j0);
                     blocks.push(Block {
                         offset,

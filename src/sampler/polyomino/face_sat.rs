@@ -241,6 +241,16 @@ fn split(x: f64, side: usize) -> (usize, f64) {
     (i, f)
 }
 
+/// The cells `[i0, i1)` of `side` per unit that overlap `[lo, hi]` with
+/// positive length (at least one; a degenerate `[1, 1]` gets the last).
+#[inline]
+pub(super) fn cell_span(lo: f64, hi: f64, side: usize) -> (usize, usize) {
+    let s = side as f64;
+    let i0 = ((lo.clamp(0.0, 1.0) * s) as usize).min(side - 1);
+    let i1 = ((hi.clamp(0.0, 1.0) * s).ceil() as usize).clamp(i0 + 1, side);
+    (i0, i1)
+}
+
 /// The cell containing a face coordinate (x = 1 belongs to the last cell).
 #[inline]
 fn cell_of(x: f64, side: usize) -> usize {

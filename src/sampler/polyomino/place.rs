@@ -16,7 +16,7 @@
 //! same distribution.
 
 use super::cell_alias::LatticeCellAlias;
-use super::face_sat::{FaceSat, Placed, positive};
+use super::face_sat::{FaceSat, Placed, cell_span, positive};
 use super::frame::{PatchFrame, Rect};
 use crate::sampler::warp::uniform_f64 as uniform;
 use crate::tiling::Pentomino;
@@ -29,30 +29,28 @@ use crate::tiling::Pentomino;
 /// tables.
 const MAX_CELLS: usize = 96;
 
-/// The cells `[i0, i1)` that overlap `[lo, hi]` with positive length, for
-/// `side` cells over [0, 1].
+/// The HEALPix cells `([i0, i1), [j0, j1))` each rectangle overlaps.
+type Spans = [((usize, usize), (usize, usize)); 2];
+
 #[inline]
-fn span(lo: f64, hi: f64, side: usize) -> (usize, usize) {
-    let s = side as f64;
-    let i0 = ((lo.clamp(0.0, 1.0) * s) as usize).min(side - 1);
-    let i1 = ((hi.clamp(0.0, 1.0) * s).ceil() as usize).clamp(i0 + 1, side);
-    (i0, i1)
+fn spans(side: usize, rects: &[Rect; 2]) -> Spans {
+    rects.map(|r| (cell_span(r.0, r.2, side), cell_span(r.1, r.3, side)))
+}
+
+/// How many cells the spans hold.
+#[inline]
+fn cell_count(spans: &Spans) -> usize {
+    spans
+        .iter()
+        .map(|((i0, i1), (j0, j1))| (i1 - i0) * (j1 - j0))
+        .sum()
 }
 
 /// Whether a pentomino is small enough that [`place_in_pentomino`]
 /// enumerates its cells rather than inverting the CDF.
 #[inline]
 pub(super) fn enumerable(sat: &FaceSat, rects: &[Rect; 2]) -> bool {
-    let side = sat.side();
-    rects
-        .iter()
-        .map(|r| {
-            let (i0, i1) = span(r.0, r.2, side);
-            let (j0, j1) = span(r.1, r.3, side);
-            (i1 - i0) * (j1 - j0)
-        })
-        .sum::<usize>()
-        <= MAX_CELLS
+    cell_count(&spans(sat.side(), rects)) <= MAX_CELLS
 }
 
 /// Places a point in the union of the two disjoint rectangles `rects` of
@@ -68,12 +66,8 @@ pub(super) fn place_in_pentomino(
     u: [f64; 3],
 ) -> Option<Placed> {
     let side = sat.side();
-    let spans = rects.map(|r| (span(r.0, r.2, side), span(r.1, r.3, side)));
-    let cells: usize = spans
-        .iter()
-        .map(|((i0, i1), (j0, j1))| (i1 - i0) * (j1 - j0))
-        .sum();
-    if cells > MAX_CELLS {
+    let spans = spans(side, rects);
+    if cell_count(&spans) > MAX_CELLS {
         return place_by_inversion(sat, face, rects, energy, u);
     }
     let s = side as f64;
@@ -268,14 +262,7 @@ mod tests {
         // neighbour span 4–5 and 2–3 cells per side: the enumeration path.
         let sat = sat(5);
         let rects = [(0.31, 0.42, 0.41, 0.52), (0.31, 0.52, 0.36, 0.57)];
-        let cells: usize = rects
-            .iter()
-            .map(|r| {
-                let (a, b) = span(r.0, r.2, 32);
-                let (c, d) = span(r.1, r.3, 32);
-                (b - a) * (d - c)
-            })
-            .sum();
+        let cells = cell_count(&spans(32, &rects));
         assert!(
             cells <= MAX_CELLS,
             "{cells} cells: not the enumeration path"
@@ -293,9 +280,9 @@ mod tests {
     #[test]
     fn rectangles_on_cell_edges_enumerate_only_overlapping_cells() {
         // [0.25, 0.5] at 4 cells per side is exactly cell 1: one cell, not 2.
-        assert_eq!(span(0.25, 0.5, 4), (1, 2));
-        assert_eq!(span(0.0, 1.0, 4), (0, 4));
-        assert_eq!(span(1.0, 1.0, 4), (3, 4));
+        assert_eq!(cell_span(0.25, 0.5, 4), (1, 2));
+        assert_eq!(cell_span(0.0, 1.0, 4), (0, 4));
+        assert_eq!(cell_span(1.0, 1.0, 4), (3, 4));
         let sat = FaceSat::from_cell_energies(2, |i| 1.0 + i as f64);
         let rects = [(0.25, 0.25, 0.5, 0.5), (0.5, 0.25, 0.75, 0.5)];
         for u0 in [0.0, 0.3, 0.7, 1.0 - 1e-16] {
