@@ -19,6 +19,10 @@ fn main() -> anyhow::Result<()> {
         ProbeOptions::new().rotation_degrees(0.0),
     )?);
     let sampler = build("polyomino", probe)?;
+    // Optional: build the sampler's lookup tables now, on all threads. Do it
+    // before a parallel loop shares the sampler; otherwise the first calls
+    // build what they need, one at a time.
+    sampler.prepare(true);
 
     let up = Hemisphere::new(Vec3::Y)?;
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
