@@ -9,11 +9,10 @@ use super::face_sat::positive;
 use super::frame::{PatchFrame, Rect, pentomino_face_area};
 use super::horizon::{Side, bounds, side_of};
 use super::piece_energy::{REMAINDER_FLOOR, children_energies, union_energy};
-use super::place::{enumerable, place_by_alias, place_in_pentomino};
+use super::place::place_in_pentomino;
 use super::roots::root_offset;
 use super::{HYBRID_UNIFORMITY, Placement, PolyominoSampler};
 use crate::probe::{healpix_to_world, world_to_healpix};
-use crate::sampler::warp::uniform_f64 as uniform;
 use crate::sampler::{EnvSample, Hemisphere};
 use crate::tiling::Pentomino;
 use glam::{DVec2, DVec3};
@@ -245,15 +244,8 @@ impl<'a> Call<'a> {
                 density: sat.density(face, q.x, q.y),
             });
         }
-        let alias = (!enumerable(sat, rects))
-            .then(|| self.sampler.cell_alias(piece.level))
-            .flatten();
-        let p = if let Some(alias) = alias {
-            place_by_alias(alias, sat, frame, piece, rng)?
-        } else {
-            let u = [uniform(rng), uniform(rng), uniform(rng)];
-            place_in_pentomino(sat, face, rects, energy, u)?
-        };
+        let alias = || self.sampler.cell_alias(piece.level);
+        let p = place_in_pentomino(sat, frame, piece, rects, energy, alias, rng)?;
         // pdf per sr = density / (π/3 · E); weight = 1 / (n · pdf).
         let pdf = p.density / (FRAC_PI_3 * self.normaliser);
         Some(Located {

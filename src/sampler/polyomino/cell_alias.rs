@@ -17,21 +17,20 @@
 //! One level's tables hold an entry per clipped cell (26–35 MB at depth 9);
 //! each level is built on the first call that places a pentomino of it.
 
-use super::face_sat::{FaceSat, Placed, cell_span, positive};
+use super::face_sat::{FaceSat, Placed, cell_span, clip_cell, positive};
 use crate::tiling::PATCH_SIDE;
 
-/// The clipped HEALPix cells of one lattice cell: a block of entries.
+/// The clipped HEALPix cells of one lattice cell: a block of entries. Every
+/// face has the same grids, so the same blocks.
 #[derive(Clone, Copy, Debug, Default)]
 struct Block {
-    /// Index of the block's first entry.
+    /// Index of the block's first entry within its face's entries.
     offset: usize,
     /// The HEALPix cells `[i0, i0 + ni) × [j0, j0 + nj)` it overlaps.
     i0: usize,
     j0: usize,
     ni: usize,
     nj: usize,
-    /// The lattice cell's energy.
-    energy: f64,
 }
 
 /// One alias-table column: keep it when the fraction's 32 bits fall below
@@ -49,8 +48,13 @@ pub struct LatticeCellAlias {
     side: usize,
     /// Lattice cells per face side.
     lattice: usize,
-    /// `blocks[(face · lattice + cy) · lattice + cx]`.
+    /// `blocks[cy · lattice + cx]`, the same on every face.
     blocks: Vec<Block>,
+    /// Entries per face: face `f`'s block `b` starts at
+    /// `f · per_face + b.offset`.
+    per_face: usize,
+    /// `energy[(face · lattice + cy) · lattice + cx]`: each lattice cell's.
+    energy: Vec<f64>,
     entries: Vec<Entry>,
 }
 
@@ -63,17 +67,6 @@ fn lattice_bounds(lattice: usize, cx: usize, cy: usize) -> (f64, f64, f64, f64) 
         cy as f64 / l,
         (cx + 1) as f64 / l,
         (cy + 1) as f64 / l,
-    )
-}
-
-/// HEALPix cell (i, j) of `side` per unit clipped to `bounds`.
-fn clip(bounds: (f64, f64, f64, f64), i: usize, j: usize, side: usize) -> (f64, f64, f64, f64) {
-    let s = side as f64;
-    (
-        bounds.0.max(i as f64 / s),
-        bounds.1.max(j as f64 / s),
-        bounds.2.min((i + 1) as f64 / s),
-        bounds.3.min((j + 1) as f64 / s),
     )
 }
 
@@ -122,94 +115,87 @@ impl LatticeCellAlias {
     pub fn new(sat: &FaceSat, level: u8, parallel: bool) -> Self {
         let side = sat.side();
         let lattice = PATCH_SIDE as usize * (1usize << level);
-        let mut blocks = Vec::with_capacity(12 * lattice * lattice);
-        let mut offset = 0;
-        for _face in 0..12 {
-            for cy in 0..lattice {
-                for cx in 0..lattice {
-                    let b = lattice_bounds(lattice, cx, cy);
-                    let (i0, i1) = cell_span(b.0, b.2, side);
-                    let (j0, j1) = cell_span(b.1, b.3, side);
-                    let (ni, nj) = (i1 - i0, j1 - j0);
-                    blocks.push(Block {
-                        offset,
-                        i0,
-                        j0,
-                        ni,
-                        nj,
-                        energy: 0.0,
-                    });
-                    offset += ni * nj;
-                }
-            }
-        }
-        let mut entries = vec![Entry::default(); offset];
-        // Split the entries into one slice per face, in block order.
-        let per_face = lattice * lattice;
-        let mut slices = Vec::with_capacity(12);
-        let mut rest = entries.as_mut_slice();
-        for face in 0..12 {
-            let first = blocks[face * per_face].offset;
-            let last = &blocks[face * per_face + per_face - 1];
-            let (head, tail) = rest.split_at_mut(last.offset + last.ni * last.nj - first);
-            slices.push(head);
-            rest = tail;
-        }
-        let build_face = |(face, slice): (usize, &mut [Entry])| -> Vec<f64> {
-            let first = blocks[face * per_face].offset;
+        let mut per_face = 0;
+        let blocks: Vec<Block> = (0..lattice * lattice)
+            .map(|k| {
+                let b = lattice_bounds(lattice, k % lattice, k / lattice);
+                let (i0, i1) = cell_span(b.0, b.2, side);
+                let (j0, j1) = cell_span(b.1, b.3, side);
+                let block = Block {
+                    offset: per_face,
+                    i0,
+                    j0,
+                    ni: i1 - i0,
+                    nj: j1 - j0,
+                };
+                per_face += block.ni * block.nj;
+                block
+            })
+            .collect();
+        let mut entries = vec![Entry::default(); 12 * per_face];
+        // One face's tables into its entries; returns its lattice cells'
+        // energies.
+        let build_face = |(face, entries): (usize, &mut [Entry])| -> Vec<f64> {
+            let s = side as f64;
             let mut masses = Vec::new();
-            (0..per_face)
-                .map(|k| {
-                    let block = blocks[face * per_face + k];
+            blocks
+                .iter()
+                .enumerate()
+                .map(|(k, block)| {
                     let bounds = lattice_bounds(lattice, k % lattice, k / lattice);
                     masses.clear();
-                    let s = side as f64;
                     for j in block.j0..block.j0 + block.nj {
                         for i in block.i0..block.i0 + block.ni {
-                            let (x0, y0, x1, y1) = clip(bounds, i, j, side);
+                            let (x0, y0, x1, y1) = clip_cell(bounds, i, j, side);
                             let overlap = (x1 - x0).max(0.0) * (y1 - y0).max(0.0) * s * s;
                             masses.push(sat.cell_energy(face, i, j) * overlap);
                         }
                     }
                     let total: f64 = masses.iter().sum();
-                    let out = &mut slice[block.offset - first..][..masses.len()];
                     if positive(total) {
-                        alias_table(&masses, total, out);
+                        alias_table(&masses, total, &mut entries[block.offset..][..masses.len()]);
                     }
                     total
                 })
                 .collect()
         };
-        let energies: Vec<Vec<f64>> = if parallel {
+        let energy: Vec<Vec<f64>> = if parallel {
             use rayon::prelude::*;
-            slices.into_par_iter().enumerate().map(build_face).collect()
+            entries
+                .par_chunks_mut(per_face)
+                .enumerate()
+                .map(build_face)
+                .collect()
         } else {
-            slices.into_iter().enumerate().map(build_face).collect()
+            entries
+                .chunks_mut(per_face)
+                .enumerate()
+                .map(build_face)
+                .collect()
         };
-        for (face, energies) in energies.iter().enumerate() {
-            for (k, &e) in energies.iter().enumerate() {
-                blocks[face * per_face + k].energy = e;
-            }
-        }
         Self {
             side,
             lattice,
             blocks,
+            per_face,
+            energy: energy.concat(),
             entries,
         }
     }
 
     /// The energy of lattice cell (cx, cy) of `face` (0 outside the face).
     pub fn energy(&self, face: usize, cx: usize, cy: usize) -> f64 {
-        self.block(face, cx, cy).map_or(0.0, |b| b.energy)
+        self.cell(face, cx, cy).map_or(0.0, |(_, energy)| energy)
     }
 
-    fn block(&self, face: usize, cx: usize, cy: usize) -> Option<&Block> {
+    /// Lattice cell (cx, cy) of `face`: its block and its energy.
+    fn cell(&self, face: usize, cx: usize, cy: usize) -> Option<(&Block, f64)> {
         if cx >= self.lattice || cy >= self.lattice {
             return None;
         }
-        self.blocks
-            .get((face * self.lattice + cy) * self.lattice + cx)
+        let k = cy * self.lattice + cx;
+        let energy = *self.energy.get(face * self.lattice * self.lattice + k)?;
+        Some((&self.blocks[k], energy))
     }
 
     /// A point in lattice cell (cx, cy) of `face` with density proportional
@@ -224,22 +210,22 @@ impl LatticeCellAlias {
         cy: usize,
         u: [f64; 3],
     ) -> Option<Placed> {
-        let block = self.block(face, cx, cy)?;
-        if !positive(block.energy) {
+        let (block, energy) = self.cell(face, cx, cy)?;
+        if !positive(energy) {
             return None;
         }
         let m = block.ni * block.nj;
         let column = u[0] * m as f64;
         let k = (column as usize).min(m - 1);
         let bits = ((column - k as f64) * 4_294_967_296.0) as u64;
-        let entry = self.entries[block.offset + k];
+        let entry = self.entries[face * self.per_face + block.offset + k];
         let chosen = if bits < u64::from(entry.threshold) {
             k
         } else {
             entry.alias as usize
         };
         let (i, j) = (block.i0 + chosen % block.ni, block.j0 + chosen / block.ni);
-        let (x0, y0, x1, y1) = clip(lattice_bounds(self.lattice, cx, cy), i, j, self.side);
+        let (x0, y0, x1, y1) = clip_cell(lattice_bounds(self.lattice, cx, cy), i, j, self.side);
         let s = self.side as f64;
         Some(Placed {
             x: x0 + u[1] * (x1 - x0),
@@ -375,9 +361,18 @@ mod tests {
                     .zip(&b.entries)
                     .all(|(x, y)| { x.threshold == y.threshold && x.alias == y.alias })
             );
-            assert!(a.blocks.iter().zip(&b.blocks).all(|(x, y)| {
-                x.offset == y.offset && x.energy.to_bits() == y.energy.to_bits()
-            }));
+            assert!(
+                a.blocks
+                    .iter()
+                    .zip(&b.blocks)
+                    .all(|(x, y)| x.offset == y.offset)
+            );
+            assert!(
+                a.energy
+                    .iter()
+                    .zip(&b.energy)
+                    .all(|(x, y)| x.to_bits() == y.to_bits())
+            );
         }
     }
 

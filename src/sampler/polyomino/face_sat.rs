@@ -251,6 +251,23 @@ pub(super) fn cell_span(lo: f64, hi: f64, side: usize) -> (usize, usize) {
     (i0, i1)
 }
 
+/// Cell (i, j) of `side` per unit clipped to `bounds` (x0, y0, x1, y1).
+#[inline]
+pub(super) fn clip_cell(
+    bounds: (f64, f64, f64, f64),
+    i: usize,
+    j: usize,
+    side: usize,
+) -> (f64, f64, f64, f64) {
+    let s = side as f64;
+    (
+        bounds.0.max(i as f64 / s),
+        bounds.1.max(j as f64 / s),
+        bounds.2.min((i + 1) as f64 / s),
+        bounds.3.min((j + 1) as f64 / s),
+    )
+}
+
 /// The cell containing a face coordinate (x = 1 belongs to the last cell).
 #[inline]
 fn cell_of(x: f64, side: usize) -> usize {

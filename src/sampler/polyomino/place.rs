@@ -16,7 +16,7 @@
 //! same distribution.
 
 use super::cell_alias::LatticeCellAlias;
-use super::face_sat::{FaceSat, Placed, cell_span, positive};
+use super::face_sat::{FaceSat, Placed, cell_span, clip_cell, positive};
 use super::frame::{PatchFrame, Rect};
 use crate::sampler::warp::uniform_f64 as uniform;
 use crate::tiling::Pentomino;
@@ -46,50 +46,62 @@ fn cell_count(spans: &Spans) -> usize {
         .sum()
 }
 
-/// Whether a pentomino is small enough that [`place_in_pentomino`]
-/// enumerates its cells rather than inverting the CDF.
-#[inline]
-pub(super) fn enumerable(sat: &FaceSat, rects: &[Rect; 2]) -> bool {
-    cell_count(&spans(sat.side(), rects)) <= MAX_CELLS
+/// Density placement in an accepted piece (`rects` on `frame`'s face, of
+/// energy `energy`): its cells enumerated when there are at most
+/// [`MAX_CELLS`]; else through `alias()`, the lattice cells' alias tables of
+/// the piece's level, when there are some (asked for only then, since they
+/// are built on first use); else by inverting the summed-area table's CDFs.
+/// `None` when the piece holds no energy.
+pub(super) fn place_in_pentomino<'a>(
+    sat: &FaceSat,
+    frame: PatchFrame,
+    piece: &Pentomino,
+    rects: &[Rect; 2],
+    energy: f64,
+    alias: impl FnOnce() -> Option<&'a LatticeCellAlias>,
+    rng: &mut dyn rand::Rng,
+) -> Option<Placed> {
+    let spans = spans(sat.side(), rects);
+    if cell_count(&spans) > MAX_CELLS
+        && let Some(alias) = alias()
+    {
+        return place_by_alias(alias, sat, frame, piece, rng);
+    }
+    let u = [uniform(rng), uniform(rng), uniform(rng)];
+    place_in_cells(sat, usize::from(frame.face), rects, &spans, energy, u)
 }
 
 /// Places a point in the union of the two disjoint rectangles `rects` of
-/// `face`, with density proportional to the importance, from three uniform
-/// numbers in [0, 1): `u[0]` chooses where, `u[1]` and `u[2]` place the point
-/// there. `energy` is the pentomino's energy as the caller knows it (used only
-/// on the inversion path). `None` when the pentomino holds no energy.
-pub(super) fn place_in_pentomino(
+/// `face` (overlapping the cells `spans`), with density proportional to the
+/// importance, from three uniform numbers in [0, 1): `u[0]` chooses where,
+/// `u[1]` and `u[2]` place the point there. Enumerates the cells, or inverts
+/// the CDFs past [`MAX_CELLS`]; `energy` is the pentomino's energy as the
+/// caller knows it (used only on the inversion path). `None` when the
+/// pentomino holds no energy.
+fn place_in_cells(
     sat: &FaceSat,
     face: usize,
     rects: &[Rect; 2],
+    spans: &Spans,
     energy: f64,
     u: [f64; 3],
 ) -> Option<Placed> {
-    let side = sat.side();
-    let spans = spans(side, rects);
-    if cell_count(&spans) > MAX_CELLS {
+    if cell_count(spans) > MAX_CELLS {
         return place_by_inversion(sat, face, rects, energy, u);
     }
+    let side = sat.side();
     let s = side as f64;
     let cell_area = 1.0 / (s * s);
-    let clip = |r: &Rect, i: usize, j: usize| {
-        (
-            r.0.max(i as f64 / s),
-            r.1.max(j as f64 / s),
-            r.2.min((i + 1) as f64 / s),
-            r.3.min((j + 1) as f64 / s),
-        )
-    };
     // Running masses of the clipped cells and which cell each is (rectangle,
     // column, row); only the chosen cell's bounds are needed again.
     let mut cumulative = [0.0f64; MAX_CELLS];
     let mut which = [(0u8, 0u16, 0u16); MAX_CELLS];
     let mut count = 0;
     let mut total = 0.0f64;
-    for (k, (r, &((i0, i1), (j0, j1)))) in rects.iter().zip(&spans).enumerate() {
+    for (k, (&r, &((i0, i1), (j0, j1)))) in rects.iter().zip(spans).enumerate() {
         for j in j0..j1 {
             for i in i0..i1 {
-                let (x0, y0, x1, y1) = clip(r, i, j);
+                let (x0, y0, x1, y1) = clip_cell(r, i, j, side);
                 let mass = sat.cell_energy(face, i, j) * (x1 - x0).max(0.0) * (y1 - y0).max(0.0);
                 if !positive(mass) {
                     continue;
@@ -114,7 +126,7 @@ pub(super) fn place_in_pentomino(
         .unwrap_or(count - 1);
     let (k, i, j) = which[chosen];
     let (i, j) = (usize::from(i), usize::from(j));
-    let (x0, y0, x1, y1) = clip(&rects[usize::from(k)], i, j);
+    let (x0, y0, x1, y1) = clip_cell(rects[usize::from(k)], i, j, side);
     Some(Placed {
         x: x0 + u[1] * (x1 - x0),
         y: y0 + u[2] * (y1 - y0),
@@ -142,7 +154,7 @@ fn place_by_inversion(
 
 /// Density placement in a coarse piece: one of its 5 lattice cells by
 /// energy, then that cell's alias table (`alias`, of the piece's level).
-pub(super) fn place_by_alias(
+fn place_by_alias(
     alias: &LatticeCellAlias,
     sat: &FaceSat,
     frame: PatchFrame,
@@ -186,6 +198,17 @@ pub(super) fn place_by_alias(
 mod tests {
     use super::*;
     use crate::sampler::polyomino::piece_energy::union_energy;
+
+    /// [`place_in_cells`] from explicit uniform numbers.
+    fn place_u(
+        sat: &FaceSat,
+        face: usize,
+        rects: &[Rect; 2],
+        energy: f64,
+        u: [f64; 3],
+    ) -> Option<Placed> {
+        place_in_cells(sat, face, rects, &spans(sat.side(), rects), energy, u)
+    }
     use crate::tiling::{Symmetry, seed_patches};
     use proptest::prelude::*;
     use rand::SeedableRng;
@@ -231,7 +254,7 @@ mod tests {
         let mut state = 99u64;
         for _ in 0..n {
             let u = [next(&mut state), next(&mut state), next(&mut state)];
-            let p = place_in_pentomino(sat, face, &rects, energy, u).expect("energy > 0");
+            let p = place_u(sat, face, &rects, energy, u).expect("energy > 0");
             let k = rects
                 .iter()
                 .position(|r| p.x >= r.0 && p.x <= r.2 && p.y >= r.1 && p.y <= r.3)
@@ -286,7 +309,7 @@ mod tests {
         let sat = FaceSat::from_cell_energies(2, |i| 1.0 + i as f64);
         let rects = [(0.25, 0.25, 0.5, 0.5), (0.5, 0.25, 0.75, 0.5)];
         for u0 in [0.0, 0.3, 0.7, 1.0 - 1e-16] {
-            let p = place_in_pentomino(&sat, 0, &rects, 1.0, [u0, 0.5, 0.5]).unwrap();
+            let p = place_u(&sat, 0, &rects, 1.0, [u0, 0.5, 0.5]).unwrap();
             assert!(p.x > 0.25 && p.x < 0.75 && p.y > 0.25 && p.y < 0.5, "{p:?}");
             assert_eq!(p.density, sat.density(0, p.x, p.y));
         }
@@ -296,7 +319,7 @@ mod tests {
     fn an_empty_pentomino_places_nothing() {
         let sat = FaceSat::from_cell_energies(4, |_| 0.0);
         let rects = [(0.31, 0.42, 0.41, 0.52), (0.31, 0.52, 0.36, 0.57)];
-        assert_eq!(place_in_pentomino(&sat, 0, &rects, 0.0, [0.5; 3]), None);
+        assert_eq!(place_u(&sat, 0, &rects, 0.0, [0.5; 3]), None);
     }
 
     /// Summed-area tables at depths 5 and 8 with zero and non-zero cells,
@@ -342,7 +365,7 @@ mod tests {
             let energy = union_energy(sat, usize::from(face), &frame.fixed_rects(&piece));
             let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
             let u = [uniform(&mut rng), uniform(&mut rng), uniform(&mut rng)];
-            let mut placed = vec![place_in_pentomino(sat, usize::from(face), &rects, energy, u)];
+            let mut placed = vec![place_u(sat, usize::from(face), &rects, energy, u)];
             if let Some(alias) = aliases.get(usize::from(level)) {
                 placed.push(place_by_alias(alias, sat, frame, &piece, &mut rng));
             }
