@@ -14,8 +14,9 @@
 //! thresholds are 32-bit fixed point, so a cell's probability is exact to
 //! 2^-32 of its lattice cell's mass.
 //!
-//! One level's tables hold an entry per clipped cell (26–35 MB at depth 9);
-//! each level is built on the first call that places a pentomino of it.
+//! One level's tables hold an entry per clipped cell (26–33 MB at depth 9,
+//! 7–11 MB at depth 8); each level is built on the first call that places a
+//! pentomino of it, or ahead of time by `EnvSampler::prepare` for level 0.
 
 use super::face_sat::{FaceSat, Placed, cell_span, clip_cell, positive};
 use crate::tiling::PATCH_SIDE;
