@@ -3,8 +3,8 @@
 //! pentominoes go from an expected count of ¼ at the left edge to 1 at the
 //! right), sampled by the polyomino sampler with
 //! (b) the uniform table positions and the void-and-cluster ranks, before the
-//! per-sub-octave relaxation, and (c) the positions relaxed at every
-//! importance index. A random-inside-the-pentomino panel is drawn for
+//! per-sub-octave relaxation, and (c) the positions relaxed across the
+//! octave, read in each piece's family context. A random-inside-the-pentomino panel is drawn for
 //! comparison. Writes `docs/ramp-octave.png` (panels left to right: the ramp,
 //! density placement, before, after).
 //!

@@ -1,5 +1,5 @@
 //! The shipped tables of the offline optimisation (issue 4): they load, they
-//! are complete (every structural index × importance index, every index's
+//! are complete (every structural index × context column, every index's
 //! child ranks), every position lies inside its pentomino, and the
 //! generator is deterministic — the same bytes on every run and for any
 //! thread count (checked on a small configuration; the full run takes
@@ -8,7 +8,7 @@
 use polyomino::structure::hierarchy;
 use polyomino::tables::format::{decode_positions, decode_ranks};
 use polyomino::tables::optimize::{OptimizeConfig, optimize};
-use polyomino::tables::{IMPORTANCE_LEVELS, POSITIONS_DATA, RANKS_DATA, positions, ranks};
+use polyomino::tables::{CONTEXTS, POSITIONS_DATA, RANKS_DATA, positions, ranks};
 use polyomino::tiling::pentomino::canonical_contains;
 
 #[test]
@@ -16,20 +16,23 @@ fn shipped_positions_are_complete_and_inside_the_pentomino() {
     let n = hierarchy().index_count();
     let d = decode_positions(POSITIONS_DATA).expect("positions.bin decodes");
     assert_eq!(d.index_count, n, "one row per structural index");
-    assert_eq!(d.levels, IMPORTANCE_LEVELS);
+    assert_eq!(d.columns, CONTEXTS);
     let t = positions();
     assert_eq!(t.index_count(), n);
     for index in 0..n as u32 {
-        for k in 0..IMPORTANCE_LEVELS {
+        for k in 0..CONTEXTS {
             let p = t.position(index, k);
-            assert!(canonical_contains(p.x, p.y), "index {index} level {k}: {p}");
+            assert!(
+                canonical_contains(p.x, p.y),
+                "index {index} context {k}: {p}"
+            );
         }
     }
     // Every index occurred in the test patches (none left at the centroid),
-    // and most entries were relaxed at their own importance index.
+    // and most entries were relaxed in their own context.
     let prov = t.provenance();
     assert_eq!(prov.centroid, 0, "{prov:?}");
-    let total = (n * IMPORTANCE_LEVELS) as f64;
+    let total = (n * CONTEXTS) as f64;
     assert!(
         f64::from(prov.relaxed) / total > 0.9,
         "only {prov:?} of {total} entries relaxed"

@@ -1,16 +1,17 @@
 //! The byte layout of the two generated tables, `positions.bin` and
 //! `ranks.bin`, with their encoders and validating decoders.
 //!
-//! `positions.bin`: the magic `PLYPOS01`, then little-endian `u32`s — index
-//! count, importance levels, and the provenance counts of the entries
-//! (relaxed at their own importance index, inherited from the uniform
-//! relaxation, left at the centroid) — then two bytes per entry, index-major:
+//! `positions.bin`: the magic `PLYPOS02`, then little-endian `u32`s — index
+//! count, context columns, and the provenance counts of the entries
+//! (relaxed in their own context, inherited from the uniform relaxation,
+//! left at the centroid) — then two bytes per entry, index-major:
 //! `k1` quantised on `[0, 2)` and `k2` on `[0, 3)` to 256 steps each (cell
 //! centres of the quantisation, `(q + ½)·extent/256`), 1/128 of a cell in
 //! `k1` and 3/256 in `k2`, far below any sampling scale. Each index's row
-//! holds its `levels` importance columns followed by one more, the uniform
-//! (octave-end) position before the per-sub-octave relaxation, kept for
-//! ablations and the figures.
+//! holds its `columns` context columns (see [`crate::tables`]) followed by
+//! one more, the uniform (octave-end) position before the per-sub-octave
+//! relaxation, kept as the fallback for contexts never met and for the
+//! ablations and figures.
 //!
 //! `ranks.bin`: the magic `PLYRNK01`, the index count, then one byte per
 //! structural index: the code digit of child ordinal `i` in bits `2i..2i+2`.
@@ -20,7 +21,7 @@ use crate::tiling::pentomino::canonical_contains;
 use glam::DVec2;
 
 /// The magic of `positions.bin`.
-pub const POSITIONS_MAGIC: &[u8; 8] = b"PLYPOS01";
+pub const POSITIONS_MAGIC: &[u8; 8] = b"PLYPOS02";
 /// The magic of `ranks.bin`.
 pub const RANKS_MAGIC: &[u8; 8] = b"PLYRNK01";
 
@@ -50,11 +51,10 @@ fn corrupt(file: &'static str, reason: impl Into<String>) -> TableError {
 /// Where the entries of a position table came from (see the module doc).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Provenance {
-    /// Entries relaxed at their own importance index.
+    /// Entries relaxed in their own context.
     pub relaxed: u32,
     /// Entries that took the index's uniform (octave-end) position, because
-    /// the index was never accepted at that importance index in the test
-    /// patches.
+    /// the index was never accepted in that context in the test patches.
     pub uniform: u32,
     /// Entries left at the P's centroid: the index never occurred in the
     /// test patches.
@@ -107,15 +107,15 @@ fn read_u32(data: &[u8], at: usize, file: &'static str) -> Result<u32, TableErro
         .ok_or_else(|| corrupt(file, "truncated header"))
 }
 
-/// Encodes a position table: `entries[index·(levels + 1) + k]`, already
+/// Encodes a position table: `entries[index·(columns + 1) + k]`, already
 /// quantised, the last column of each row the uniform position.
-pub fn encode_positions(levels: u32, entries: &[[u8; 2]], provenance: Provenance) -> Vec<u8> {
-    let count = entries.len() / (levels as usize + 1);
+pub fn encode_positions(columns: u32, entries: &[[u8; 2]], provenance: Provenance) -> Vec<u8> {
+    let count = entries.len() / (columns as usize + 1);
     let mut out = Vec::with_capacity(28 + 2 * entries.len());
     out.extend_from_slice(POSITIONS_MAGIC);
     for v in [
         count as u32,
-        levels,
+        columns,
         provenance.relaxed,
         provenance.uniform,
         provenance.centroid,
@@ -133,11 +133,11 @@ pub fn encode_positions(levels: u32, entries: &[[u8; 2]], provenance: Provenance
 pub struct DecodedPositions {
     /// Structural indices covered.
     pub index_count: usize,
-    /// Importance levels per octave.
-    pub levels: usize,
+    /// Context columns per index (the uniform column not counted).
+    pub columns: usize,
     /// Where the entries came from.
     pub provenance: Provenance,
-    /// The quantised entries, `[index·(levels + 1) + k]`.
+    /// The quantised entries, `[index·(columns + 1) + k]`.
     pub entries: Vec<[u8; 2]>,
 }
 
@@ -149,17 +149,17 @@ pub fn decode_positions(data: &[u8]) -> Result<DecodedPositions, TableError> {
         return Err(corrupt(FILE, "bad magic"));
     }
     let index_count = read_u32(data, 8, FILE)? as usize;
-    let levels = read_u32(data, 12, FILE)? as usize;
+    let columns = read_u32(data, 12, FILE)? as usize;
     let provenance = Provenance {
         relaxed: read_u32(data, 16, FILE)?,
         uniform: read_u32(data, 20, FILE)?,
         centroid: read_u32(data, 24, FILE)?,
     };
-    if levels == 0 || levels > 64 {
-        return Err(corrupt(FILE, format!("{levels} importance levels")));
+    if columns == 0 || columns > 64 {
+        return Err(corrupt(FILE, format!("{columns} context columns")));
     }
-    let total = index_count * levels;
-    let stored = index_count * (levels + 1);
+    let total = index_count * columns;
+    let stored = index_count * (columns + 1);
     let body = &data[28..];
     if body.len() != 2 * stored {
         return Err(corrupt(
@@ -185,14 +185,14 @@ pub fn decode_positions(data: &[u8]) -> Result<DecodedPositions, TableError> {
             FILE,
             format!(
                 "entry {i} (index {}, column {}) lies outside the P",
-                i / (levels + 1),
-                i % (levels + 1)
+                i / (columns + 1),
+                i % (columns + 1)
             ),
         ));
     }
     Ok(DecodedPositions {
         index_count,
-        levels,
+        columns,
         provenance,
         entries,
     })
@@ -276,7 +276,7 @@ mod tests {
         };
         let data = encode_positions(3, &entries, prov);
         let d = decode_positions(&data).unwrap();
-        assert_eq!((d.index_count, d.levels, d.provenance), (2, 3, prov));
+        assert_eq!((d.index_count, d.columns, d.provenance), (2, 3, prov));
         assert!(decode_positions(&data[..data.len() - 1]).is_err());
         let mut outside = data.clone();
         let n = outside.len();

@@ -14,6 +14,7 @@ use super::roots::root_offset;
 use super::{HYBRID_UNIFORMITY, Placement, PolyominoSampler};
 use crate::probe::{healpix_to_world, world_to_healpix};
 use crate::sampler::{EnvSample, Hemisphere};
+use crate::tables::{family_context, root_context};
 use crate::tiling::Pentomino;
 use glam::{DVec2, DVec3};
 use std::cell::Cell;
@@ -28,6 +29,24 @@ pub(super) struct Located {
     pub(super) weight: f64,
     pub(super) density: f64,
 }
+
+/// A piece waiting on the traversal stack, with what its parent knew.
+#[derive(Clone, Copy)]
+pub(super) struct Pending {
+    piece: Pentomino,
+    /// Known to lie wholly above the horizon (always, without one).
+    above: bool,
+    /// Its root's threshold offset.
+    root_offset: u64,
+    /// Its energy.
+    energy: f64,
+    /// Its column of the position table: its [`family_context`], or
+    /// [`ROOT`] for a root, whose column follows from its expected count.
+    context: u8,
+}
+
+/// The [`Pending::context`] of a root.
+const ROOT: u8 = u8::MAX;
 
 /// The 20 level-0 pieces of one face's patch, with their ranks and energies.
 #[derive(Clone, Copy)]
@@ -56,6 +75,9 @@ pub(super) struct Call<'a> {
     /// Systematic acceptance's running position, shared by all faces of
     /// the call; `None` for the paper's thresholds.
     systematic: Option<Cell<Systematic>>,
+    /// Whether points may go to tabulated positions, whose column needs
+    /// the family's accepted siblings.
+    family_contexts: bool,
 }
 
 impl<'a> Call<'a> {
@@ -77,6 +99,10 @@ impl<'a> Call<'a> {
             world_hemisphere: hemisphere,
             systematic: (sampler.options.acceptance == Acceptance::Systematic)
                 .then(|| Cell::new(Systematic::new(shift))),
+            family_contexts: matches!(
+                sampler.options.placement,
+                Placement::Tabulated | Placement::Hybrid
+            ),
         }
     }
 
@@ -85,7 +111,7 @@ impl<'a> Call<'a> {
         &self,
         frame: PatchFrame,
         roots: Roots<'_>,
-        stack: &mut Vec<(Pentomino, bool, u64, f64)>,
+        stack: &mut Vec<Pending>,
         rng: &mut dyn rand::Rng,
         emit: &mut dyn FnMut(Located),
     ) {
@@ -98,9 +124,12 @@ impl<'a> Call<'a> {
         } = roots;
         stack.clear();
         let face_rank = self.sampler.face_rank[face];
-        let root = |k: usize| {
-            let offset = root_offset(root_rank[k], face_rank);
-            (roots[k], self.normal.is_none(), offset, root_energy[k])
+        let root = |k: usize| Pending {
+            piece: roots[k],
+            above: self.normal.is_none(),
+            root_offset: root_offset(root_rank[k], face_rank),
+            energy: root_energy[k],
+            context: ROOT,
         };
         match order {
             // Systematic acceptance: root by root, each subtree walked before
@@ -139,13 +168,20 @@ impl<'a> Call<'a> {
     fn walk(
         &self,
         frame: PatchFrame,
-        stack: &mut Vec<(Pentomino, bool, u64, f64)>,
+        stack: &mut Vec<Pending>,
         rng: &mut dyn rand::Rng,
         emit: &mut dyn FnMut(Located),
     ) {
         // Every piece comes with its energy: the roots' from their table,
         // the children's from their parent's subdivision.
-        while let Some((piece, known_above, root_offset, energy)) = stack.pop() {
+        while let Some(pending) = stack.pop() {
+            let Pending {
+                piece,
+                above: known_above,
+                root_offset,
+                energy,
+                context,
+            } = pending;
             if !positive(energy) {
                 continue; // zero-importance subtree: never visited
             }
@@ -164,15 +200,7 @@ impl<'a> Call<'a> {
             } else if let Some(count) = self.with_cursor(|c| c.accept(v)) {
                 count
             } else {
-                let certain = v.floor();
-                let frac = v - certain;
-                // The root's rank is the least significant part of the threshold.
-                let offset = root_offset
-                    .checked_shr(2 * u32::from(piece.level))
-                    .unwrap_or(0);
-                let shifted = (piece.threshold_digits() + offset).wrapping_add(self.shift);
-                let extra = (shifted as f64) < frac * 18_446_744_073_709_551_616.0;
-                certain as usize + usize::from(extra)
+                self.threshold_count(&piece, root_offset, v)
             };
             if !subdivide && count == 0 {
                 continue; // rejected: no geometry needed
@@ -190,17 +218,29 @@ impl<'a> Call<'a> {
             if subdivide {
                 if let Ok(children) = piece.children() {
                     let energies = self.children_energies(frame, &children, energy);
-                    stack.extend(
-                        children
-                            .iter()
-                            .zip(energies)
-                            .map(|(&c, e)| (c, above, root_offset, e)),
-                    );
+                    let kept = if self.family_contexts {
+                        self.accepted_siblings(&children, &energies, root_offset)
+                    } else {
+                        0
+                    };
+                    stack.extend((0..4).map(|o| Pending {
+                        piece: children[o],
+                        above,
+                        root_offset,
+                        energy: energies[o],
+                        context: family_context(o, kept) as u8,
+                    }));
                 }
                 continue;
             }
+            let context = if context == ROOT {
+                root_context(v)
+            } else {
+                usize::from(context)
+            };
             for _ in 0..count {
-                if let Some(located) = self.locate(frame, &piece, &rects, energy, v, straddles, rng)
+                if let Some(located) =
+                    self.locate(frame, &piece, &rects, energy, v, context, straddles, rng)
                 {
                     emit(located);
                 }
@@ -208,8 +248,59 @@ impl<'a> Call<'a> {
         }
     }
 
+    /// The paper's count for a terminal piece of expected count `v`:
+    /// `floor(v)` certain samples (only past the depth limit) plus one more
+    /// when the shifted threshold falls below `frac(v)`.
+    fn threshold_count(&self, piece: &Pentomino, root_offset: u64, v: f64) -> usize {
+        let certain = v.floor();
+        let frac = v - certain;
+        // The root's rank is the least significant part of the threshold.
+        let offset = root_offset
+            .checked_shr(2 * u32::from(piece.level))
+            .unwrap_or(0);
+        let shifted = (piece.threshold_digits() + offset).wrapping_add(self.shift);
+        let extra = (shifted as f64) < frac * 18_446_744_073_709_551_616.0;
+        certain as usize + usize::from(extra)
+    }
+
+    /// Which of the 4 children (energies `energies`) of a piece being
+    /// subdivided this call will accept, as a mask of ordinals: what their
+    /// tabulated positions' [`family_context`] needs. The thresholds decide
+    /// each child alone. The systematic cursor is run ahead on a copy, over
+    /// the children in the order the stack will pop them (last first), a
+    /// subdivided child taking its whole mass as its subtree will. In a
+    /// hemisphere a sibling culled below the horizon takes no mass, so there
+    /// the mask may differ from what the walk then does; it only chooses
+    /// which tabulated point is read.
+    fn accepted_siblings(
+        &self,
+        children: &[Pentomino; 4],
+        energies: &[f64; 4],
+        root_offset: u64,
+    ) -> u8 {
+        let mut cursor = self.systematic.as_ref().map(Cell::get);
+        let mut kept = 0u8;
+        for o in (0..4).rev() {
+            if !positive(energies[o]) {
+                continue; // never visited, so it takes no mass either
+            }
+            let v = self.n * energies[o] / self.normaliser;
+            let terminal = v < 1.0 || children[o].level >= crate::tiling::MAX_LEVEL;
+            let count = match cursor.as_mut() {
+                Some(c) => c.accept(v),
+                None if terminal => self.threshold_count(&children[o], root_offset, v),
+                None => 0,
+            };
+            if terminal && count > 0 {
+                kept |= 1 << o;
+            }
+        }
+        kept
+    }
+
     /// Where the point of an accepted pentomino goes, in face coordinates,
-    /// and its estimator weight (steradians per sample).
+    /// and its estimator weight (steradians per sample). `context` is its
+    /// column of the position table.
     #[allow(clippy::too_many_arguments)]
     fn locate(
         &self,
@@ -218,6 +309,7 @@ impl<'a> Call<'a> {
         rects: &[Rect; 2],
         energy: f64,
         v: f64,
+        context: usize,
         straddles: bool,
         rng: &mut dyn rand::Rng,
     ) -> Option<Located> {
@@ -234,7 +326,7 @@ impl<'a> Call<'a> {
             let k = if self.sampler.options.placement == Placement::TabulatedUniform {
                 table.uniform_position(piece.structural_index)
             } else {
-                table.position(piece.structural_index, table.importance_index(v))
+                table.position(piece.structural_index, context)
             };
             let q = frame.position(piece, k);
             let area = FRAC_PI_3 * pentomino_face_area(piece.level);
@@ -332,5 +424,128 @@ impl<'a> Call<'a> {
             weight: weight as f32,
             radiance: self.sampler.probe.eval(direction),
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::importance::ImportanceMap;
+    use crate::probe::{Probe, ProbeOptions};
+    use crate::sampler::polyomino::PolyominoOptions;
+    use crate::tiling::Symmetry;
+    use rand::SeedableRng;
+    use std::sync::Arc;
+
+    /// A probe whose luminance grows steeply across the image, so that a
+    /// family holds terminal and subdivided siblings side by side.
+    fn graded_sampler(acceptance: Acceptance) -> PolyominoSampler {
+        let (w, h) = (64, 32);
+        let pixels = (0..w * h)
+            .map(|i| {
+                let x = (i % w) as f32 / w as f32;
+                let y = (i / w) as f32 / h as f32;
+                let l = 0.2 + 30.0 * (x * x * x) + 3.0 * y;
+                [l, l, l]
+            })
+            .collect();
+        let probe = Probe::from_pixels(w, h, pixels, ProbeOptions::new()).unwrap();
+        let map = ImportanceMap::build(&probe);
+        PolyominoSampler::new(
+            Arc::new(probe),
+            &map,
+            PolyominoOptions {
+                placement: Placement::Tabulated,
+                randomise: true,
+                acceptance,
+            },
+        )
+    }
+
+    #[test]
+    fn predicted_siblings_are_the_ones_the_walk_accepts() {
+        // The family context of a tabulated point is decided when its parent
+        // is subdivided, before the walk reaches the children: it must name
+        // exactly the terminal children the walk then accepts, under both
+        // acceptance rules (over the sphere, where nothing is culled).
+        let mut state = 0x5EED_u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            state
+        };
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        let (mut families, mut mixed, mut kept_bits) = (0, 0, 0);
+        for acceptance in [Acceptance::Threshold, Acceptance::Systematic] {
+            let sampler = graded_sampler(acceptance);
+            for face in [0u8, 4, 9] {
+                let frame = PatchFrame {
+                    face,
+                    symmetry: Symmetry::from_index((face % 8) as u8),
+                };
+                let roots = sampler.roots(usize::from(face) * 5, frame.symmetry, face);
+                let total = sampler.sat.face_total(usize::from(face));
+                for n in [24usize, 50, 90, 200] {
+                    for _ in 0..8 {
+                        let call = Call::new(&sampler, n, total, next(), None);
+                        for k in 0..20 {
+                            let energy = roots.energies[k];
+                            let v = call.n * energy / total;
+                            if v < 1.0 {
+                                continue;
+                            }
+                            let root = roots.pieces[k];
+                            let offset =
+                                root_offset(roots.ranks[k], sampler.face_rank[usize::from(face)]);
+                            let children = root.children().unwrap();
+                            let energies = call.children_energies(frame, &children, energy);
+                            let predicted = call.accepted_siblings(&children, &energies, offset);
+                            let terminal: Vec<bool> =
+                                energies.iter().map(|&e| call.n * e / total < 1.0).collect();
+                            // Walk this root alone, from the cursor as it stands.
+                            let cursor = call.systematic.as_ref().map(Cell::get);
+                            let mut stack = vec![Pending {
+                                piece: root,
+                                above: true,
+                                root_offset: offset,
+                                energy,
+                                context: ROOT,
+                            }];
+                            let mut walked = 0u8;
+                            call.walk(frame, &mut stack, &mut rng, &mut |p: Located| {
+                                for (o, c) in children.iter().enumerate() {
+                                    let inside = frame.rects(c).iter().any(|r| {
+                                        p.xy.x > r.0 && p.xy.x < r.2 && p.xy.y > r.1 && p.xy.y < r.3
+                                    });
+                                    if inside && terminal[o] {
+                                        walked |= 1 << o;
+                                    }
+                                }
+                            });
+                            // Restore the cursor, so every root starts alike.
+                            if let (Some(cell), Some(c)) = (call.systematic.as_ref(), cursor) {
+                                cell.set(c);
+                            }
+                            assert_eq!(
+                                predicted, walked,
+                                "{acceptance:?} face {face} n {n} root {k}: energies {energies:?}"
+                            );
+                            families += 1;
+                            mixed += usize::from(
+                                terminal.iter().any(|&t| !t) && terminal.iter().any(|&t| t),
+                            );
+                            kept_bits += predicted.count_ones();
+                        }
+                    }
+                }
+            }
+        }
+        // The cases were there: families with a subdivided sibling, and
+        // children kept.
+        assert!(
+            families > 500 && mixed > 50 && kept_bits > 500,
+            "{families} {mixed} {kept_bits}"
+        );
     }
 }

@@ -20,8 +20,10 @@
 //!   levels 0–3, `cell_alias.rs`). The expected sample density
 //!   is then exactly `n·pdf(ω)` everywhere, and the weight `1/(n·pdf(ω))` makes
 //!   `Σ w f` unbiased for every integrand.
-//! - [`Placement::Tabulated`]: the paper's `lut[structural index][importance
-//!   index]` position (see [`crate::tables`]), weight `|piece|/v`. This is a
+//! - [`Placement::Tabulated`]: the paper's `lut[structural index][…]`
+//!   position, its second index the piece's family context, which siblings
+//!   the same call accepts, in place of the paper's importance index (see
+//!   [`crate::tables`] for why), weight `|piece|/v`. This is a
 //!   quadrature point: exact in expectation only where the integrand is
 //!   constant over the terminal pentomino, so it is biased where the integrand
 //!   varies inside large, dim pentominoes (measured in the tests).
@@ -29,7 +31,7 @@
 //! - [`Placement::Hybrid`]: the tabulated position where the importance is
 //!   nearly constant over the pentomino, density placement elsewhere.
 //! - [`Placement::TabulatedUniform`]: an ablation, the table's uniform
-//!   position at every importance index.
+//!   position in every context.
 //!
 //! Pieces straddling the horizon of a hemisphere-restricted call always use
 //! density placement, and a point that lands below the horizon is dropped,
@@ -96,8 +98,8 @@ pub enum Placement {
     Density,
     /// The paper's tabulated position; a quadrature point.
     Tabulated,
-    /// Ablation: the tabulated uniform (octave-end) position at every
-    /// importance index, as before the per-sub-octave relaxation (the
+    /// Ablation: the tabulated uniform (octave-end) position in every
+    /// context, as before the per-sub-octave relaxation (the
     /// paper's Figure 6b).
     TabulatedUniform,
     /// The tabulated position where the importance is nearly constant over

@@ -8,13 +8,15 @@
 //!    patch's neighbours on the sphere are other seed patches.
 //! 2. **Ranking.** The 4 children of every index get their code digits by
 //!    void-and-cluster ([`ranking`]), over the uniform positions.
-//! 3. **Relaxation per sub-octave.** For each of the `levels` importance
-//!    indices, the patches are laid out at that level's expected count, the
+//! 3. **Relaxation per sub-octave.** At each of `levels` densities across
+//!    the octave, the patches are laid out at that expected count, the
 //!    pieces are accepted by the sampler's own threshold rule under the new
-//!    ranks (and a fresh threshold shift per patch and iteration), and that
-//!    column of the table is relaxed, starting from the uniform positions.
+//!    ranks (and a fresh threshold shift per patch and iteration), and each
+//!    accepted piece trains the column of its context (which siblings are
+//!    kept with it; see [`crate::tables`]), all columns at once, starting
+//!    from the uniform positions.
 //!
-//! An entry whose index is never accepted at its importance index keeps the
+//! An entry whose index is never accepted in its context keeps the
 //! uniform position, and an index never met keeps the centroid; both are
 //! counted in the table's [`Provenance`]. Everything is seeded and every sum
 //! is an integer, so the output is byte-identical on every run and for any
@@ -27,7 +29,7 @@ pub mod voronoi;
 
 use crate::structure::hierarchy;
 use crate::tables::format::{Provenance, encode_positions, encode_ranks, quantise_position};
-use crate::tables::{IMPORTANCE_LEVELS, P_CENTROID, RankTable, level_midpoint};
+use crate::tables::{CONTEXTS, IMPORTANCE_LEVELS, P_CENTROID, RankTable, level_midpoint};
 use crate::tiling::generator::SplitMix64;
 use crate::tiling::{TilingError, seed_patches};
 use glam::DVec2;
@@ -40,7 +42,8 @@ use std::sync::Mutex;
 /// made the shipped tables.
 #[derive(Clone, Debug, PartialEq)]
 pub struct OptimizeConfig {
-    /// Importance indices per octave.
+    /// Densities per octave at which the sub-octave relaxation lays the
+    /// patches out.
     pub levels: usize,
     /// The deepest subdivision level of the test patches.
     pub max_level: u8,
@@ -270,11 +273,7 @@ pub fn optimize_planned(
     for it in 0..config.uniform_iterations {
         let sums = Mutex::new(vec![[0i64; 3]; n]);
         jobs.par_iter().try_for_each(|&(p, level)| {
-            let windows = [Window {
-                column: 0,
-                v: 2.0,
-                shift: 0,
-            }];
+            let windows = [Window { v: 2.0, shift: 0 }];
             let raster = config.raster.get(usize::from(level)).copied().unwrap_or(2);
             let c = relax_patch(
                 &patches[p],
@@ -325,18 +324,19 @@ pub fn optimize_planned(
     }
     let ranks = RankTable::from_rows(digits.clone());
 
-    // 3. Relaxation per sub-octave level, every column from the uniform table.
-    let mut table: Vec<DVec2> = uniform.iter().flat_map(|&k| vec![k; levels]).collect();
-    let mut relaxed = vec![false; n * levels];
+    // 3. Relaxation per sub-octave density, every context column from the
+    // uniform table.
+    let columns = CONTEXTS;
+    let mut table: Vec<DVec2> = uniform.iter().flat_map(|&k| vec![k; columns]).collect();
+    let mut relaxed = vec![false; n * columns];
     for it in 0..config.level_iterations {
-        let sums = Mutex::new(vec![[0i64; 3]; n * levels]);
+        let sums = Mutex::new(vec![[0i64; 3]; n * columns]);
         jobs.par_iter().try_for_each(|&(p, level)| {
             let seed = job_seed(config.seed, 3, it, p, level);
             let mut shifts = SplitMix64::new(seed);
             let per_column = shifts_at(config, level);
             let windows: Vec<Window> = (0..levels * per_column)
                 .map(|w| Window {
-                    column: w / per_column,
                     v: level_midpoint(w / per_column, levels),
                     shift: shifts.next_u64(),
                 })
@@ -347,7 +347,7 @@ pub fn optimize_planned(
                 level,
                 &ranks,
                 &table,
-                levels,
+                columns,
                 &windows,
                 raster,
                 seed,
@@ -371,10 +371,10 @@ pub fn optimize_planned(
     }
 
     let mut provenance = Provenance::default();
-    let mut entries = Vec::with_capacity(n * (levels + 1));
+    let mut entries = Vec::with_capacity(n * (columns + 1));
     for index in 0..n {
-        for k in 0..levels {
-            let slot = index * levels + k;
+        for k in 0..columns {
+            let slot = index * columns + k;
             if relaxed[slot] {
                 provenance.relaxed += 1;
             } else if met[index] {
@@ -387,7 +387,7 @@ pub fn optimize_planned(
         entries.push(quantise_position(uniform[index]));
     }
     Ok(GeneratedTables {
-        positions: encode_positions(levels as u32, &entries, provenance),
+        positions: encode_positions(columns as u32, &entries, provenance),
         ranks: encode_ranks(&digits),
         provenance,
         stats,

@@ -2,27 +2,27 @@
 //! out with the current table, relax the accepted points of each patch
 //! towards their Voronoi centroids on the patch's torus, and move each
 //! table entry to the mean of its occurrences' centroids, expressed in the
-//! pentomino's own frame and kept inside the P.
+//! pentomino's own frame and kept inside the P. Each accepted piece trains
+//! the entry of its context column (its family's accepted siblings, or a
+//! root's importance index; see [`crate::tables`]), the one the sampler
+//! reads for it.
 //!
 //! The sums over occurrences are integers (positions in 1/2^32 of a cell),
 //! so the result does not depend on how rayon splits the work.
 
 use super::patches::LevelPieces;
 use super::voronoi::voronoi_sums;
-use crate::tables::RankTable;
+use crate::tables::{RankTable, family_context, root_context};
 use crate::tiling::{Pentomino, SeedPatch, TilingError};
 use glam::DVec2;
 
 /// The fixed-point scale of the accumulated positions.
 const FIXED: f64 = 4_294_967_296.0;
 
-/// One density at which a patch is relaxed: the table column it trains and
-/// the expected count `v` of every piece (pieces are accepted by the
-/// sampler's threshold rule at `v`).
+/// One density at which a patch is relaxed: the expected count `v` of every
+/// piece (pieces are accepted by the sampler's threshold rule at `v`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Window {
-    /// Column of the table (importance index, or 0 for a one-column table).
-    pub column: usize,
     /// Expected count per piece; ≥ 1 accepts every piece.
     pub v: f64,
     /// Threshold shift.
@@ -68,7 +68,9 @@ pub fn torus_position(p: &Pentomino, k: DVec2) -> [f64; 2] {
 }
 
 /// Relaxes one patch at one level in each window: one Lloyd step of the
-/// accepted points, from the positions `table[index · columns + column]`.
+/// accepted points, from the positions `table[index · columns + context]`,
+/// where the context is the piece's [`family_context`] (level ≥ 1) or
+/// [`root_context`] (level 0), or 0 for a one-column table.
 /// `raster_per_cell` raster points per cell side sample the Voronoi cells.
 #[allow(clippy::too_many_arguments)]
 pub fn relax_patch(
@@ -86,12 +88,28 @@ pub fn relax_patch(
     let mut out = Vec::new();
     let mut sites = Vec::new();
     let mut members = Vec::new();
+    let mut accepted = Vec::with_capacity(layout.pieces.len());
     for (w, window) in windows.iter().enumerate() {
         sites.clear();
         members.clear();
+        accepted.clear();
+        accepted.extend(
+            (0..layout.pieces.len())
+                .map(|i| window.v >= 1.0 || layout.accepted(i, window.v, window.shift)),
+        );
         for (i, p) in layout.pieces.iter().enumerate() {
-            if window.v >= 1.0 || layout.accepted(i, window.v, window.shift) {
-                let slot = p.structural_index as usize * columns + window.column;
+            if accepted[i] {
+                let context = if columns == 1 {
+                    0
+                } else if level == 0 {
+                    root_context(window.v)
+                } else {
+                    // Pieces are in parent order: siblings are i & !3 .. +4.
+                    let family = i & !3;
+                    let mask = (0..4).fold(0u8, |m, o| m | (u8::from(accepted[family + o]) << o));
+                    family_context(i & 3, mask)
+                };
+                let slot = p.structural_index as usize * columns + context.min(columns - 1);
                 let k = table[slot];
                 sites.push(torus_position(p, k));
                 members.push((i, slot, k));
@@ -191,11 +209,7 @@ mod tests {
         let n = crate::structure::hierarchy().index_count();
         let mut table = vec![crate::tables::P_CENTROID; n];
         let ranks = RankTable::identity(n);
-        let windows = [Window {
-            column: 0,
-            v: 2.0,
-            shift: 0,
-        }];
+        let windows = [Window { v: 2.0, shift: 0 }];
         let layout = LevelPieces::build(patch, 2, &ranks).unwrap();
         let mean_nn = |t: &[DVec2]| {
             let pts: Vec<_> = layout
