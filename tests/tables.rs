@@ -117,3 +117,43 @@ fn bad_parameters_are_refused_with_their_name() {
     let e = optimize(&config, &|_, _| {}).unwrap_err();
     assert!(e.to_string().contains("raster"), "{e}");
 }
+
+#[test]
+fn context_columns_hold_different_positions() {
+    // A piece kept alone and a piece kept with all 3 siblings want
+    // different places; a table whose columns were not trained apart (or a
+    // loader that read one column for all) would have them equal.
+    let d = decode_positions(POSITIONS_DATA).expect("positions.bin decodes");
+    let row = d.columns + 1;
+    let differ = d
+        .entries
+        .chunks_exact(row)
+        .filter(|r| r[0] != r[d.columns - 1])
+        .count();
+    assert!(
+        differ > d.index_count / 2,
+        "{differ} of {} indices differ between the first and last column",
+        d.index_count
+    );
+}
+
+#[test]
+fn octave_start_points_keep_their_distance() {
+    // At the octave start about 7 % of families keep two children. Read in
+    // the wrong column, those siblings' points nearly coincide: δ_min was
+    // 0.095 with the importance-indexed table. With family contexts it is
+    // 0.44 over 10 realisations (README); half of that is the bound.
+    use polyomino::analysis::distance::spacing;
+    use polyomino::analysis::sources::{PointSetSource, PolyominoPlanar, realisation_seed};
+    use polyomino::sampler::polyomino::Placement;
+    let source = PolyominoPlanar::new(Placement::Tabulated).unwrap();
+    let realisations = 6;
+    let mean: f64 = (0..realisations)
+        .map(|r| {
+            let points = source.generate(1369, realisation_seed(1, r)).unwrap();
+            spacing(&points).unwrap().min_distance
+        })
+        .sum::<f64>()
+        / realisations as f64;
+    assert!(mean > 0.22, "mean δ_min {mean:.3} at the octave start");
+}

@@ -26,6 +26,10 @@ pub struct Args {
     /// Deepest level of the test patches (default 7).
     #[arg(long)]
     pub max_level: Option<u8>,
+    /// Lloyd iterations of the sub-octave relaxation (default: the shipped
+    /// tables' count).
+    #[arg(long)]
+    pub level_iterations: Option<usize>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -42,6 +46,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     if let Some(l) = args.max_level {
         config.max_level = l;
+    }
+    if let Some(i) = args.level_iterations {
+        config.level_iterations = i;
     }
     if !args.out.is_dir() {
         bail!("{}: not a directory", args.out.display());

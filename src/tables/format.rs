@@ -10,8 +10,8 @@
 //! `k1` and 3/256 in `k2`, far below any sampling scale. Each index's row
 //! holds its `columns` context columns (see [`crate::tables`]) followed by
 //! one more, the uniform (octave-end) position before the per-sub-octave
-//! relaxation, kept as the fallback for contexts never met and for the
-//! ablations and figures.
+//! relaxation, kept for the ablations and figures (a context entry never
+//! trained holds a copy of it).
 //!
 //! `ranks.bin`: the magic `PLYRNK01`, the index count, then one byte per
 //! structural index: the code digit of child ordinal `i` in bits `2i..2i+2`.

@@ -17,7 +17,8 @@
 //! threshold by one random offset per call, which makes each piece's
 //! acceptance probability exactly its expected count, but rotates the window
 //! of accepted ranks: at one importance index a family may keep any one or
-//! two of its children. A position tuned for a child kept alone then
+//! two of its children at the octave start (any two or three mid-octave,
+//! three or four at its end). A position tuned for a child kept alone then
 //! collides with its sibling's when both are kept; at the octave start,
 //! nearly all of the point pairs closer than 0.4 of the hexagonal spacing
 //! were such siblings. So a piece's column is its **family context**, which
@@ -26,6 +27,13 @@
 //! siblings, and its column is the importance index over 8 levels
 //! ([`root_context`]). Of the 153,834 indices, 2 occur both as a root and
 //! deeper, and share their columns between the two meanings.
+//!
+//! The optimiser trains the contexts under the threshold rule at uniform
+//! densities, where a family keeps a cyclic window of ranks. Where the
+//! density varies between siblings, under systematic acceptance, or for the
+//! one sibling pair that is never a window, the sampler reaches contexts
+//! trained under other patterns or not at all; an entry never trained holds
+//! a copy of the index's uniform position.
 
 pub mod format;
 pub mod optimize;
@@ -77,9 +85,10 @@ pub static RANKS_DATA: &[u8] = include_bytes!("ranks.bin");
 #[derive(Clone, Debug)]
 pub struct PositionTable {
     columns: usize,
-    /// `positions[index · (columns + 1) + context]`; column `columns` is the
+    /// `positions[index · (columns + 1) + context]`, quantised as stored
+    /// (2 bytes each, dequantised on lookup); column `columns` is the
     /// uniform position.
-    positions: Vec<DVec2>,
+    positions: Vec<[u8; 2]>,
     provenance: Provenance,
 }
 
@@ -88,11 +97,7 @@ impl PositionTable {
     pub fn from_decoded(d: &DecodedPositions) -> Self {
         Self {
             columns: d.columns,
-            positions: d
-                .entries
-                .iter()
-                .map(|&q| format::dequantise_position(q))
-                .collect(),
+            positions: d.entries.clone(),
             provenance: d.provenance,
         }
     }
@@ -123,7 +128,9 @@ impl PositionTable {
     #[inline]
     pub fn position(&self, index: StructuralIndex, context: usize) -> DVec2 {
         let i = (index as usize) * (self.columns + 1) + context.min(self.columns - 1);
-        self.positions.get(i).copied().unwrap_or(P_CENTROID)
+        self.positions
+            .get(i)
+            .map_or(P_CENTROID, |&q| format::dequantise_position(q))
     }
 
     /// The uniform (octave-end) position of an index, before the
@@ -131,7 +138,9 @@ impl PositionTable {
     #[inline]
     pub fn uniform_position(&self, index: StructuralIndex) -> DVec2 {
         let i = (index as usize) * (self.columns + 1) + self.columns;
-        self.positions.get(i).copied().unwrap_or(P_CENTROID)
+        self.positions
+            .get(i)
+            .map_or(P_CENTROID, |&q| format::dequantise_position(q))
     }
 }
 

@@ -233,11 +233,6 @@ impl<'a> Call<'a> {
                 }
                 continue;
             }
-            let context = if context == ROOT {
-                root_context(v)
-            } else {
-                usize::from(context)
-            };
             for _ in 0..count {
                 if let Some(located) =
                     self.locate(frame, &piece, &rects, energy, v, context, straddles, rng)
@@ -268,10 +263,12 @@ impl<'a> Call<'a> {
     /// tabulated positions' [`family_context`] needs. The thresholds decide
     /// each child alone. The systematic cursor is run ahead on a copy, over
     /// the children in the order the stack will pop them (last first), a
-    /// subdivided child taking its whole mass as its subtree will. In a
-    /// hemisphere a sibling culled below the horizon takes no mass, so there
-    /// the mask may differ from what the walk then does; it only chooses
-    /// which tabulated point is read.
+    /// subdivided child taking its whole mass as its subtree will (up to the
+    /// round-off between its mass and its leaves' sum). In a hemisphere a
+    /// subdivided sibling culled below the horizon takes no mass, and a
+    /// terminal one below it keeps its bit though its point is dropped, so
+    /// there the mask may differ from what the walk then does; it only
+    /// chooses which tabulated point is read.
     fn accepted_siblings(
         &self,
         children: &[Pentomino; 4],
@@ -300,7 +297,7 @@ impl<'a> Call<'a> {
 
     /// Where the point of an accepted pentomino goes, in face coordinates,
     /// and its estimator weight (steradians per sample). `context` is its
-    /// column of the position table.
+    /// [`Pending::context`].
     #[allow(clippy::too_many_arguments)]
     fn locate(
         &self,
@@ -309,7 +306,7 @@ impl<'a> Call<'a> {
         rects: &[Rect; 2],
         energy: f64,
         v: f64,
-        context: usize,
+        context: u8,
         straddles: bool,
         rng: &mut dyn rand::Rng,
     ) -> Option<Located> {
@@ -326,7 +323,12 @@ impl<'a> Call<'a> {
             let k = if self.sampler.options.placement == Placement::TabulatedUniform {
                 table.uniform_position(piece.structural_index)
             } else {
-                table.position(piece.structural_index, context)
+                let column = if context == ROOT {
+                    root_context(v)
+                } else {
+                    usize::from(context)
+                };
+                table.position(piece.structural_index, column)
             };
             let q = frame.position(piece, k);
             let area = FRAC_PI_3 * pentomino_face_area(piece.level);
