@@ -484,7 +484,7 @@ mod tests {
             for face in [0u8, 4, 9] {
                 let frame = PatchFrame {
                     face,
-                    symmetry: Symmetry::from_index((face % 8) as u8),
+                    symmetry: Symmetry::from_index(face % 8),
                 };
                 let roots = sampler.roots(usize::from(face) * 5, frame.symmetry, face);
                 let total = sampler.sat.face_total(usize::from(face));
