@@ -142,7 +142,7 @@ fn octave_start_points_keep_their_distance() {
     // At the octave start about 7 % of families keep two children. Read in
     // the wrong column, those siblings' points nearly coincide: δ_min was
     // 0.095 with the importance-indexed table. With family contexts it is
-    // 0.44 over 10 realisations (README); half of that is the bound.
+    // 0.46 over 10 realisations (README); the bound is under half of that.
     use polyomino::analysis::distance::spacing;
     use polyomino::analysis::sources::{PointSetSource, PolyominoPlanar, realisation_seed};
     use polyomino::sampler::polyomino::Placement;

@@ -79,7 +79,7 @@ impl Default for OptimizeConfig {
             raster: vec![4, 3, 2, 2, 2, 2, 2, 2],
             uniform_iterations: 12,
             rank_sweeps: 10,
-            level_iterations: 8,
+            level_iterations: 16,
             shifts: vec![8, 4, 2, 1],
             margin: 0.02,
             seed: 0x0F71_A12E_2007,
