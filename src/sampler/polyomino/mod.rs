@@ -48,6 +48,8 @@ pub mod lattice;
 mod piece_energy;
 mod place;
 mod roots;
+#[cfg(test)]
+mod table_columns_tests;
 
 use crate::importance::ImportanceMap;
 use crate::probe::{Probe, world_to_healpix};
