@@ -94,17 +94,17 @@ pub struct PositionTable {
 
 impl PositionTable {
     /// Builds a table from decoded data.
-    pub fn from_decoded(d: &DecodedPositions) -> Self {
+    pub fn from_decoded(d: DecodedPositions) -> Self {
         Self {
             columns: d.columns,
-            positions: d.entries.clone(),
+            positions: d.entries,
             provenance: d.provenance,
         }
     }
 
     /// Decodes stored bytes.
     pub fn decode(data: &[u8]) -> Result<Self, TableError> {
-        decode_positions(data).map(|d| Self::from_decoded(&d))
+        decode_positions(data).map(Self::from_decoded)
     }
 
     /// The number of context columns ([`CONTEXTS`] for the shipped table).

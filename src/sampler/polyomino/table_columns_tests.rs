@@ -7,8 +7,8 @@ use super::{Acceptance, Placement, PolyominoOptions, PolyominoSampler};
 use crate::importance::ImportanceMap;
 use crate::probe::Probe;
 use crate::tables::optimize::patches::LevelPieces;
-use crate::tables::optimize::relax::torus_position;
-use crate::tables::{family_context, positions, ranks, root_context};
+use crate::tables::optimize::relax::{torus_position, trained_column};
+use crate::tables::{positions, ranks};
 use crate::tiling::seed_patches;
 use rand::SeedableRng;
 
@@ -60,13 +60,7 @@ fn sampler_reads_the_column_the_optimiser_trained() {
             let mut expected: Vec<[f64; 2]> = (0..pieces)
                 .filter(|&i| accepted[i])
                 .map(|i| {
-                    let column = if level == 0 {
-                        root_context(v)
-                    } else {
-                        let f = i & !3;
-                        let mask = (0..4).fold(0u8, |m, o| m | (u8::from(accepted[f + o]) << o));
-                        family_context(i & 3, mask)
-                    };
+                    let column = trained_column(level, i, &accepted, v);
                     let p = &layout.pieces[i];
                     torus_position(p, table.position(p.structural_index, column))
                 })

@@ -101,13 +101,8 @@ pub fn relax_patch(
             if accepted[i] {
                 let context = if columns == 1 {
                     0
-                } else if level == 0 {
-                    root_context(window.v)
                 } else {
-                    // Pieces are in parent order: siblings are i & !3 .. +4.
-                    let family = i & !3;
-                    let mask = (0..4).fold(0u8, |m, o| m | (u8::from(accepted[family + o]) << o));
-                    family_context(i & 3, mask)
+                    trained_column(level, i, &accepted, window.v)
                 };
                 let slot = p.structural_index as usize * columns + context.min(columns - 1);
                 let k = table[slot];
@@ -132,6 +127,19 @@ pub fn relax_patch(
         }
     }
     Ok(out)
+}
+
+/// The column that piece `i` of a [`LevelPieces`] layout at `level` trains
+/// when the pieces `accepted` are kept at expected count `v`: its
+/// [`family_context`] (level ≥ 1; the layout is in parent order, so its
+/// siblings are `i & !3 .. +4`), or a root's [`root_context`].
+pub fn trained_column(level: u8, i: usize, accepted: &[bool], v: f64) -> usize {
+    if level == 0 {
+        return root_context(v);
+    }
+    let family = i & !3;
+    let mask = (0..4).fold(0u8, |m, o| m | (u8::from(accepted[family + o]) << o));
+    family_context(i & 3, mask)
 }
 
 /// Adds a contribution into the table-wide sums.
