@@ -143,6 +143,16 @@ impl FaceSat {
         self.side
     }
 
+    /// Rows `iy` and `iy + 1` of `face`'s prefix sums (`side + 1` entries
+    /// each): cell (ix, iy) holds `(upper[ix+1] − lower[ix+1]) − (upper[ix] −
+    /// lower[ix])`, so a run of cells along a row costs two reads per cell.
+    #[inline]
+    pub(super) fn row_pair(&self, face: usize, iy: usize) -> (&[f64], &[f64]) {
+        let stride = self.side + 1;
+        let t = &self.table(face)[iy * stride..(iy + 2) * stride];
+        t.split_at(stride)
+    }
+
     /// The energy of cell (ix, iy) of `face` (≥ 0).
     #[inline]
     pub(super) fn cell_energy(&self, face: usize, ix: usize, iy: usize) -> f64 {

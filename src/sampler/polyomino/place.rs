@@ -90,48 +90,65 @@ fn place_in_cells(
         return place_by_inversion(sat, face, rects, energy, u);
     }
     let side = sat.side();
-    let s = side as f64;
-    let cell_area = 1.0 / (s * s);
-    // Running masses of the clipped cells and which cell each is (rectangle,
-    // column, row); only the chosen cell's bounds are needed again.
+    // side is a power of two, so k·inv is k/side exactly.
+    let inv = 1.0 / side as f64;
+    // Running masses of the clipped cells in span order, zero-mass cells
+    // included (they never hold the first running mass past the target),
+    // so that a cell's place in the order gives back which cell it is.
     let mut cumulative = [0.0f64; MAX_CELLS];
-    let mut which = [(0u8, 0u16, 0u16); MAX_CELLS];
     let mut count = 0;
     let mut total = 0.0f64;
-    for (k, (&r, &((i0, i1), (j0, j1)))) in rects.iter().zip(spans).enumerate() {
+    for (&r, &((i0, i1), (j0, j1))) in rects.iter().zip(spans) {
         for j in j0..j1 {
+            let height = (r.3.min((j + 1) as f64 * inv) - r.1.max(j as f64 * inv)).max(0.0);
+            let (lower, upper) = sat.row_pair(face, j);
+            let mut left = upper[i0] - lower[i0];
             for i in i0..i1 {
-                let (x0, y0, x1, y1) = clip_cell(r, i, j, side);
-                let mass = sat.cell_energy(face, i, j) * (x1 - x0).max(0.0) * (y1 - y0).max(0.0);
-                if !positive(mass) {
-                    continue;
+                let w = (r.2.min((i + 1) as f64 * inv) - r.0.max(i as f64 * inv)).max(0.0);
+                let right = upper[i + 1] - lower[i + 1];
+                let mass = (right - left).max(0.0) * w * height;
+                left = right;
+                if positive(mass) {
+                    total += mass;
                 }
-                total += mass;
                 cumulative[count] = total;
-                // side ≤ 2^MAX_TABLE_DEPTH, so the indices fit in u16.
-                which[count] = (k as u8, i as u16, j as u16);
                 count += 1;
             }
         }
     }
-    if count == 0 {
+    if !positive(total) {
         return None;
     }
     let target = u[0] * total;
     // The first cell whose running mass passes the target; round-off past the
-    // end falls on the last cell.
+    // end falls on the last cell that holds mass.
     let chosen = cumulative[..count]
         .iter()
         .position(|&c| c > target)
-        .unwrap_or(count - 1);
-    let (k, i, j) = which[chosen];
-    let (i, j) = (usize::from(i), usize::from(j));
-    let (x0, y0, x1, y1) = clip_cell(rects[usize::from(k)], i, j, side);
-    Some(Placed {
-        x: x0 + u[1] * (x1 - x0),
-        y: y0 + u[2] * (y1 - y0),
-        density: sat.cell_energy(face, i, j) / cell_area,
-    })
+        .unwrap_or_else(|| {
+            (0..count)
+                .rev()
+                .find(|&k| k == 0 || cumulative[k] > cumulative[k - 1])
+                .unwrap_or(0)
+        });
+    // Back from the place in the order to the rectangle and the cell.
+    let mut rest = chosen;
+    for (&r, &((i0, i1), (j0, j1))) in rects.iter().zip(spans) {
+        let columns = i1 - i0;
+        let cells = columns * (j1 - j0);
+        if rest >= cells {
+            rest -= cells;
+            continue;
+        }
+        let (i, j) = (i0 + rest % columns, j0 + rest / columns);
+        let (x0, y0, x1, y1) = clip_cell(r, i, j, side);
+        return Some(Placed {
+            x: x0 + u[1] * (x1 - x0),
+            y: y0 + u[2] * (y1 - y0),
+            density: sat.cell_energy(face, i, j) * (side * side) as f64,
+        });
+    }
+    None
 }
 
 /// The large-pentomino path: one rectangle by its share of `energy`, then the
