@@ -81,6 +81,19 @@ impl Systematic {
         }
     }
 
+    /// [`Systematic::skip`] for a region whose count `v` is known only up to
+    /// an absolute `slack` as well (a difference of sums, as the rest of a
+    /// face is): skipped only when `v + slack` holds no point either.
+    #[inline]
+    pub fn skip_within(&mut self, v: f64, slack: f64) -> bool {
+        if self.fraction + v * (1.0 + 1e-9) + slack + 4.0 * f64::EPSILON < 1.0 {
+            self.fraction += v.max(0.0);
+            true
+        } else {
+            false
+        }
+    }
+
     /// Passes over a whole region of expected count `v` (the sum of its
     /// terminal pieces' counts, known only up to round-off) when no point of
     /// `s + ℤ` can fall in it, without visiting its pieces: `true` if it was
@@ -127,6 +140,33 @@ mod tests {
         // About 1 − 0.55 of the shifts leave room for the region.
         assert!((1600..2000).contains(&skipped), "{skipped}");
         assert!(close_calls < 4, "{close_calls}");
+    }
+
+    #[test]
+    fn skipping_within_a_slack_never_skips_a_sample() {
+        // The rest of a face, known as the face's total minus the pieces laid
+        // so far: off from the rest's own sum by up to the slack.
+        let pieces = [0.05, 0.125, 0.3, 0.0625];
+        let rest: f64 = pieces.iter().sum();
+        let slack = 1e-3;
+        let (mut skipped, mut refused_in_slack) = (0, 0);
+        for k in 0..4000u64 {
+            let shift = k.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+            let known = rest + slack * ((k % 5) as f64 / 2.0 - 1.0);
+            let (mut visited, mut skipping) = (Systematic::new(shift), Systematic::new(shift));
+            let count: usize = pieces.iter().map(|&v| visited.accept(v)).sum();
+            if skipping.skip_within(known, slack) {
+                skipped += 1;
+                assert_eq!(count, 0, "shift {shift}: a skipped rest held a sample");
+                assert!((skipping.fraction - visited.fraction).abs() <= slack + 1e-12);
+            } else if count == 0 {
+                assert!(visited.fraction > 1.0 - 3.0 * slack, "{}", visited.fraction);
+                refused_in_slack += 1;
+            }
+        }
+        // The rest is 0.5375 of the unit: about 46 % of the shifts skip it.
+        assert!((1700..2000).contains(&skipped), "{skipped}");
+        assert!(refused_in_slack < 40, "{refused_in_slack}");
     }
 
     #[test]

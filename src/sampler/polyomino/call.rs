@@ -7,7 +7,7 @@
 use super::acceptance::{Acceptance, Systematic};
 use super::face_sat::positive;
 use super::frame::{PatchFrame, Rect, pentomino_face_area};
-use super::horizon::{Side, bounds, side_of};
+use super::horizon::{Cap, Side, bounds, side_of, side_of_cells};
 use super::piece_energy::{REMAINDER_FLOOR, children_energies, union_energy};
 use super::place::place_in_pentomino;
 use super::roots::root_offset;
@@ -48,15 +48,53 @@ pub(super) struct Pending {
 /// The [`Pending::context`] of a root.
 const ROOT: u8 = u8::MAX;
 
-/// The 20 level-0 pieces of one face's patch, with their ranks and energies.
+/// The 20 level-0 pieces of one face's patch, with their ranks, and the
+/// face's level-0 lattice cells, from which a root's energy and its side of
+/// the horizon follow (read as the walk reaches each root: a call at small
+/// `n` passes over most of a face's roots, and over the rest of a face once
+/// its last point is placed).
 #[derive(Clone, Copy)]
 pub(super) struct Roots<'a> {
     pub(super) pieces: &'a [Pentomino],
     pub(super) ranks: &'a [u8; 20],
-    pub(super) energies: [f64; 20],
+    /// Each root's 5 lattice cells in the patch's frame (`cy · 10 + cx`).
+    pub(super) cells: &'a [[u8; 5]; 20],
+    /// Where each patch-frame cell lies on the face under the symmetry.
+    pub(super) map: &'a [u8; 100],
+    /// The face's 100 lattice cells' energies and bounding caps.
+    pub(super) cell_energy: &'a [f64],
+    pub(super) cell_caps: &'a [Cap],
     /// The visiting order of the roots (systematic acceptance only; else
     /// the patch's own order).
     pub(super) order: Option<&'a [u8; 20]>,
+}
+
+impl Roots<'_> {
+    /// The face cells of root `k`.
+    #[inline]
+    fn face_cells(&self, k: usize) -> impl Iterator<Item = usize> + '_ {
+        self.cells[k]
+            .iter()
+            .map(|&c| usize::from(self.map[usize::from(c)]))
+    }
+
+    /// The energy of root `k`: the sum of its 5 lattice cells'.
+    #[inline]
+    pub(super) fn energy(&self, k: usize) -> f64 {
+        self.face_cells(k).map(|c| self.cell_energy[c]).sum()
+    }
+
+    /// Root `k` against a horizon (HEALPix-frame normal), from its cells'
+    /// caps.
+    #[inline]
+    fn side(&self, k: usize, normal: DVec3) -> Side {
+        side_of_cells(self.face_cells(k).map(|c| self.cell_caps[c].side(normal)))
+    }
+
+    /// The energy of the whole face, as the roots' energies add up to it.
+    fn face_energy(&self) -> f64 {
+        self.cell_energy.iter().sum()
+    }
 }
 
 /// One call's fixed state.
@@ -116,39 +154,76 @@ impl<'a> Call<'a> {
         emit: &mut dyn FnMut(Located),
     ) {
         let face = frame.face as usize;
-        let Roots {
-            pieces: roots,
-            ranks: root_rank,
-            energies: root_energy,
-            order,
-        } = roots;
         stack.clear();
         let face_rank = self.sampler.face_rank[face];
-        let root = |k: usize| Pending {
-            piece: roots[k],
-            above: self.normal.is_none(),
-            root_offset: root_offset(root_rank[k], face_rank),
-            energy: root_energy[k],
-            context: ROOT,
+        // A root with the horizon test done on its cells' caps: wholly
+        // above it needs no test below it; wholly below, it is never pushed
+        // (`None`), which is what the walk would do with it. Tabulated
+        // placements keep the walk's own test for the pieces above, whose
+        // looser margin sends the pieces near the horizon to density
+        // placement: with the caps' tighter one the tabulated points' bias
+        // on a cosine-weighted integrand grew from within 1 % to 2.1 %
+        // (`tests/render_correctness.rs`, irradiance).
+        let density_placement = self.sampler.options.placement == Placement::Density;
+        let root = |k: usize, energy: f64| {
+            let above = match self.normal.map(|normal| roots.side(k, normal)) {
+                None => true,
+                Some(Side::Above) => density_placement,
+                Some(Side::Below) => return None,
+                Some(Side::Straddles) => false,
+            };
+            Some(Pending {
+                piece: roots.pieces[k],
+                above,
+                root_offset: root_offset(roots.ranks[k], face_rank),
+                energy,
+                context: ROOT,
+            })
         };
-        match order {
+        match roots.order {
             // Systematic acceptance: root by root, each subtree walked before
             // the next root, as the depth-first order requires.
             Some(order) => {
-                for &k in order {
+                let face_v = self.n * roots.face_energy() / self.normaliser;
+                // What the roots' own sum may differ from the face's by.
+                let slack = 256.0 * f64::EPSILON * face_v;
+                let mut laid = 0.0;
+                for (visited, &k) in order.iter().enumerate() {
+                    // The rest of the face holds no point of s + ℤ: the
+                    // cursor moves over it as visiting its (terminal) roots
+                    // would.
+                    if visited > 0
+                        && self.with_cursor(|c| c.skip_within(face_v - laid, slack)) == Some(true)
+                    {
+                        break;
+                    }
                     let k = usize::from(k);
-                    let v = self.n * root_energy[k] / self.normaliser;
+                    let energy = roots.energy(k);
+                    let v = self.n * energy / self.normaliser;
+                    laid += v;
                     // A terminal root that holds no point of s + ℤ: the
                     // cursor moves on exactly as visiting it would.
                     if positive(v) && v < 1.0 && self.with_cursor(|c| c.pass(v)) == Some(true) {
                         continue;
                     }
-                    stack.push(root(k));
-                    self.walk(frame, stack, rng, emit);
+                    match root(k, energy) {
+                        Some(pending) => {
+                            stack.push(pending);
+                            self.walk(frame, stack, rng, emit);
+                        }
+                        // Below the horizon: a terminal root takes its
+                        // share of the cursor (its points dropped), a
+                        // subdivided one none, as in the walk.
+                        None => {
+                            if positive(v) && v < 1.0 {
+                                self.with_cursor(|c| c.accept(v));
+                            }
+                        }
+                    }
                 }
             }
             None => {
-                stack.extend((0..roots.len()).map(root));
+                stack.extend((0..roots.pieces.len()).filter_map(|k| root(k, roots.energy(k))));
                 self.walk(frame, stack, rng, emit);
             }
         }
@@ -492,7 +567,7 @@ mod tests {
                     for _ in 0..8 {
                         let call = Call::new(&sampler, n, total, next(), None);
                         for k in 0..20 {
-                            let energy = roots.energies[k];
+                            let energy = roots.energy(k);
                             let v = call.n * energy / total;
                             if v < 1.0 {
                                 continue;

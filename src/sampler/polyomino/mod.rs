@@ -62,6 +62,7 @@ use face_sat::{FaceSat, positive};
 use frame::PatchFrame;
 use glam::{DVec2, DVec3, Vec3};
 use hemisphere::HemisphereEnergy;
+use horizon::lattice_cell_caps;
 use lattice::LatticeSums;
 use roots::{FACE_PATH, face_ranks, hilbert_root_order, root_cells, symmetric_cells};
 pub use roots::{root_offset, root_ranks};
@@ -243,31 +244,21 @@ impl PolyominoSampler {
         &self.sat
     }
 
-    /// The 20 root energies of `patch` under `symmetry` on `face`: sums of
-    /// their lattice cells' energies.
-    fn root_energies(&self, patch: usize, symmetry: Symmetry, face: u8) -> [f64; 20] {
-        let cells = &self.root_cells[patch];
-        let map = &self.symmetric_cells[usize::from(symmetry.index())];
-        let energy = &self.lattice_cell_energy[usize::from(face) * 100..][..100];
-        std::array::from_fn(|k| {
-            cells[k]
-                .iter()
-                .map(|&c| energy[usize::from(map[usize::from(c)])])
-                .sum()
-        })
-    }
-
     /// The level-0 pieces of `patch` under `symmetry` on `face`, with their
-    /// ranks and energies.
+    /// ranks, and what their energies and horizon tests are read from.
     fn roots(&self, patch: usize, symmetry: Symmetry, face: u8) -> Roots<'_> {
         let order = (self.options.acceptance == Acceptance::Systematic).then(|| {
             let all = self.root_order.get_or_init(|| self.build_root_order(false));
             &all[patch * 8 + usize::from(symmetry.index())]
         });
+        let face = usize::from(face);
         Roots {
             pieces: &self.patches[patch].pieces,
             ranks: &self.root_rank[patch],
-            energies: self.root_energies(patch, symmetry, face),
+            cells: &self.root_cells[patch],
+            map: &self.symmetric_cells[usize::from(symmetry.index())],
+            cell_energy: &self.lattice_cell_energy[face * 100..][..100],
+            cell_caps: &lattice_cell_caps()[face * 100..][..100],
             order,
         }
     }
