@@ -64,6 +64,8 @@ pub(super) struct Roots<'a> {
     /// The face's 100 lattice cells' energies and bounding caps.
     pub(super) cell_energy: &'a [f64],
     pub(super) cell_caps: &'a [Cap],
+    /// The sum of the face's cell energies, as the roots' energies add up.
+    pub(super) face_energy: f64,
     /// The visiting order of the roots (systematic acceptance only; else
     /// the patch's own order).
     pub(super) order: Option<&'a [u8; 20]>,
@@ -89,11 +91,6 @@ impl Roots<'_> {
     #[inline]
     fn side(&self, k: usize, normal: DVec3) -> Side {
         side_of_cells(self.face_cells(k).map(|c| self.cell_caps[c].side(normal)))
-    }
-
-    /// The energy of the whole face, as the roots' energies add up to it.
-    fn face_energy(&self) -> f64 {
-        self.cell_energy.iter().sum()
     }
 }
 
@@ -184,7 +181,7 @@ impl<'a> Call<'a> {
             // Systematic acceptance: root by root, each subtree walked before
             // the next root, as the depth-first order requires.
             Some(order) => {
-                let face_v = self.n * roots.face_energy() / self.normaliser;
+                let face_v = self.n * roots.face_energy / self.normaliser;
                 // What the roots' own sum may differ from the face's by.
                 let slack = 256.0 * f64::EPSILON * face_v;
                 let mut laid = 0.0;

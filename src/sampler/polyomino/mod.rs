@@ -167,6 +167,8 @@ pub struct PolyominoSampler {
     /// The energy of each level-0 lattice cell, `[face · 100 + cy · 10 + cx]`:
     /// 9.6 kB, so a root's energy (5 of them) costs no cache miss.
     lattice_cell_energy: Vec<f64>,
+    /// Each face's sum of its 100 lattice cells' energies.
+    lattice_face_energy: [f64; 12],
     /// Hilbert order of each patch's roots under each symmetry
     /// (`[patch·8 + symmetry]`), built on the first systematic call.
     root_order: OnceLock<Vec<[u8; 20]>>,
@@ -213,7 +215,9 @@ impl PolyominoSampler {
                     &[cx * unit, cy * unit, (cx + 1) * unit, (cy + 1) * unit],
                 )
             })
-            .collect();
+            .collect::<Vec<f64>>();
+        let lattice_face_energy =
+            std::array::from_fn(|f| lattice_cell_energy[f * 100..(f + 1) * 100].iter().sum());
         Self {
             probe,
             lattice,
@@ -226,6 +230,7 @@ impl PolyominoSampler {
             root_cells: seed_patches().iter().map(root_cells).collect(),
             symmetric_cells: symmetric_cells(),
             lattice_cell_energy,
+            lattice_face_energy,
             root_order: OnceLock::new(),
             pyramid,
             cell_alias: Default::default(),
@@ -259,6 +264,7 @@ impl PolyominoSampler {
             map: &self.symmetric_cells[usize::from(symmetry.index())],
             cell_energy: &self.lattice_cell_energy[face * 100..][..100],
             cell_caps: &lattice_cell_caps()[face * 100..][..100],
+            face_energy: self.lattice_face_energy[face],
             order,
         }
     }
