@@ -22,11 +22,13 @@
 
 pub mod convention;
 mod load;
+mod locate;
 
 pub use convention::{direction_to_uv, healpix_to_world, uv_to_direction, world_to_healpix};
 
 use convention::RotationY;
 use glam::{DVec3, Vec3};
+use locate::PixelGrid;
 use std::path::{Path, PathBuf};
 
 /// Rec. 709 / sRGB luminance `Y = 0.2126 R + 0.7152 G + 0.0722 B`.
@@ -130,6 +132,8 @@ pub struct Probe {
     row_solid_angle: Vec<f64>,
     bad_pixels: usize,
     rotation: RotationY,
+    /// The pixels' edges, for finding the pixel of a direction.
+    grid: PixelGrid,
     options: ProbeOptions,
     path: Option<PathBuf>,
 }
@@ -235,6 +239,7 @@ impl Probe {
             row_solid_angle,
             bad_pixels,
             rotation: RotationY::from_degrees(options.rotation_degrees),
+            grid: PixelGrid::new(width, height),
             options,
             path: None,
         })
@@ -328,10 +333,15 @@ impl Probe {
         direction_to_uv(self.rotation.invert(direction))
     }
 
-    /// The pixel `(i, j)` containing a world direction.
+    /// The pixel `(i, j)` containing a world direction: the pixel of its
+    /// exact angles (see [`locate`](self::locate)), or on the polar axis
+    /// and for zero or non-finite directions that of [`direction_to_uv`].
     pub fn pixel_of(&self, direction: Vec3) -> (usize, usize) {
-        let (u, v) = self.direction_to_uv(direction);
-        self.pixel_of_uv(u, v)
+        let unrotated = self.rotation.invert(direction);
+        self.grid.pixel_of(unrotated.as_dvec3()).unwrap_or_else(|| {
+            let (u, v) = direction_to_uv(unrotated);
+            self.pixel_of_uv(u, v)
+        })
     }
 
     /// The pixel `(i, j)` containing probe coordinates `(u, v)` (clamped).
@@ -339,6 +349,25 @@ impl Probe {
         let i = ((u * self.width as f32) as usize).min(self.width - 1);
         let j = ((v * self.height as f32).max(0.0) as usize).min(self.height - 1);
         (i, j)
+    }
+
+    /// The index (`j · width + i`) of the pixel containing a world
+    /// direction, for [`Probe::pixel_at`]: a caller evaluating many
+    /// directions can compute all their indices first, so that the pixel
+    /// reads, which miss the cache, are issued together.
+    #[inline]
+    pub fn pixel_index(&self, direction: Vec3) -> usize {
+        let (i, j) = self.pixel_of(direction);
+        j * self.width + i
+    }
+
+    /// The radiance of the pixel with index `index` (see
+    /// [`Probe::pixel_index`]); black past the last pixel.
+    #[inline]
+    pub fn pixel_at(&self, index: usize) -> Vec3 {
+        self.rgb
+            .get(index)
+            .map_or(Vec3::ZERO, |&p| Vec3::from_array(p))
     }
 
     /// The radiance in world direction `direction`: the pixel containing it

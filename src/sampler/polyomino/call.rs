@@ -12,11 +12,11 @@ use super::piece_energy::{REMAINDER_FLOOR, children_energies, union_energy};
 use super::place::place_in_pentomino;
 use super::roots::root_offset;
 use super::{HYBRID_UNIFORMITY, Placement, PolyominoSampler};
-use crate::probe::{healpix_to_world, world_to_healpix};
+use crate::probe::{Probe, healpix_to_world, world_to_healpix};
 use crate::sampler::{EnvSample, Hemisphere};
 use crate::tables::{family_context, root_context};
 use crate::tiling::Pentomino;
-use glam::{DVec2, DVec3};
+use glam::{DVec2, DVec3, Vec3};
 use std::cell::Cell;
 use std::f64::consts::FRAC_PI_3;
 
@@ -461,8 +461,14 @@ impl<'a> Call<'a> {
     }
 
     /// Turns a located face point into a sample on the sphere, or drops it
-    /// below the horizon.
-    pub(super) fn emit(&self, face: u8, located: Located, out: &mut Vec<EnvSample>) {
+    /// below the horizon. Its radiance is read later, by `radiance`.
+    pub(super) fn emit(
+        &self,
+        face: u8,
+        located: Located,
+        out: &mut Vec<EnvSample>,
+        radiance: &mut RadianceBatch,
+    ) {
         let Located {
             xy,
             weight,
@@ -496,8 +502,52 @@ impl<'a> Call<'a> {
             direction,
             pdf,
             weight: weight as f32,
-            radiance: self.sampler.probe.eval(direction),
+            radiance: Vec3::ZERO,
         });
+        radiance.push(&self.sampler.probe, direction, out);
+    }
+}
+
+/// How many samples wait for their radiance at most.
+const RADIANCE_BATCH: usize = 64;
+
+/// The probe pixels of the last samples pushed, whose radiance is still to
+/// be read. Each sample's pixel is a cache miss into the probe (a few per
+/// call at small `n`); read one at a time, at the end of each sample's long
+/// chain of work, they queue up one after another, while read here in a
+/// tight loop over up to [`RADIANCE_BATCH`] samples they overlap. At n = 4
+/// the probe reads were about 30 % of a call.
+pub(super) struct RadianceBatch {
+    pixels: [usize; RADIANCE_BATCH],
+    len: usize,
+}
+
+impl RadianceBatch {
+    pub(super) fn new() -> Self {
+        Self {
+            pixels: [0; RADIANCE_BATCH],
+            len: 0,
+        }
+    }
+
+    /// Notes the pixel of the sample just pushed onto `out` (in direction
+    /// `direction`), reading the batch in when it is full.
+    #[inline]
+    fn push(&mut self, probe: &Probe, direction: Vec3, out: &mut [EnvSample]) {
+        self.pixels[self.len] = probe.pixel_index(direction);
+        self.len += 1;
+        if self.len == RADIANCE_BATCH {
+            self.flush(probe, out);
+        }
+    }
+
+    /// Fills in the radiance of the last `len` samples of `out`.
+    pub(super) fn flush(&mut self, probe: &Probe, out: &mut [EnvSample]) {
+        let start = out.len() - self.len;
+        for (sample, &pixel) in out[start..].iter_mut().zip(&self.pixels[..self.len]) {
+            sample.radiance = probe.pixel_at(pixel);
+        }
+        self.len = 0;
     }
 }
 

@@ -56,7 +56,7 @@ use crate::probe::{Probe, world_to_healpix};
 use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use crate::tiling::{SeedPatch, Symmetry, UNITS_PER_LEVEL0_CELL, seed_patches};
 pub use acceptance::Acceptance;
-use call::{Call, Roots};
+use call::{Call, RadianceBatch, Roots};
 use cell_alias::LatticeCellAlias;
 use face_sat::{FaceSat, positive};
 use frame::PatchFrame;
@@ -406,6 +406,7 @@ impl EnvSampler for PolyominoSampler {
         let call = Call::new(self, n, normaliser, shift, hemisphere);
         out.reserve(n + n / 4 + 4);
         let mut stack = Vec::with_capacity(128);
+        let mut radiance = RadianceBatch::new();
         let faces: [u8; 12] = match self.options.acceptance {
             Acceptance::Systematic => FACE_PATH,
             Acceptance::Threshold => std::array::from_fn(|f| f as u8),
@@ -427,9 +428,10 @@ impl EnvSampler for PolyominoSampler {
                 self.roots(patch, symmetry, face),
                 &mut stack,
                 rng,
-                &mut |located| call.emit(face, located, out),
+                &mut |located| call.emit(face, located, out, &mut radiance),
             );
         }
+        radiance.flush(&self.probe, out);
         Ok(())
     }
 
