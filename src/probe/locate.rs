@@ -43,6 +43,10 @@ impl PixelGrid {
             .collect();
         let column_edge = (0..=width)
             .map(|i| {
+                if i == 0 || i == width {
+                    // φ = 0 and 2π: the same edge, exactly.
+                    return DVec2::X;
+                }
                 let (sin, cos) = (TAU * i as f64 / width as f64).sin_cos();
                 DVec2::new(cos, sin)
             })
@@ -170,13 +174,13 @@ mod tests {
     fn polynomial_angles_are_within_their_error_bounds() {
         for k in 0..=20_000 {
             let x = -1.0 + 2.0 * k as f64 / 20_000.0;
-            assert!((acos(x) - x.acos()).abs() < 1e-7, "acos {x}");
+            assert!((acos(x) - x.acos()).abs() < 3e-8, "acos {x}");
             let phi = -PI + TAU * k as f64 / 20_000.0;
             let (s, c) = phi.sin_cos();
             for scale in [1e-30, 1.0, 1e30] {
                 let got = atan2(scale * s, scale * c);
                 let want = (scale * s).atan2(scale * c);
-                assert!((got - want).abs() < 1e-7, "atan2 at {phi}: {got} vs {want}");
+                assert!((got - want).abs() < 3e-8, "atan2 at {phi}: {got} vs {want}");
             }
         }
     }
@@ -208,7 +212,7 @@ mod tests {
         #![proptest_config(ProptestConfig::with_cases(4000))]
         /// Away from the edges (1e-9 of a pixel) the grid finds the pixel of
         /// the exact angles, and so does `direction_to_uv` away from its own
-        /// f32 rounding (1e-4 of a pixel), for any grid size.
+        /// f32 rounding, for any grid size.
         #[test]
         fn the_grid_finds_the_pixel_of_the_exact_angles(
             width in 1usize..5000,
@@ -225,7 +229,9 @@ mod tests {
             if distance > 1e-9 {
                 prop_assert_eq!(got, reference(&grid, d));
             }
-            if distance > 1e-4 {
+            // direction_to_uv rounds through f32 (the direction, u, u·w):
+            // up to about 1e-7 of a turn.
+            if distance > 1e-4 + 2e-7 * width.max(height) as f64 {
                 let (u, v) = direction_to_uv(d.as_vec3());
                 let i = ((u * width as f32) as usize).min(width - 1);
                 let j = ((v * height as f32).max(0.0) as usize).min(height - 1);
@@ -279,6 +285,15 @@ mod tests {
         // −Z is φ = 0, the left edge of column 0, and the equator, the top
         // edge of row 2.
         assert_eq!(grid.pixel_of(-DVec3::Z), Some((0, 2)));
+        // Just short of φ = 2π: the last column (direction_to_uv's f32 u
+        // rounds it up to 1 and wraps it to column 0).
+        for w in [8, 9, 1024, 4097] {
+            let grid = PixelGrid::new(w, 4);
+            assert_eq!(
+                grid.pixel_of(DVec3::new(-1e-17, 0.3, -1.0)).map(|p| p.0),
+                Some(w - 1)
+            );
+        }
         // The poles have no column here.
         assert_eq!(grid.pixel_of(DVec3::Y), None);
         assert_eq!(grid.pixel_of(DVec3::new(0.0, -3.0, 0.0)), None);

@@ -334,8 +334,11 @@ impl Probe {
     }
 
     /// The pixel `(i, j)` containing a world direction: the pixel of its
-    /// exact angles (see [`locate`](self::locate)), or on the polar axis
-    /// and for zero or non-finite directions that of [`direction_to_uv`].
+    /// exact angles, found from polynomial estimates of θ and φ corrected
+    /// against the tabulated pixel edges; on the polar axis, for zero or
+    /// non-finite directions and when the correction does not settle
+    /// (a grid of fewer than 8 columns, pathological input), that of
+    /// [`direction_to_uv`].
     pub fn pixel_of(&self, direction: Vec3) -> (usize, usize) {
         let unrotated = self.rotation.invert(direction);
         self.grid.pixel_of(unrotated.as_dvec3()).unwrap_or_else(|| {

@@ -34,7 +34,9 @@ pub(super) struct Located {
 #[derive(Clone, Copy)]
 pub(super) struct Pending {
     piece: Pentomino,
-    /// Known to lie wholly above the horizon (always, without one).
+    /// Known to lie wholly above the horizon (always, without one); `false`
+    /// may also mean only that the walk is to test it (see `sample_face`
+    /// for the roots under tabulated placement).
     above: bool,
     /// Its root's threshold offset.
     root_offset: u64,
@@ -52,7 +54,7 @@ const ROOT: u8 = u8::MAX;
 /// face's level-0 lattice cells, from which a root's energy and its side of
 /// the horizon follow (read as the walk reaches each root: a call at small
 /// `n` passes over most of a face's roots, and over the rest of a face once
-/// its last point is placed).
+/// no point of the systematic cursor can fall in it).
 #[derive(Clone, Copy)]
 pub(super) struct Roots<'a> {
     pub(super) pieces: &'a [Pentomino],

@@ -144,8 +144,7 @@ impl FaceSat {
     }
 
     /// Rows `iy` and `iy + 1` of `face`'s prefix sums (`side + 1` entries
-    /// each): cell (ix, iy) holds `(upper[ix+1] − lower[ix+1]) − (upper[ix] −
-    /// lower[ix])`, so a run of cells along a row costs two reads per cell.
+    /// each), from which [`row_cell_energy`] reads the cells of row `iy`.
     #[inline]
     pub(super) fn row_pair(&self, face: usize, iy: usize) -> (&[f64], &[f64]) {
         let stride = self.side + 1;
@@ -156,11 +155,8 @@ impl FaceSat {
     /// The energy of cell (ix, iy) of `face` (≥ 0).
     #[inline]
     pub(super) fn cell_energy(&self, face: usize, ix: usize, iy: usize) -> f64 {
-        let t = self.table(face);
-        let stride = self.side + 1;
-        let e = t[(iy + 1) * stride + ix + 1] - t[iy * stride + ix + 1] - t[(iy + 1) * stride + ix]
-            + t[iy * stride + ix];
-        e.max(0.0)
+        let (lower, upper) = self.row_pair(face, iy);
+        row_cell_energy(lower, upper, ix)
     }
 
     /// Places a point in [x0,x1]×[y0,y1] with density proportional to the
@@ -233,6 +229,15 @@ impl FaceSat {
             density: self.density(face, x, y),
         })
     }
+}
+
+/// The energy of cell `ix` of a row, from the row's lower and upper prefix
+/// sums ([`FaceSat::row_pair`]), ≥ 0. The one formula for a cell's energy,
+/// so that the mass a cell is drawn with and the density its sample
+/// reports are the same number.
+#[inline]
+pub(super) fn row_cell_energy(lower: &[f64], upper: &[f64], ix: usize) -> f64 {
+    (upper[ix + 1] - lower[ix + 1] - upper[ix] + lower[ix]).max(0.0)
 }
 
 /// Whether `x` is a positive number (false for NaN): the guard for "this

@@ -86,7 +86,10 @@ impl Cap {
                 previous = p;
             }
         }
-        // 1e-9 rad covers the round-off of the dot products in `side`.
+        // The 2 steps (about 7e-3 rad for a level-0 lattice cell) also cover
+        // the round-off of `side`'s dot product and a normal that is unit
+        // only to f32 (1e-7 relative); 1e-9 rad is for caps whose boundary
+        // samples are all equidistant.
         let rho = radius + 2.0 * step + 1e-9;
         Self {
             centre,
@@ -147,6 +150,39 @@ pub(super) fn side_of_cells(sides: impl Iterator<Item = Side>) -> Side {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every cell's boundary, sampled 6× finer than the caps were built
+    /// from, lies inside its cap with room for the round-off `side` must
+    /// absorb (1e-7 rad); so does the whole cell, as the farthest point is on
+    /// the boundary. Without the margin over the sampled radius the room at
+    /// the corners, which are sampled exactly, would be 0.
+    #[test]
+    fn every_lattice_cell_lies_inside_its_cap_with_room() {
+        let steps = 6 * CAP_EDGE_STEPS;
+        for (k, cap) in lattice_cell_caps().iter().enumerate() {
+            let rho = cap.sin_radius.min(1.0).asin();
+            let (face, cell) = ((k / 100) as u8, k % 100);
+            let (x0, y0) = ((cell % 10) as f64 / 10.0, (cell / 10) as f64 / 10.0);
+            for s in 0..=steps {
+                let t = s as f64 / steps as f64 / 10.0;
+                for (x, y) in [
+                    (x0 + t, y0),
+                    (x0 + t, y0 + 0.1),
+                    (x0, y0 + t),
+                    (x0 + 0.1, y0 + t),
+                ] {
+                    let p = healpix::face_to_vec(healpix::FacePoint {
+                        face,
+                        x: x.min(1.0),
+                        y: y.min(1.0),
+                    })
+                    .unwrap();
+                    let angle = cap.centre.cross(p).length().atan2(cap.centre.dot(p));
+                    assert!(angle + 1e-7 <= rho, "cell {k}: {angle} against {rho}");
+                }
+            }
+        }
+    }
 
     /// Every point of a lattice cell, on a fine grid including its edges,
     /// lies inside its cap; a horizon the cap calls below (above) has every

@@ -452,8 +452,11 @@ impl EnvSampler for PolyominoSampler {
     /// Builds the roots' Hilbert order (systematic acceptance), the level-0
     /// alias tables (every call places in level-0 pieces) and, for
     /// `hemispheres`, the hemisphere-energy table, in parallel and outside
-    /// their locks, so that a racing lazy build cannot wait on them.
+    /// their locks, so that a racing lazy build cannot wait on them; and
+    /// first the lattice cells' horizon caps, serially (a few milliseconds,
+    /// once per process), which every call reads.
     fn prepare(&self, hemispheres: bool) {
+        let _ = lattice_cell_caps();
         if self.options.acceptance == Acceptance::Systematic && self.root_order.get().is_none() {
             let _ = self.root_order.set(self.build_root_order(true));
         }

@@ -16,7 +16,7 @@
 //! same distribution.
 
 use super::cell_alias::LatticeCellAlias;
-use super::face_sat::{FaceSat, Placed, cell_span, clip_cell, positive};
+use super::face_sat::{FaceSat, Placed, cell_span, clip_cell, positive, row_cell_energy};
 use super::frame::{PatchFrame, Rect};
 use crate::sampler::warp::uniform_f64 as uniform;
 use crate::tiling::Pentomino;
@@ -102,12 +102,9 @@ fn place_in_cells(
         for j in j0..j1 {
             let height = (r.3.min((j + 1) as f64 * inv) - r.1.max(j as f64 * inv)).max(0.0);
             let (lower, upper) = sat.row_pair(face, j);
-            let mut left = upper[i0] - lower[i0];
             for i in i0..i1 {
                 let w = (r.2.min((i + 1) as f64 * inv) - r.0.max(i as f64 * inv)).max(0.0);
-                let right = upper[i + 1] - lower[i + 1];
-                let mass = (right - left).max(0.0) * w * height;
-                left = right;
+                let mass = row_cell_energy(lower, upper, i) * w * height;
                 if positive(mass) {
                     total += mass;
                 }
@@ -330,6 +327,51 @@ mod tests {
             assert!(p.x > 0.25 && p.x < 0.75 && p.y > 0.25 && p.y < 0.5, "{p:?}");
             assert_eq!(p.density, sat.density(0, p.x, p.y));
         }
+    }
+
+    /// A cell's drawing mass and its reported density are one number: on a
+    /// table of wildly mixed energies (1e6, 1e-3, 0), where the prefix sums
+    /// lose the small cells in round-off, every cell that reports a positive
+    /// density is drawn when it is the only cell of the piece, and reports
+    /// that density.
+    #[test]
+    fn every_cell_with_a_density_can_be_drawn() {
+        let depth = 5;
+        let sat = FaceSat::from_cell_energies(depth, |i| {
+            match i.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(17) % 3 {
+                0 => 1e6,
+                1 => 1e-3,
+                _ => 0.0,
+            }
+        });
+        let side = 1usize << depth;
+        let s = side as f64;
+        let mut positive_cells = 0;
+        for face in [0usize, 5, 11] {
+            for iy in 0..side {
+                for ix in 0..side {
+                    let density = sat.density(face, (ix as f64 + 0.5) / s, (iy as f64 + 0.5) / s);
+                    let cell = (
+                        ix as f64 / s,
+                        iy as f64 / s,
+                        (ix + 1) as f64 / s,
+                        (iy + 1) as f64 / s,
+                    );
+                    // The second rectangle is empty: a zero-width strip.
+                    let empty = (cell.0, cell.1, cell.0, cell.3);
+                    let placed = place_u(&sat, face, &[cell, empty], 0.0, [0.5; 3]);
+                    if density > 0.0 {
+                        positive_cells += 1;
+                        let p =
+                            placed.unwrap_or_else(|| panic!("cell ({ix}, {iy}) of face {face}"));
+                        assert_eq!(p.density, density);
+                    } else {
+                        assert_eq!(placed, None);
+                    }
+                }
+            }
+        }
+        assert!(positive_cells > 1000, "{positive_cells}");
     }
 
     #[test]
