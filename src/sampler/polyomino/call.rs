@@ -517,8 +517,9 @@ const RADIANCE_BATCH: usize = 64;
 /// be read. Each sample's pixel is a cache miss into the probe (a few per
 /// call at small `n`); read one at a time, at the end of each sample's long
 /// chain of work, they queue up one after another, while read here in a
-/// tight loop over up to [`RADIANCE_BATCH`] samples they overlap. At n = 4
-/// the probe reads were about 30 % of a call.
+/// tight loop over up to [`RADIANCE_BATCH`] samples they overlap. (With
+/// the probe lookup replaced by a constant, n = 4 calls were 30 % faster:
+/// the lookup's angles and its miss together.)
 pub(super) struct RadianceBatch {
     pixels: [usize; RADIANCE_BATCH],
     len: usize,
