@@ -32,8 +32,22 @@ const MAX_STEPS: usize = 4;
 /// Below this many columns they are found from the libm angle.
 const MIN_CORRECTED_WIDTH: usize = 8;
 
+/// The most rows or columns the edge tables are built for (1 MB of column
+/// edges): a probe past it, which only an extreme aspect ratio makes (the
+/// loader allows 2^28 pixels), finds its pixels the libm way instead of
+/// doubling its memory with the tables.
+const MAX_TABULATED_SIDE: usize = 1 << 16;
+
 impl PixelGrid {
     pub(super) fn new(width: usize, height: usize) -> Self {
+        if width > MAX_TABULATED_SIDE || height > MAX_TABULATED_SIDE {
+            return Self {
+                width,
+                height,
+                row_edge: Vec::new(),
+                column_edge: Vec::new(),
+            };
+        }
         let row_edge = (0..=height)
             .map(|j| match j {
                 0 => 1.0,
@@ -62,13 +76,13 @@ impl PixelGrid {
     /// The pixel `(i, j)` holding direction `d` (unrotated probe frame, need
     /// not be unit), or `None` when `d` is zero or not finite or lies on the
     /// polar axis, where the column is a matter of convention that
-    /// `direction_to_uv` settles.
+    /// `direction_to_uv` settles, or the grid is too large to be tabulated.
     #[inline]
     pub(super) fn pixel_of(&self, d: DVec3) -> Option<(usize, usize)> {
         // φ = atan2(x, −z): the point (a, b) = (−z, x) of the φ plane.
         let (a, b) = (-d.z, d.x);
         let len = d.length();
-        if !(len.is_finite() && len > 0.0) || (a == 0.0 && b == 0.0) {
+        if self.row_edge.is_empty() || !(len.is_finite() && len > 0.0) || (a == 0.0 && b == 0.0) {
             return None;
         }
         Some((self.column(a, b)?, self.row((d.y / len).clamp(-1.0, 1.0))))
@@ -308,6 +322,10 @@ mod tests {
             grid.pixel_of(DVec3::new(1e-9, -1.0, 0.0)).map(|p| p.1),
             Some(3)
         );
+        // Past the tabulated size: no tables, and the caller's libm path.
+        let wide = PixelGrid::new(MAX_TABULATED_SIDE + 1, 1);
+        assert!(wide.row_edge.is_empty() && wide.column_edge.is_empty());
+        assert_eq!(wide.pixel_of(DVec3::new(0.3, -0.2, 0.9)), None);
         // A 1×1 grid holds everything.
         let one = PixelGrid::new(1, 1);
         assert_eq!(one.pixel_of(DVec3::new(0.3, -0.2, 0.9)), Some((0, 0)));

@@ -505,4 +505,18 @@ mod tests {
         let (u, v) = r.direction_to_uv(r.uv_to_direction(0.3, 0.6));
         assert!((u - 0.3).abs() < 1e-5 && (v - 0.6).abs() < 1e-5);
     }
+
+    #[test]
+    fn pixels_are_found_with_and_without_the_edge_tables() {
+        // 70,000 columns is past the edge tables' size: the libm path.
+        for w in [64usize, 70_000] {
+            let px: Vec<[f32; 3]> = (0..w * 2).map(|k| [k as f32; 3]).collect();
+            let p = Probe::from_pixels(w, 2, px, ProbeOptions::default()).unwrap();
+            for (i, j) in [(0, 0), (w / 3, 1), (w - 1, 1), (w / 2, 0)] {
+                let dir = uv_to_direction((i as f32 + 0.5) / w as f32, (j as f32 + 0.5) / 2.0);
+                assert_eq!(p.pixel_of(dir), (i, j), "width {w}");
+                assert_eq!(p.eval(dir), Vec3::splat((j * w + i) as f32));
+            }
+        }
+    }
 }
