@@ -1,6 +1,6 @@
 //! Toroidal Lloyd relaxation on a discrete Voronoi diagram: one of the two
 //! relaxed blue-noise references the analysis compares against (the other
-//! is [`super::ccvt`]).
+//! is [`super::ccvt`](mod@super::ccvt)).
 //!
 //! Each iteration assigns every pixel centre of a `G × G` raster of the unit
 //! torus to its nearest site (grid search, [`NeighbourGrid`]) and moves each

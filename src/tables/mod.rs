@@ -5,7 +5,7 @@
 //! `ranks.bin`). Both come from the offline optimisation of paper §3 in
 //! [`optimize`] (Lloyd relaxation of toroidal test patches, void-and-cluster
 //! ranking, relaxation again at every sub-octave density), run by
-//! `polyomino optimize`; [`format`] is their byte layout. The tables are
+//! `polyomino optimize`; [`format`](mod@format) is their byte layout. The tables are
 //! decoded lazily, on first use, so a run that never places a tabulated
 //! point never decodes the positions.
 //!

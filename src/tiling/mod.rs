@@ -1,6 +1,6 @@
 //! The 2²-rep P-pentomino tiling: exact integer geometry of the P-pentomino
 //! under the 8 symmetries of the square ([`symmetry`], [`pentomino`]), the
-//! two production rules derived by exhaustive search ([`rules`]), the 10×10
+//! two production rules derived by exhaustive search ([`rules`](mod@rules)), the 10×10
 //! seed patches of 20 pentominoes stored as compact generated data
 //! ([`patch`], [`generator`], `seed_patches.bin`), and quad-tree subdivision
 //! with base-4 codes kept as bits ([`Pentomino::children`]). Structural

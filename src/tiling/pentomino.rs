@@ -65,7 +65,7 @@ pub fn canonical_contains(k1: f64, k2: f64) -> bool {
 /// The code digit of child `ordinal` of a parent with structural index
 /// `parent_index`: its rank among its siblings, from the void-and-cluster
 /// rank table of the offline optimisation ([`crate::tables::ranks`]). The
-/// geometric child order (see [`super::rules`]) stays fixed.
+/// geometric child order (see [`super::rules`](mod@super::rules)) stays fixed.
 #[inline]
 pub fn code_digit(parent_index: StructuralIndex, ordinal: usize) -> u64 {
     u64::from(crate::tables::ranks().digit(parent_index, ordinal))

@@ -1,7 +1,7 @@
 //! Run time against error: the machinery behind `polyomino compare`. A
 //! reference image is rendered once (independent sampler, MIS, high spp, the
 //! environment sampled over the whole sphere) and cached with the parameters
-//! that made it ([`reference`]); every sampler is then rendered at every spp
+//! that made it ([`reference`](mod@reference)); every sampler is then rendered at every spp
 //! over several seeds, each render timed and its rays counted ([`runner`]);
 //! each image's RMSE and relMSE against the reference ([`error`]; relMSE is
 //! `mean over pixels and channels of (x − ref)² / (ref² + ε)`, `ε = 1e-2`)

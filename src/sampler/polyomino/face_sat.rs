@@ -1,7 +1,7 @@
 //! Exact rectangle integrals and conditional sampling of a piecewise-constant
 //! importance over the 12 HEALPix base faces, in face-local coordinates.
 //!
-//! The pentomino tiling lives in face coordinates (x, y) ∈ [0,1]² with cells of
+//! The pentomino tiling lives in face coordinates (x, y) ∈ \[0,1\]² with cells of
 //! side 1/(10·2^L), which never align with the HEALPix grid of side 2^-d. A
 //! summed-area table per face answers "energy inside this rectangle" with four
 //! bilinear lookups, and because the importance is constant inside each HEALPix
@@ -84,8 +84,8 @@ impl FaceSat {
         &self.sums[face * per_face..(face + 1) * per_face]
     }
 
-    /// The energy of [0,x]×[0,y] on `face`, exact for the piecewise-constant
-    /// density. Coordinates are clamped to [0,1].
+    /// The energy of \[0,x\]×\[0,y\] on `face`, exact for the piecewise-constant
+    /// density. Coordinates are clamped to \[0,1\].
     #[inline]
     pub fn cumulative(&self, face: usize, x: f64, y: f64) -> f64 {
         let t = self.table(face);
@@ -115,7 +115,7 @@ impl FaceSat {
         (i0 == i1 && j0 == j1 && i0 < self.side && j0 < self.side).then_some((i0, j0))
     }
 
-    /// The energy of the rectangle [x0,x1]×[y0,y1] on `face` (≥ 0).
+    /// The energy of the rectangle \[x0,x1\]×\[y0,y1\] on `face` (≥ 0).
     #[inline]
     pub fn rect(&self, face: usize, x0: f64, y0: f64, x1: f64, y1: f64) -> f64 {
         // Deep pentominoes often lie inside one cell: density × area, one read.
@@ -159,7 +159,7 @@ impl FaceSat {
         row_cell_energy(lower, upper, ix)
     }
 
-    /// Places a point in [x0,x1]×[y0,y1] with density proportional to the
+    /// Places a point in \[x0,x1\]×\[y0,y1\] with density proportional to the
     /// importance, from two uniform numbers in [0,1). `None` when the rectangle
     /// holds no energy.
     pub fn sample_in_rect(
