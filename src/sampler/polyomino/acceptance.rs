@@ -86,6 +86,8 @@ impl Systematic {
     /// face is): skipped only when `v + slack` holds no point either.
     #[inline]
     pub fn skip_within(&mut self, v: f64, slack: f64) -> bool {
+        // The margin is relative for large v, absolute (a few ulps of 1) for
+        // tiny ones.
         if self.fraction + v * (1.0 + 1e-9) + slack + 4.0 * f64::EPSILON < 1.0 {
             self.fraction += v.max(0.0);
             true
@@ -101,13 +103,7 @@ impl Systematic {
     /// own sum, so a skipped region really holds no sample.
     #[inline]
     pub fn skip(&mut self, v: f64) -> bool {
-        // Relative for large v, absolute (a few ulps of 1) for tiny ones.
-        if self.fraction + v * (1.0 + 1e-9) + 4.0 * f64::EPSILON < 1.0 {
-            self.fraction += v;
-            true
-        } else {
-            false
-        }
+        self.skip_within(v, 0.0)
     }
 }
 
