@@ -15,6 +15,7 @@
 
 use crate::render::robust::barycentric_point_error;
 use crate::render::triangle::WatertightRay;
+use crate::render::wide_node;
 use glam::{Vec2, Vec3, Vec3A};
 use obvhs::{
     BvhBuildParams,
@@ -75,6 +76,9 @@ pub struct Accel {
     /// World-to-BVH-space scale (a power of two) and its inverse.
     scale: f32,
     inv_scale: f32,
+    /// Whether traversal tests a node's 8 children at once in AVX2
+    /// ([`wide_node`]); the same results either way.
+    wide: bool,
 }
 
 impl Accel {
@@ -89,6 +93,7 @@ impl Accel {
                 scene_index: Vec::new(),
                 scale: 1.0,
                 inv_scale: 1.0,
+                wide: false,
             };
         }
         let largest = triangles
@@ -129,7 +134,19 @@ impl Accel {
             scene_index,
             scale,
             inv_scale,
+            wide: wide_node::available(),
         }
+    }
+
+    /// Turns the AVX2 node test on (where the CPU has it) or off, for
+    /// comparing it with obvhs' own; it is on by default where available.
+    pub fn set_wide_traversal(&mut self, enabled: bool) {
+        self.wide = enabled && wide_node::available();
+    }
+
+    /// Whether traversal uses the AVX2 node test.
+    pub fn wide_traversal(&self) -> bool {
+        self.wide
     }
 
     /// Whether there is no geometry at all.
@@ -147,7 +164,7 @@ impl Accel {
         let watertight = WatertightRay::new(origin, direction);
         let mut closest = None;
         let mut hit = RayHit::none();
-        bvh.ray_traverse(ray, &mut hit, |r, id| {
+        wide_node::ray_traverse(bvh, self.wide, ray, &mut hit, |r, id| {
             match watertight.intersect(&self.vertices[id], r.tmax) {
                 Some(h) => {
                     closest = Some((id, h));
@@ -178,7 +195,7 @@ impl Accel {
         let origin = origin * self.scale;
         let ray = make_ray(origin, direction, t_max * self.scale);
         let watertight = WatertightRay::new(origin, direction);
-        !bvh.ray_traverse_miss(ray, |r, id| {
+        !wide_node::ray_traverse_miss(bvh, self.wide, ray, |r, id| {
             watertight
                 .intersect(&self.vertices[id], r.tmax)
                 .map_or(f32::INFINITY, |h| h.t)
@@ -351,6 +368,77 @@ mod tests {
             let p = o + hit.unwrap().t * d;
             assert!((p.length() - 1.0).abs() < 1e-3, "{p}");
         }
+    }
+
+    /// The AVX2 node test gives obvhs' results exactly: the same closest
+    /// hit (triangle, distance, barycentrics) and the same occlusion, for
+    /// rays from all around and from on the surface of the scene's knot on
+    /// a floor, including axis-aligned rays (infinite inverse directions).
+    #[test]
+    fn wide_node_test_agrees_with_obvhs() {
+        use crate::render::meshgen::{TorusKnot, ground_plane};
+        use rand::{RngExt, SeedableRng};
+        let mut g = Geometry::default();
+        g.add_mesh_data(
+            &TorusKnot::SCENE.mesh(),
+            &Transform::IDENTITY,
+            Material::DEFAULT_GREY,
+        );
+        g.add_mesh_data(
+            &ground_plane(Vec3::new(0.0, -0.5, 0.0), 12.0),
+            &Transform::IDENTITY,
+            Material::DEFAULT_GREY,
+        );
+        let mut wide = Accel::build(&g.triangles);
+        if !wide.wide_traversal() {
+            eprintln!("no AVX2 on this CPU: only obvhs' traversal is used");
+            return;
+        }
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
+        let unit = |rng: &mut rand_pcg::Pcg64Mcg| loop {
+            let v = Vec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
+            if (0.01..=1.0).contains(&v.length_squared()) {
+                break v.normalize();
+            }
+        };
+        let axes = [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
+        let (mut hits, mut blocked) = (0, 0);
+        for i in 0..20_000 {
+            let origin = if i % 2 == 0 {
+                3.0 * unit(&mut rng)
+            } else {
+                // From the knot towards elsewhere, as shadow rays leave it.
+                let t = &g.triangles[rng.random_range(0..g.triangles.len())];
+                Vec3::from((t.v0 + t.v1 + t.v2) / 3.0)
+            };
+            let direction = if i % 10 == 0 {
+                axes[i / 10 % 6]
+            } else {
+                unit(&mut rng)
+            };
+            let t_max = if i % 3 == 0 { 1.0 } else { f32::INFINITY };
+            wide.set_wide_traversal(true);
+            let (a, oa) = (
+                wide.closest_hit(origin, direction, t_max),
+                wide.occluded(origin, direction, t_max),
+            );
+            wide.set_wide_traversal(false);
+            let (b, ob) = (
+                wide.closest_hit(origin, direction, t_max),
+                wide.occluded(origin, direction, t_max),
+            );
+            assert_eq!(a, b, "ray {origin} → {direction}");
+            assert_eq!(oa, ob, "ray {origin} → {direction}");
+            hits += usize::from(a.is_some());
+            blocked += usize::from(oa);
+        }
+        // Both outcomes are well represented.
+        assert!((4000..16_000).contains(&hits), "{hits} hits");
+        assert!((4000..16_000).contains(&blocked), "{blocked} occluded");
     }
 
     proptest! {

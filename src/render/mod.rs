@@ -25,6 +25,7 @@ pub mod rng;
 pub mod robust;
 pub mod scene;
 pub mod triangle;
+mod wide_node;
 
 pub use constant_env::{ConstantEnvironment, ConstantSampling};
 pub use film::Image;

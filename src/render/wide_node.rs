@@ -1,0 +1,212 @@
+//! CWBVH traversal with the 8 children of a node tested at once in AVX2,
+//! chosen at run time where the CPU has it (obvhs 0.4 compiles its node
+//! test for the baseline x86-64, SSE2, which tests 4 children at a time and
+//! widens the 48 quantised plane bytes to floats one by one). The arithmetic
+//! is obvhs' own, operation for operation (multiply then add, the same
+//! max/min operand order, its `1e-4` entry clamp), so the hit masks, the
+//! traversal order and every image are the same as with obvhs' traversal;
+//! only the instructions differ. Without AVX2 the caller uses obvhs.
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use glam::UVec2;
+    use obvhs::cwbvh::{CwBvh, node::CwBvhNode};
+    use obvhs::ray::{Ray, RayHit};
+    use std::arch::x86_64::*;
+
+    /// obvhs' `cwbvh::node::EPSILON`: the least entry distance of a box.
+    const ENTRY_CLAMP: f32 = 0.0001;
+
+    /// The 8 quantised planes `q` as floats.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn widen(q: &[u8; 8]) -> __m256 {
+        // SAFETY: `q` is 8 readable bytes, what `_mm_loadl_epi64` reads.
+        let bytes = unsafe { _mm_loadl_epi64(q.as_ptr().cast::<__m128i>()) };
+        _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(bytes))
+    }
+
+    /// The entry and exit distances of the ray along one axis, for the 8
+    /// children: `(lo · scale + offset, hi · scale + offset)` with the
+    /// planes swapped for a negative direction.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn slab(
+        min: &[u8; 8],
+        max: &[u8; 8],
+        negative: bool,
+        scale: f32,
+        offset: f32,
+    ) -> (__m256, __m256) {
+        let (near, far) = if negative { (max, min) } else { (min, max) };
+        let (scale, offset) = (_mm256_set1_ps(scale), _mm256_set1_ps(offset));
+        (
+            _mm256_add_ps(_mm256_mul_ps(widen(near), scale), offset),
+            _mm256_add_ps(_mm256_mul_ps(widen(far), scale), offset),
+        )
+    }
+
+    /// The node's hit mask for `ray`, as obvhs' `CwBvhNode::intersect_ray`
+    /// computes it: children's traversal bits in the high byte, leaf
+    /// primitives' bits below.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn intersect_node(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
+        let scale = node.compute_extent() * ray.inv_direction;
+        let offset = (glam::Vec3A::from(node.p) - ray.origin) * ray.inv_direction;
+        let d = ray.direction;
+        let (x0, x1) = slab(
+            &node.child_min_x,
+            &node.child_max_x,
+            d.x < 0.0,
+            scale.x,
+            offset.x,
+        );
+        let (y0, y1) = slab(
+            &node.child_min_y,
+            &node.child_max_y,
+            d.y < 0.0,
+            scale.y,
+            offset.y,
+        );
+        let (z0, z1) = slab(
+            &node.child_min_z,
+            &node.child_max_z,
+            d.z < 0.0,
+            scale.z,
+            offset.z,
+        );
+        let entry = _mm256_max_ps(x0, _mm256_max_ps(y0, z0));
+        let exit = _mm256_min_ps(x1, _mm256_min_ps(y1, z1));
+        let entry = _mm256_max_ps(entry, _mm256_set1_ps(ENTRY_CLAMP));
+        let exit = _mm256_min_ps(exit, _mm256_set1_ps(ray.tmax));
+        let mut hit = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OS>(entry, exit)) as u32;
+        let (child_bits8, bit_index8) = node.get_child_and_index_bits(oct_inv4);
+        let mut mask = 0u32;
+        while hit != 0 {
+            let shift = 8 * hit.trailing_zeros();
+            let child_bits = (child_bits8 >> shift) as u32 & 0xff;
+            let bit_index = (bit_index8 >> shift) as u32 & 0xff;
+            mask |= child_bits << bit_index;
+            hit &= hit - 1;
+        }
+        mask
+    }
+
+    /// obvhs' `CwBvh::ray_traverse` with the AVX2 node test.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(crate) unsafe fn ray_traverse<F: FnMut(&Ray, usize) -> f32>(
+        bvh: &CwBvh,
+        ray: Ray,
+        hit: &mut RayHit,
+        mut intersection_fn: F,
+    ) -> bool {
+        let mut traverse_ray = ray;
+        let mut state = bvh.new_traversal(ray.direction);
+        let mut node;
+        obvhs::traverse!(
+            bvh,
+            node,
+            state,
+            intersect_node(node, &traverse_ray, state.oct_inv4),
+            {
+                let t = intersection_fn(&traverse_ray, state.primitive_id as usize);
+                if t < traverse_ray.tmax {
+                    hit.primitive_id = state.primitive_id;
+                    hit.t = t;
+                    traverse_ray.tmax = t;
+                }
+            }
+        );
+        hit.t < ray.tmax
+    }
+
+    /// obvhs' `CwBvh::ray_traverse_miss` with the AVX2 node test: whether
+    /// the ray misses every primitive.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(crate) unsafe fn ray_traverse_miss<F: FnMut(&Ray, usize) -> f32>(
+        bvh: &CwBvh,
+        ray: Ray,
+        mut intersection_fn: F,
+    ) -> bool {
+        let mut state = bvh.new_traversal(ray.direction);
+        let mut node;
+        let mut miss = true;
+        'outer: {
+            obvhs::traverse!(
+                bvh,
+                node,
+                state,
+                intersect_node(node, &ray, state.oct_inv4),
+                {
+                    let t = intersection_fn(&ray, state.primitive_id as usize);
+                    if t < ray.tmax {
+                        miss = false;
+                        break 'outer;
+                    }
+                }
+            );
+        }
+        miss
+    }
+}
+
+use obvhs::cwbvh::CwBvh;
+use obvhs::ray::{Ray, RayHit};
+
+/// Whether this CPU runs the AVX2 traversal (checked once; the answer is
+/// cached by `std`).
+#[inline]
+pub(crate) fn available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Closest-hit traversal: obvhs' `ray_traverse`, with the AVX2 node test
+/// when `wide` (which must come from [`available`]).
+#[inline]
+pub(crate) fn ray_traverse<F: FnMut(&Ray, usize) -> f32>(
+    bvh: &CwBvh,
+    wide: bool,
+    ray: Ray,
+    hit: &mut RayHit,
+    intersection_fn: F,
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: `wide` is only true where the CPU has AVX2.
+        return unsafe { avx2::ray_traverse(bvh, ray, hit, intersection_fn) };
+    }
+    let _ = wide;
+    bvh.ray_traverse(ray, hit, intersection_fn)
+}
+
+/// Occlusion traversal: obvhs' `ray_traverse_miss`, with the AVX2 node
+/// test when `wide` (which must come from [`available`]).
+#[inline]
+pub(crate) fn ray_traverse_miss<F: FnMut(&Ray, usize) -> f32>(
+    bvh: &CwBvh,
+    wide: bool,
+    ray: Ray,
+    intersection_fn: F,
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: `wide` is only true where the CPU has AVX2.
+        return unsafe { avx2::ray_traverse_miss(bvh, ray, intersection_fn) };
+    }
+    let _ = wide;
+    bvh.ray_traverse_miss(ray, intersection_fn)
+}
