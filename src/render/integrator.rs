@@ -270,8 +270,10 @@ impl Tracer<'_> {
             }
             // New rays start just past the hit point's rounding-error box on
             // the side they leave towards (no absolute epsilon: the offset
-            // scales with the scene, see `robust`).
-            let spawn = |w: Vec3| offset_ray_origin(hit.point, hit.point_error, ng, w);
+            // scales with the scene, see `robust`). Every ray leaving this
+            // vertex goes to the `ng` side (the others are culled above and
+            // below), so one origin serves them all.
+            let spawn = offset_ray_origin(hit.point, hit.point_error, ng, ng);
             let domain = self.settings.env_hemisphere.then_some(hemisphere);
 
             if strategy != Strategy::BsdfOnly && k > 0 {
@@ -299,7 +301,7 @@ impl Tracer<'_> {
                         continue;
                     }
                     st.shadow_rays += 1;
-                    if !scene.accel.occluded(spawn(wi), wi, f32::INFINITY) {
+                    if !scene.accel.occluded(spawn, wi, f32::INFINITY) {
                         radiance += contribution;
                     }
                 }
@@ -330,7 +332,7 @@ impl Tracer<'_> {
                 beta /= survive;
             }
             previous = Some((domain, bs.pdf));
-            origin = spawn(wi);
+            origin = spawn;
             dir = wi;
             st.bounce_rays += 1;
         }

@@ -5,7 +5,11 @@
 //! is obvhs' own, operation for operation (multiply then add, the same
 //! max/min operand order, its `1e-4` entry clamp), so the hit masks, the
 //! traversal order and every image are the same as with obvhs' traversal;
-//! only the instructions differ. Without AVX2 the caller uses obvhs.
+//! only the instructions differ. Occlusion queries walk the tree with a
+//! plain stack of node indices instead of obvhs' grouped traversal state
+//! (a little cheaper per node, and the answer does not depend on the order,
+//! as a shadow ray's extent never shrinks). Without AVX2 the caller uses
+//! obvhs.
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
@@ -46,12 +50,11 @@ mod avx2 {
         )
     }
 
-    /// The node's hit mask for `ray`, as obvhs' `CwBvhNode::intersect_ray`
-    /// computes it: children's traversal bits in the high byte, leaf
-    /// primitives' bits below.
+    /// The 8-bit mask of the node's children whose boxes the ray enters,
+    /// by child slot (empty slots included; their metadata is 0).
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn intersect_node(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
+    fn child_hits(node: &CwBvhNode, ray: &Ray) -> u32 {
         let scale = node.compute_extent() * ray.inv_direction;
         let offset = (glam::Vec3A::from(node.p) - ray.origin) * ray.inv_direction;
         let d = ray.direction;
@@ -80,7 +83,16 @@ mod avx2 {
         let exit = _mm256_min_ps(x1, _mm256_min_ps(y1, z1));
         let entry = _mm256_max_ps(entry, _mm256_set1_ps(ENTRY_CLAMP));
         let exit = _mm256_min_ps(exit, _mm256_set1_ps(ray.tmax));
-        let mut hit = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OS>(entry, exit)) as u32;
+        _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OS>(entry, exit)) as u32
+    }
+
+    /// The node's hit mask for `ray`, as obvhs' `CwBvhNode::intersect_ray`
+    /// computes it: children's traversal bits in the high byte, leaf
+    /// primitives' bits below.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn intersect_node(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
+        let mut hit = child_hits(node, ray);
         let (child_bits8, bit_index8) = node.get_child_and_index_bits(oct_inv4);
         let mut mask = 0u32;
         while hit != 0 {
@@ -91,6 +103,62 @@ mod avx2 {
             hit &= hit - 1;
         }
         mask
+    }
+
+    /// Deepest stack [`occluded`] keeps: 7 pending children per level of a
+    /// BVH8 of depth 32 (obvhs' own stack bound) is 224.
+    const OCCLUSION_STACK: usize = 256;
+
+    /// Whether any primitive hits the ray (`intersection_fn` below
+    /// `ray.tmax`), or `None` if the BVH was too deep for the stack (the
+    /// caller then asks obvhs). Children are visited near to far by the
+    /// ray's octant, as obvhs orders them; the answer is the same in any
+    /// order, as `ray.tmax` never shrinks.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(crate) unsafe fn occluded<F: FnMut(&Ray, usize) -> f32>(
+        bvh: &CwBvh,
+        ray: &Ray,
+        mut intersection_fn: F,
+    ) -> Option<bool> {
+        if bvh.nodes.is_empty() {
+            return Some(false);
+        }
+        // Child slot s is the (s ^ octant)-th nearest for this ray.
+        let octant = (bvh.new_traversal(ray.direction).oct_inv4 & 7) as usize;
+        let mut stack = [0u32; OCCLUSION_STACK];
+        let mut top = 1usize; // stack[0] = 0: the root
+        while top > 0 {
+            top -= 1;
+            let node = &bvh.nodes[stack[top] as usize];
+            let hits = child_hits(node, ray);
+            // Pushed far to near (obvhs visits the highest rank first).
+            for rank in 0..8 {
+                let slot = rank ^ octant;
+                if hits & (1 << slot) == 0 {
+                    continue;
+                }
+                let meta = node.child_meta[slot];
+                if node.imask & (1 << slot) != 0 {
+                    if top == OCCLUSION_STACK {
+                        return None;
+                    }
+                    let below = u32::from(node.imask) & ((1u32 << slot) - 1);
+                    stack[top] = node.child_base_idx + below.count_ones();
+                    top += 1;
+                } else if meta != 0 {
+                    let first = node.primitive_base_idx + u32::from(meta & 0x1f);
+                    for p in 0..(meta >> 5).count_ones() {
+                        if intersection_fn(ray, (first + p) as usize) < ray.tmax {
+                            return Some(true);
+                        }
+                    }
+                }
+            }
+        }
+        Some(false)
     }
 
     /// obvhs' `CwBvh::ray_traverse` with the AVX2 node test.
@@ -122,38 +190,6 @@ mod avx2 {
             }
         );
         hit.t < ray.tmax
-    }
-
-    /// obvhs' `CwBvh::ray_traverse_miss` with the AVX2 node test: whether
-    /// the ray misses every primitive.
-    ///
-    /// # Safety
-    /// The CPU must have AVX2.
-    #[target_feature(enable = "avx2")]
-    pub(crate) unsafe fn ray_traverse_miss<F: FnMut(&Ray, usize) -> f32>(
-        bvh: &CwBvh,
-        ray: Ray,
-        mut intersection_fn: F,
-    ) -> bool {
-        let mut state = bvh.new_traversal(ray.direction);
-        let mut node;
-        let mut miss = true;
-        'outer: {
-            obvhs::traverse!(
-                bvh,
-                node,
-                state,
-                intersect_node(node, &ray, state.oct_inv4),
-                {
-                    let t = intersection_fn(&ray, state.primitive_id as usize);
-                    if t < ray.tmax {
-                        miss = false;
-                        break 'outer;
-                    }
-                }
-            );
-        }
-        miss
     }
 }
 
@@ -200,12 +236,14 @@ pub(crate) fn ray_traverse_miss<F: FnMut(&Ray, usize) -> f32>(
     bvh: &CwBvh,
     wide: bool,
     ray: Ray,
-    intersection_fn: F,
+    mut intersection_fn: F,
 ) -> bool {
     #[cfg(target_arch = "x86_64")]
     if wide {
         // SAFETY: `wide` is only true where the CPU has AVX2.
-        return unsafe { avx2::ray_traverse_miss(bvh, ray, intersection_fn) };
+        if let Some(hit) = unsafe { avx2::occluded(bvh, &ray, &mut intersection_fn) } {
+            return !hit;
+        }
     }
     let _ = wide;
     bvh.ray_traverse_miss(ray, intersection_fn)
