@@ -103,6 +103,10 @@ pub(super) struct Call<'a> {
     pub(super) n: f64,
     /// Normalising energy (sphere or hemisphere).
     normaliser: f64,
+    /// `n / normaliser`: a piece's expected count per unit of its energy
+    /// (finite: a positive normaliser is a sum of energies of f32 pixels
+    /// times solid angles, above 1e-60).
+    per_energy: f64,
     /// The call's random shift, a 0.64 fixed-point fraction: added to the
     /// thresholds, or the systematic cursor's start.
     shift: u64,
@@ -131,6 +135,7 @@ impl<'a> Call<'a> {
             sampler,
             n: n as f64,
             normaliser,
+            per_energy: n as f64 / normaliser,
             shift,
             normal: hemisphere.map(|h| world_to_healpix(h.normal())),
             world_hemisphere: hemisphere,
@@ -141,6 +146,12 @@ impl<'a> Call<'a> {
                 Placement::Tabulated | Placement::Hybrid
             ),
         }
+    }
+
+    /// The expected sample count of a region of energy `energy`.
+    #[inline]
+    pub(super) fn count(&self, energy: f64) -> f64 {
+        energy * self.per_energy
     }
 
     /// ADAPTIVESAMP over one face.
@@ -183,28 +194,34 @@ impl<'a> Call<'a> {
             // Systematic acceptance: root by root, each subtree walked before
             // the next root, as the depth-first order requires.
             Some(order) => {
-                let face_v = self.n * roots.face_energy / self.normaliser;
+                let face_v = self.count(roots.face_energy);
                 // What the roots' own sum may differ from the face's by.
                 let slack = 256.0 * f64::EPSILON * face_v;
                 let mut laid = 0.0;
-                for (visited, &k) in order.iter().enumerate() {
+                // Whether a root has taken a point since the last test of
+                // the rest of the face. Passing over a root leaves the
+                // test's answer as it was (the cursor and the rest move
+                // together), so it is asked again only after a visit.
+                let mut visited = false;
+                for &k in order {
                     // The rest of the face holds no point of s + ℤ: the
                     // cursor moves over it as visiting its (terminal) roots
                     // would.
-                    if visited > 0
+                    if std::mem::take(&mut visited)
                         && self.with_cursor(|c| c.skip_within(face_v - laid, slack)) == Some(true)
                     {
                         break;
                     }
                     let k = usize::from(k);
                     let energy = roots.energy(k);
-                    let v = self.n * energy / self.normaliser;
+                    let v = self.count(energy);
                     laid += v;
                     // A terminal root that holds no point of s + ℤ: the
                     // cursor moves on exactly as visiting it would.
                     if positive(v) && v < 1.0 && self.with_cursor(|c| c.pass(v)) == Some(true) {
                         continue;
                     }
+                    visited = true;
                     match root(k, energy) {
                         Some(pending) => {
                             stack.push(pending);
@@ -259,7 +276,7 @@ impl<'a> Call<'a> {
             if !positive(energy) {
                 continue; // zero-importance subtree: never visited
             }
-            let v = self.n * energy / self.normaliser;
+            let v = self.count(energy);
             let subdivide = v >= 1.0 && piece.level < crate::tiling::MAX_LEVEL;
             // Terminal: floor(v) certain samples (only past the depth limit)
             // plus one more when the shifted threshold falls below frac(v).
@@ -355,7 +372,7 @@ impl<'a> Call<'a> {
             if !positive(energies[o]) {
                 continue; // never visited, so it takes no mass either
             }
-            let v = self.n * energies[o] / self.normaliser;
+            let v = self.count(energies[o]);
             let terminal = v < 1.0 || children[o].level >= crate::tiling::MAX_LEVEL;
             let count = match cursor.as_mut() {
                 Some(c) => c.accept(v),
@@ -618,7 +635,7 @@ mod tests {
                         let call = Call::new(&sampler, n, total, next(), None);
                         for k in 0..20 {
                             let energy = roots.energy(k);
-                            let v = call.n * energy / total;
+                            let v = call.count(energy);
                             if v < 1.0 {
                                 continue;
                             }
@@ -629,7 +646,7 @@ mod tests {
                             let energies = call.children_energies(frame, &children, energy);
                             let predicted = call.accepted_siblings(&children, &energies, offset);
                             let terminal: Vec<bool> =
-                                energies.iter().map(|&e| call.n * e / total < 1.0).collect();
+                                energies.iter().map(|&e| call.count(e) < 1.0).collect();
                             // Walk this root alone, from the cursor as it stands.
                             let cursor = call.systematic.as_ref().map(Cell::get);
                             let mut stack = vec![Pending {

@@ -420,7 +420,7 @@ impl EnvSampler for PolyominoSampler {
             }
             // Systematic acceptance: a face whose mass holds no point of
             // s + ℤ is passed over whole (at n = 4, most of the 12).
-            if call.with_cursor(|c| c.skip(call.n * face_total / normaliser)) == Some(true) {
+            if call.with_cursor(|c| c.skip(call.count(face_total))) == Some(true) {
                 continue;
             }
             call.sample_face(
