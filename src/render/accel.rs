@@ -370,14 +370,9 @@ mod tests {
         }
     }
 
-    /// The AVX2 node test gives obvhs' results exactly: the same closest
-    /// hit (triangle, distance, barycentrics) and the same occlusion, for
-    /// rays from all around and from on the surface of the scene's knot on
-    /// a floor, including axis-aligned rays (infinite inverse directions).
-    #[test]
-    fn wide_node_test_agrees_with_obvhs() {
+    /// The scene's knot on a floor.
+    fn knot_on_a_floor() -> Geometry {
         use crate::render::meshgen::{TorusKnot, ground_plane};
-        use rand::{RngExt, SeedableRng};
         let mut g = Geometry::default();
         g.add_mesh_data(
             &TorusKnot::SCENE.mesh(),
@@ -389,11 +384,14 @@ mod tests {
             &Transform::IDENTITY,
             Material::DEFAULT_GREY,
         );
-        let mut wide = Accel::build(&g.triangles);
-        if !wide.wide_traversal() {
-            eprintln!("no AVX2 on this CPU: only obvhs' traversal is used");
-            return;
-        }
+        g
+    }
+
+    /// 20,000 segments on [`knot_on_a_floor`]: from all around it and from
+    /// its triangles' centres (as shadow rays leave it), a tenth along the
+    /// axes, a third ending at distance 1.
+    fn test_segments(g: &Geometry) -> Vec<(Vec3, Vec3, f32)> {
+        use rand::{RngExt, SeedableRng};
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
         let unit = |rng: &mut rand_pcg::Pcg64Mcg| loop {
             let v = Vec3::new(
@@ -406,21 +404,52 @@ mod tests {
             }
         };
         let axes = [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
+        (0..20_000)
+            .map(|i| {
+                let origin = if i % 2 == 0 {
+                    3.0 * unit(&mut rng)
+                } else {
+                    // From the knot towards elsewhere, as shadow rays leave it.
+                    let t = &g.triangles[rng.random_range(0..g.triangles.len())];
+                    Vec3::from((t.v0 + t.v1 + t.v2) / 3.0)
+                };
+                let direction = if i % 10 == 0 {
+                    axes[i / 10 % 6]
+                } else {
+                    unit(&mut rng)
+                };
+                let t_max = if i % 3 == 0 { 1.0 } else { f32::INFINITY };
+                (origin, direction, t_max)
+            })
+            .collect()
+    }
+
+    /// Where the CPU has AVX2, traversal uses it.
+    #[test]
+    fn wide_traversal_is_on_where_the_cpu_has_avx2() {
+        let accel = Accel::build(&knot_on_a_floor().triangles);
+        assert_eq!(accel.wide_traversal(), wide_node::available());
+        #[cfg(target_arch = "x86_64")]
+        assert_eq!(
+            accel.wide_traversal(),
+            std::arch::is_x86_feature_detected!("avx2")
+        );
+    }
+
+    /// The AVX2 node test gives obvhs' results exactly: the same closest
+    /// hit (triangle, distance, barycentrics) and the same occlusion, on
+    /// [`test_segments`] (the axis-aligned ones have obvhs' clamped inverse
+    /// directions, about ±8.4e6).
+    #[test]
+    fn wide_node_test_agrees_with_obvhs() {
+        let g = knot_on_a_floor();
+        let mut wide = Accel::build(&g.triangles);
+        if !wide.wide_traversal() {
+            eprintln!("no AVX2 on this CPU: only obvhs' traversal is used");
+            return;
+        }
         let (mut hits, mut blocked) = (0, 0);
-        for i in 0..20_000 {
-            let origin = if i % 2 == 0 {
-                3.0 * unit(&mut rng)
-            } else {
-                // From the knot towards elsewhere, as shadow rays leave it.
-                let t = &g.triangles[rng.random_range(0..g.triangles.len())];
-                Vec3::from((t.v0 + t.v1 + t.v2) / 3.0)
-            };
-            let direction = if i % 10 == 0 {
-                axes[i / 10 % 6]
-            } else {
-                unit(&mut rng)
-            };
-            let t_max = if i % 3 == 0 { 1.0 } else { f32::INFINITY };
+        for (origin, direction, t_max) in test_segments(&g) {
             wide.set_wide_traversal(true);
             let (a, oa) = (
                 wide.closest_hit(origin, direction, t_max),
@@ -439,6 +468,41 @@ mod tests {
         // Both outcomes are well represented.
         assert!((4000..16_000).contains(&hits), "{hits} hits");
         assert!((4000..16_000).contains(&blocked), "{blocked} occluded");
+    }
+
+    /// The occlusion walk spills to the heap past its stack: with room for
+    /// 0, 1 or 2 pending nodes only, it answers as obvhs does.
+    #[test]
+    fn occlusion_walk_with_a_tiny_stack_agrees_with_obvhs() {
+        let g = knot_on_a_floor();
+        let accel = Accel::build(&g.triangles);
+        let bvh = accel.bvh.as_ref().expect("a BVH");
+        let mut blocked = 0;
+        for (origin, direction, t_max) in test_segments(&g).into_iter().step_by(4) {
+            let origin = origin * accel.scale;
+            let ray = make_ray(origin, direction, t_max * accel.scale);
+            let watertight = WatertightRay::new(origin, direction);
+            let test = |r: &Ray, id: usize| {
+                watertight
+                    .intersect(&accel.vertices[id], r.tmax)
+                    .map_or(f32::INFINITY, |h| h.t)
+            };
+            let expected = wide_node::ray_traverse_miss(bvh, false, ray, test);
+            assert_eq!(
+                wide_node::ray_traverse_miss_with::<0, _>(bvh, true, ray, test),
+                expected
+            );
+            assert_eq!(
+                wide_node::ray_traverse_miss_with::<1, _>(bvh, true, ray, test),
+                expected
+            );
+            assert_eq!(
+                wide_node::ray_traverse_miss_with::<2, _>(bvh, true, ray, test),
+                expected
+            );
+            blocked += usize::from(!expected);
+        }
+        assert!((1000..4000).contains(&blocked), "{blocked} occluded");
     }
 
     proptest! {

@@ -105,34 +105,46 @@ mod avx2 {
         mask
     }
 
-    /// Deepest stack [`occluded`] keeps: 7 pending children per level of a
-    /// BVH8 of depth 32 (obvhs' own stack bound) is 224.
-    const OCCLUSION_STACK: usize = 256;
-
     /// Whether any primitive hits the ray (`intersection_fn` below
-    /// `ray.tmax`), or `None` if the BVH was too deep for the stack (the
-    /// caller then asks obvhs). Children are visited near to far by the
-    /// ray's octant, as obvhs orders them; the answer is the same in any
-    /// order, as `ray.tmax` never shrinks.
+    /// `ray.tmax`). Children are visited near to far by the ray's octant, as
+    /// obvhs orders them; the answer is the same in any order, as
+    /// `ray.tmax` never shrinks. Pending nodes go on a `STACK`-entry array
+    /// and, past it, on a heap vector, so a tree of any depth is walked
+    /// whole (a BVH8 of depth d keeps at most 7d + 1 pending; obvhs' own
+    /// stack holds 32 groups).
     ///
     /// # Safety
     /// The CPU must have AVX2.
     #[target_feature(enable = "avx2")]
-    pub(crate) unsafe fn occluded<F: FnMut(&Ray, usize) -> f32>(
+    pub(crate) unsafe fn occluded<const STACK: usize, F: FnMut(&Ray, usize) -> f32>(
         bvh: &CwBvh,
         ray: &Ray,
         mut intersection_fn: F,
-    ) -> Option<bool> {
+    ) -> bool {
         if bvh.nodes.is_empty() {
-            return Some(false);
+            return false;
         }
         // Child slot s is the (s ^ octant)-th nearest for this ray.
         let octant = (bvh.new_traversal(ray.direction).oct_inv4 & 7) as usize;
-        let mut stack = [0u32; OCCLUSION_STACK];
-        let mut top = 1usize; // stack[0] = 0: the root
-        while top > 0 {
-            top -= 1;
-            let node = &bvh.nodes[stack[top] as usize];
+        let mut stack = [0u32; STACK];
+        let mut spill: Vec<u32> = Vec::new();
+        // The root, node 0.
+        let mut top = 0usize;
+        if STACK > 0 {
+            top = 1;
+        } else {
+            spill.push(0);
+        }
+        loop {
+            let index = match spill.pop() {
+                Some(index) => index,
+                None if top > 0 => {
+                    top -= 1;
+                    stack[top]
+                }
+                None => return false,
+            };
+            let node = &bvh.nodes[index as usize];
             let hits = child_hits(node, ray);
             // Pushed far to near (obvhs visits the highest rank first).
             for rank in 0..8 {
@@ -142,23 +154,24 @@ mod avx2 {
                 }
                 let meta = node.child_meta[slot];
                 if node.imask & (1 << slot) != 0 {
-                    if top == OCCLUSION_STACK {
-                        return None;
-                    }
                     let below = u32::from(node.imask) & ((1u32 << slot) - 1);
-                    stack[top] = node.child_base_idx + below.count_ones();
-                    top += 1;
+                    let child = node.child_base_idx + below.count_ones();
+                    if top < STACK {
+                        stack[top] = child;
+                        top += 1;
+                    } else {
+                        spill.push(child);
+                    }
                 } else if meta != 0 {
                     let first = node.primitive_base_idx + u32::from(meta & 0x1f);
                     for p in 0..(meta >> 5).count_ones() {
                         if intersection_fn(ray, (first + p) as usize) < ray.tmax {
-                            return Some(true);
+                            return true;
                         }
                     }
                 }
             }
         }
-        Some(false)
     }
 
     /// obvhs' `CwBvh::ray_traverse` with the AVX2 node test.
@@ -211,7 +224,7 @@ pub(crate) fn available() -> bool {
 }
 
 /// Closest-hit traversal: obvhs' `ray_traverse`, with the AVX2 node test
-/// when `wide` (which must come from [`available`]).
+/// when `wide` and the CPU has AVX2.
 #[inline]
 pub(crate) fn ray_traverse<F: FnMut(&Ray, usize) -> f32>(
     bvh: &CwBvh,
@@ -221,29 +234,43 @@ pub(crate) fn ray_traverse<F: FnMut(&Ray, usize) -> f32>(
     intersection_fn: F,
 ) -> bool {
     #[cfg(target_arch = "x86_64")]
-    if wide {
-        // SAFETY: `wide` is only true where the CPU has AVX2.
+    if wide && available() {
+        // SAFETY: the CPU has AVX2.
         return unsafe { avx2::ray_traverse(bvh, ray, hit, intersection_fn) };
     }
     let _ = wide;
     bvh.ray_traverse(ray, hit, intersection_fn)
 }
 
-/// Occlusion traversal: obvhs' `ray_traverse_miss`, with the AVX2 node
-/// test when `wide` (which must come from [`available`]).
+/// Pending nodes an occlusion walk keeps on its own stack before it spills
+/// to the heap: more than a BVH8 of depth 36 needs.
+const OCCLUSION_STACK: usize = 256;
+
+/// Occlusion traversal, true if the ray misses every primitive: the AVX2
+/// walk when `wide` and the CPU has AVX2, else obvhs' `ray_traverse_miss`.
 #[inline]
 pub(crate) fn ray_traverse_miss<F: FnMut(&Ray, usize) -> f32>(
     bvh: &CwBvh,
     wide: bool,
     ray: Ray,
-    mut intersection_fn: F,
+    intersection_fn: F,
+) -> bool {
+    ray_traverse_miss_with::<OCCLUSION_STACK, F>(bvh, wide, ray, intersection_fn)
+}
+
+/// [`ray_traverse_miss`] with a stack of `STACK` entries before the heap
+/// (small ones test the spill).
+#[inline]
+pub(crate) fn ray_traverse_miss_with<const STACK: usize, F: FnMut(&Ray, usize) -> f32>(
+    bvh: &CwBvh,
+    wide: bool,
+    ray: Ray,
+    intersection_fn: F,
 ) -> bool {
     #[cfg(target_arch = "x86_64")]
-    if wide {
-        // SAFETY: `wide` is only true where the CPU has AVX2.
-        if let Some(hit) = unsafe { avx2::occluded(bvh, &ray, &mut intersection_fn) } {
-            return !hit;
-        }
+    if wide && available() {
+        // SAFETY: the CPU has AVX2.
+        return !unsafe { avx2::occluded::<STACK, F>(bvh, &ray, intersection_fn) };
     }
     let _ = wide;
     bvh.ray_traverse_miss(ray, intersection_fn)

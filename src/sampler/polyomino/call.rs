@@ -135,7 +135,11 @@ impl<'a> Call<'a> {
             sampler,
             n: n as f64,
             normaliser,
-            per_energy: n as f64 / normaliser,
+            per_energy: {
+                let per_energy = n as f64 / normaliser;
+                debug_assert!(per_energy.is_finite(), "{n} / {normaliser}");
+                per_energy
+            },
             shift,
             normal: hemisphere.map(|h| world_to_healpix(h.normal())),
             world_hemisphere: hemisphere,
@@ -199,9 +203,11 @@ impl<'a> Call<'a> {
                 let slack = 256.0 * f64::EPSILON * face_v;
                 let mut laid = 0.0;
                 // Whether a root has taken a point since the last test of
-                // the rest of the face. Passing over a root leaves the
-                // test's answer as it was (the cursor and the rest move
-                // together), so it is asked again only after a visit.
+                // the rest of the face. Passing over a root moves the cursor
+                // and the rest's start together, which leaves the test's
+                // answer as it was up to its margins, so it is asked again
+                // only after a visit. (A skip missed this way only means
+                // visiting the rest's roots, which the skip stands in for.)
                 let mut visited = false;
                 for &k in order {
                     // The rest of the face holds no point of s + ℤ: the
