@@ -105,6 +105,22 @@ mod avx2 {
         mask
     }
 
+    /// An 8-bit mask by child slot rearranged by rank, bit `s ^ octant` for
+    /// slot `s` (the XOR exchanges bits, pairs and nibbles).
+    #[inline]
+    fn by_rank(mut mask: u32, octant: u32) -> u32 {
+        if octant & 1 != 0 {
+            mask = ((mask & 0x55) << 1) | ((mask >> 1) & 0x55);
+        }
+        if octant & 2 != 0 {
+            mask = ((mask & 0x33) << 2) | ((mask >> 2) & 0x33);
+        }
+        if octant & 4 != 0 {
+            mask = ((mask & 0x0f) << 4) | ((mask >> 4) & 0x0f);
+        }
+        mask
+    }
+
     /// Whether any primitive hits the ray (`intersection_fn` below
     /// `ray.tmax`). Children are visited near to far by the ray's octant, as
     /// obvhs orders them; the answer is the same in any order, as
@@ -125,7 +141,7 @@ mod avx2 {
             return false;
         }
         // Child slot s is the (s ^ octant)-th nearest for this ray.
-        let octant = (bvh.new_traversal(ray.direction).oct_inv4 & 7) as usize;
+        let octant = bvh.new_traversal(ray.direction).oct_inv4 & 7;
         let mut stack = [0u32; STACK];
         let mut spill: Vec<u32> = Vec::new();
         // The root, node 0.
@@ -146,29 +162,35 @@ mod avx2 {
             };
             let node = &bvh.nodes[index as usize];
             let hits = child_hits(node, ray);
-            // Pushed far to near (obvhs visits the highest rank first).
-            for rank in 0..8 {
-                let slot = rank ^ octant;
-                if hits & (1 << slot) == 0 {
-                    continue;
+            let inner = u32::from(node.imask);
+            // Leaves first (nearest first, as obvhs tests a node's leaves
+            // before its inner children), one pass over the set bits.
+            let mut leaves = by_rank(hits & !inner, octant);
+            while leaves != 0 {
+                let slot = (31 - leaves.leading_zeros()) ^ octant;
+                leaves &= !(1 << (slot ^ octant));
+                let meta = node.child_meta[slot as usize];
+                let first = node.primitive_base_idx + u32::from(meta & 0x1f);
+                // An empty slot's metadata is 0: no primitives.
+                for p in 0..(meta >> 5).count_ones() {
+                    if intersection_fn(ray, (first + p) as usize) < ray.tmax {
+                        return true;
+                    }
                 }
-                let meta = node.child_meta[slot];
-                if node.imask & (1 << slot) != 0 {
-                    let below = u32::from(node.imask) & ((1u32 << slot) - 1);
-                    let child = node.child_base_idx + below.count_ones();
-                    if top < STACK {
-                        stack[top] = child;
-                        top += 1;
-                    } else {
-                        spill.push(child);
-                    }
-                } else if meta != 0 {
-                    let first = node.primitive_base_idx + u32::from(meta & 0x1f);
-                    for p in 0..(meta >> 5).count_ones() {
-                        if intersection_fn(ray, (first + p) as usize) < ray.tmax {
-                            return true;
-                        }
-                    }
+            }
+            // Inner children pushed far to near, so the nearest pops first
+            // (obvhs visits the highest rank first).
+            let mut children = by_rank(hits & inner, octant);
+            while children != 0 {
+                let rank = children.trailing_zeros();
+                children &= children - 1;
+                let slot = rank ^ octant;
+                let child = node.child_base_idx + (inner & ((1u32 << slot) - 1)).count_ones();
+                if top < STACK {
+                    stack[top] = child;
+                    top += 1;
+                } else {
+                    spill.push(child);
                 }
             }
         }
@@ -243,8 +265,9 @@ pub(crate) fn ray_traverse<F: FnMut(&Ray, usize) -> f32>(
 }
 
 /// Pending nodes an occlusion walk keeps on its own stack before it spills
-/// to the heap: more than a BVH8 of depth 36 needs.
-const OCCLUSION_STACK: usize = 256;
+/// to the heap: a BVH8 of depth 9 needs at most 64 (the knot scene's is
+/// shallower); a larger array costs its zeroing on every ray.
+const OCCLUSION_STACK: usize = 64;
 
 /// Occlusion traversal, true if the ray misses every primitive: the AVX2
 /// walk when `wide` and the CPU has AVX2, else obvhs' `ray_traverse_miss`.
