@@ -2,7 +2,9 @@
 //! (CWBVH, built in parallel), closest-hit traversal for path segments and
 //! early-exit occlusion traversal for shadow rays, with the watertight
 //! triangle test of [`crate::render::triangle`] instead of obvhs' own
-//! Möller–Trumbore. Hits carry their point and its rounding-error bound for
+//! Möller–Trumbore. Where the CPU has AVX2 the tree is traversed in its f32
+//! form (module `bvh8`), else by obvhs. Hits carry their point and
+//! its rounding-error bound for
 //! [`crate::render::robust::offset_ray_origin`].
 //!
 //! obvhs 0.4's node test clamps every box entry distance to an absolute
@@ -13,9 +15,9 @@
 //! coordinate near 2^24: there 1e-4 is below the rounding of any coordinate
 //! of the scene, and every result is the same as unscaled arithmetic.
 
+use crate::render::bvh8::{self, Bvh8, RayConsts};
 use crate::render::robust::barycentric_point_error;
 use crate::render::triangle::WatertightRay;
-use crate::render::wide_node;
 use glam::{Vec2, Vec3, Vec3A};
 use obvhs::{
     BvhBuildParams,
@@ -76,8 +78,11 @@ pub struct Accel {
     /// World-to-BVH-space scale (a power of two) and its inverse.
     scale: f32,
     inv_scale: f32,
-    /// Whether traversal tests a node's 8 children at once in AVX2
-    /// ([`wide_node`]); the same results either way.
+    /// The same tree with f32 child boxes, for the AVX2 traversal
+    /// (module `bvh8`), where the CPU has AVX2.
+    bvh8: Option<Bvh8>,
+    /// Whether traversal uses `bvh8` (the same answers either way, up to
+    /// which of two triangles at exactly the same distance is reported).
     wide: bool,
 }
 
@@ -93,6 +98,7 @@ impl Accel {
                 scene_index: Vec::new(),
                 scale: 1.0,
                 inv_scale: 1.0,
+                bvh8: None,
                 wide: false,
             };
         }
@@ -127,24 +133,28 @@ impl Accel {
                 let t = &scaled[i as usize];
                 [t.v0, t.v1, t.v2]
             })
-            .collect();
+            .collect::<Vec<_>>();
+        let bvh8 = bvh8::available()
+            .then(|| Bvh8::from_cwbvh(&bvh, &vertices))
+            .flatten();
         Self {
+            wide: bvh8.is_some(),
+            bvh8,
             bvh: Some(bvh),
             vertices,
             scene_index,
             scale,
             inv_scale,
-            wide: wide_node::available(),
         }
     }
 
-    /// Turns the AVX2 node test on (where the CPU has it) or off, for
+    /// Turns the AVX2 traversal on (where the CPU has it) or off, for
     /// comparing it with obvhs' own; it is on by default where available.
     pub fn set_wide_traversal(&mut self, enabled: bool) {
-        self.wide = enabled && wide_node::available();
+        self.wide = enabled && self.bvh8.is_some();
     }
 
-    /// Whether traversal uses the AVX2 node test.
+    /// Whether traversal uses the AVX2 traversal.
     pub fn wide_traversal(&self) -> bool {
         self.wide
     }
@@ -162,16 +172,27 @@ impl Accel {
         let origin = origin * self.scale;
         let ray = make_ray(origin, direction, t_max * self.scale);
         let watertight = WatertightRay::new(origin, direction);
-        let mut closest = None;
-        let mut hit = RayHit::none();
-        wide_node::ray_traverse(bvh, self.wide, ray, &mut hit, |r, id| {
-            match watertight.intersect(&self.vertices[id], r.tmax) {
-                Some(h) => {
-                    closest = Some((id, h));
-                    h.t
+        let wide = match (&self.bvh8, self.wide) {
+            (Some(bvh8), true) => bvh8.closest(
+                &RayConsts::new(origin, direction),
+                &watertight,
+                &self.vertices,
+                ray.tmax,
+            ),
+            _ => None,
+        };
+        let closest = wide.unwrap_or_else(|| {
+            let mut closest = None;
+            bvh.ray_traverse(ray, &mut RayHit::none(), |r, id| {
+                match watertight.intersect(&self.vertices[id], r.tmax) {
+                    Some(h) => {
+                        closest = Some((id, h));
+                        h.t
+                    }
+                    None => f32::INFINITY,
                 }
-                None => f32::INFINITY,
-            }
+            });
+            closest
         });
         let (id, h) = closest?;
         let v = self.vertices[id].map(Vec3::from);
@@ -195,7 +216,17 @@ impl Accel {
         let origin = origin * self.scale;
         let ray = make_ray(origin, direction, t_max * self.scale);
         let watertight = WatertightRay::new(origin, direction);
-        !wide_node::ray_traverse_miss(bvh, self.wide, ray, |r, id| {
+        if let (Some(bvh8), true) = (&self.bvh8, self.wide)
+            && let Some(hit) = bvh8.occluded(
+                &RayConsts::new(origin, direction),
+                &watertight,
+                &self.vertices,
+                ray.tmax,
+            )
+        {
+            return hit;
+        }
+        !bvh.ray_traverse_miss(ray, |r, id| {
             watertight
                 .intersect(&self.vertices[id], r.tmax)
                 .map_or(f32::INFINITY, |h| h.t)
@@ -209,6 +240,7 @@ mod tests {
     use crate::render::geometry::{Geometry, Transform};
     use crate::render::material::Material;
     use crate::render::meshgen::uv_sphere;
+    use crate::render::triangle::TriangleHit;
     use proptest::prelude::*;
 
     fn tri(a: Vec3, b: Vec3, c: Vec3) -> Triangle {
@@ -428,7 +460,7 @@ mod tests {
     #[test]
     fn wide_traversal_is_on_where_the_cpu_has_avx2() {
         let accel = Accel::build(&knot_on_a_floor().triangles);
-        assert_eq!(accel.wide_traversal(), wide_node::available());
+        assert_eq!(accel.wide_traversal(), bvh8::available());
         #[cfg(target_arch = "x86_64")]
         assert_eq!(
             accel.wide_traversal(),
@@ -436,71 +468,91 @@ mod tests {
         );
     }
 
-    /// The AVX2 node test gives obvhs' results exactly: the same closest
-    /// hit (triangle, distance, barycentrics) and the same occlusion, on
-    /// [`test_segments`] (the axis-aligned ones have obvhs' clamped inverse
-    /// directions, about ±8.4e6).
+    /// The AVX2 traversal of the f32 tree answers as obvhs' does: the same
+    /// occlusion, and the same nearest hit (the same triangle, or another
+    /// at exactly the same distance), on [`test_segments`].
     #[test]
-    fn wide_node_test_agrees_with_obvhs() {
+    fn avx2_traversal_agrees_with_obvhs() {
         let g = knot_on_a_floor();
-        let mut wide = Accel::build(&g.triangles);
-        if !wide.wide_traversal() {
+        let mut accel = Accel::build(&g.triangles);
+        if !accel.wide_traversal() {
             eprintln!("no AVX2 on this CPU: only obvhs' traversal is used");
             return;
         }
-        let (mut hits, mut blocked) = (0, 0);
+        let (mut hits, mut blocked, mut ties) = (0, 0, 0);
         for (origin, direction, t_max) in test_segments(&g) {
-            wide.set_wide_traversal(true);
+            accel.set_wide_traversal(true);
             let (a, oa) = (
-                wide.closest_hit(origin, direction, t_max),
-                wide.occluded(origin, direction, t_max),
+                accel.closest_hit(origin, direction, t_max),
+                accel.occluded(origin, direction, t_max),
             );
-            wide.set_wide_traversal(false);
+            accel.set_wide_traversal(false);
             let (b, ob) = (
-                wide.closest_hit(origin, direction, t_max),
-                wide.occluded(origin, direction, t_max),
+                accel.closest_hit(origin, direction, t_max),
+                accel.occluded(origin, direction, t_max),
             );
-            assert_eq!(a, b, "ray {origin} → {direction}");
             assert_eq!(oa, ob, "ray {origin} → {direction}");
+            assert_eq!(a.is_some(), b.is_some(), "ray {origin} → {direction}");
+            if let (Some(a), Some(b)) = (a, b) {
+                assert_eq!(a.t, b.t, "ray {origin} → {direction}");
+                if a.triangle == b.triangle {
+                    assert_eq!(a, b);
+                } else {
+                    ties += 1;
+                }
+            }
             hits += usize::from(a.is_some());
             blocked += usize::from(oa);
         }
-        // Both outcomes are well represented.
+        // Both outcomes are well represented; ties are rare.
         assert!((4000..16_000).contains(&hits), "{hits} hits");
         assert!((4000..16_000).contains(&blocked), "{blocked} occluded");
+        assert!(ties < 20, "{ties} ties");
     }
 
-    /// The occlusion walk spills to the heap past its stack: with room for
-    /// 0, 1 or 2 pending nodes only, it answers as obvhs does.
+    /// The traversals spill to the heap past their stacks: with room for 0,
+    /// 1 or 2 pending nodes only, they answer as obvhs does.
     #[test]
-    fn occlusion_walk_with_a_tiny_stack_agrees_with_obvhs() {
+    fn avx2_traversal_with_a_tiny_stack_agrees_with_obvhs() {
         let g = knot_on_a_floor();
         let accel = Accel::build(&g.triangles);
-        let bvh = accel.bvh.as_ref().expect("a BVH");
+        let (Some(bvh), Some(bvh8)) = (accel.bvh.as_ref(), accel.bvh8.as_ref()) else {
+            eprintln!("no AVX2 on this CPU: only obvhs' traversal is used");
+            return;
+        };
+        let prims = &accel.vertices;
         let mut blocked = 0;
         for (origin, direction, t_max) in test_segments(&g).into_iter().step_by(4) {
             let origin = origin * accel.scale;
             let ray = make_ray(origin, direction, t_max * accel.scale);
-            let watertight = WatertightRay::new(origin, direction);
+            let consts = RayConsts::new(origin, direction);
+            let w = WatertightRay::new(origin, direction);
             let test = |r: &Ray, id: usize| {
-                watertight
-                    .intersect(&accel.vertices[id], r.tmax)
+                w.intersect(&prims[id], r.tmax)
                     .map_or(f32::INFINITY, |h| h.t)
             };
-            let expected = wide_node::ray_traverse_miss(bvh, false, ray, test);
+            let missed = bvh.ray_traverse_miss(ray, test);
+            let mut nearest = RayHit::none();
+            bvh.ray_traverse(ray, &mut nearest, test);
+            let nearest = (nearest.t < ray.tmax).then_some(nearest.t);
+            let t_of = |c: Option<Option<(usize, TriangleHit)>>| c.expect("AVX2").map(|(_, h)| h.t);
+            let t = ray.tmax;
             assert_eq!(
-                wide_node::ray_traverse_miss_with::<0, _>(bvh, true, ray, test),
-                expected
+                bvh8.occluded_with::<0>(&consts, &w, prims, t),
+                Some(!missed)
             );
             assert_eq!(
-                wide_node::ray_traverse_miss_with::<1, _>(bvh, true, ray, test),
-                expected
+                bvh8.occluded_with::<1>(&consts, &w, prims, t),
+                Some(!missed)
             );
             assert_eq!(
-                wide_node::ray_traverse_miss_with::<2, _>(bvh, true, ray, test),
-                expected
+                bvh8.occluded_with::<2>(&consts, &w, prims, t),
+                Some(!missed)
             );
-            blocked += usize::from(!expected);
+            assert_eq!(t_of(bvh8.closest_with::<0>(&consts, &w, prims, t)), nearest);
+            assert_eq!(t_of(bvh8.closest_with::<1>(&consts, &w, prims, t)), nearest);
+            assert_eq!(t_of(bvh8.closest_with::<2>(&consts, &w, prims, t)), nearest);
+            blocked += usize::from(!missed);
         }
         assert!((1000..4000).contains(&blocked), "{blocked} occluded");
     }

@@ -13,6 +13,7 @@
 //! spawned ray origins.
 
 pub mod accel;
+mod bvh8;
 pub mod camera;
 pub mod constant_env;
 pub mod environment;
@@ -25,7 +26,6 @@ pub mod rng;
 pub mod robust;
 pub mod scene;
 pub mod triangle;
-mod wide_node;
 
 pub use constant_env::{ConstantEnvironment, ConstantSampling};
 pub use film::Image;

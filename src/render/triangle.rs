@@ -62,7 +62,10 @@ impl WatertightRay {
     }
 
     /// The hit of this ray with triangle `v`, if any, with `0 < t < t_max`.
-    #[inline]
+    /// Always inlined: the AVX2 traversal calls it from code compiled for
+    /// AVX2, where a call would also cost the switch between instruction
+    /// sets (about 25 % of the knot workload's time as a call).
+    #[inline(always)]
     pub fn intersect(&self, v: &[Vec3A; 3], t_max: f32) -> Option<TriangleHit> {
         // The permutation as constants, one predictable branch per test.
         match self.kz {

@@ -1,0 +1,520 @@
+//! An uncompressed 8-wide BVH for AVX2 traversal, converted from obvhs'
+//! CWBVH once it is built. obvhs stores each child box in 8-bit planes
+//! relative to its node, which a CPU must widen and rescale for every node
+//! it tests (about 65 instructions for 8 children); here the boxes are f32,
+//! in structure-of-arrays order, so a node test is 6 subtractions and 6
+//! multiplications on 8 lanes. The boxes are also tighter: each is the
+//! exact bound of what it holds (its triangles' vertices, or its node's
+//! children), clipped to obvhs' quantised box, which is rounded outwards.
+//! The tree, its child slots and their near-to-far order are obvhs'.
+//!
+//! A ray–box test is made robust as in pbrt-v4 (PBR 4th ed. §6.8.2): the
+//! exit distance is scaled by `1 + 2γ₃`, so rounding never loses a box the
+//! ray touches. Closest-hit traversal keeps each pending node's entry
+//! distance and drops it once a nearer hit is found; occlusion stops at the
+//! first hit. Both give exactly the answer of testing every triangle: the
+//! nearest distance, and whether anything is hit (two triangles at the same
+//! distance may be found in either order).
+
+use crate::render::robust::gamma;
+use crate::render::triangle::{TriangleHit, WatertightRay};
+use glam::{Vec3, Vec3A};
+use obvhs::cwbvh::CwBvh;
+
+/// One node: 8 child slots, each an inner node, a leaf of up to 3
+/// primitives, or empty.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub(crate) struct Node8 {
+    /// Child boxes' lower and upper planes, `[axis][slot]`. An empty slot's
+    /// box is inverted (+∞ below, −∞ above), which no ray enters.
+    lo: [[f32; 8]; 3],
+    hi: [[f32; 8]; 3],
+    /// An inner child's node index, or a leaf's first primitive.
+    child: [u32; 8],
+    /// A leaf's primitive count (0 for inner and empty slots).
+    count: [u8; 8],
+    /// The slots holding inner nodes, and those holding leaves.
+    inner: u8,
+    leaves: u8,
+}
+
+impl Node8 {
+    const EMPTY: Node8 = Node8 {
+        lo: [[f32::INFINITY; 8]; 3],
+        hi: [[f32::NEG_INFINITY; 8]; 3],
+        child: [0; 8],
+        count: [0; 8],
+        inner: 0,
+        leaves: 0,
+    };
+}
+
+/// The tree: node 0 is the root, and every node's children come after it.
+pub(crate) struct Bvh8 {
+    nodes: Vec<Node8>,
+}
+
+/// A box as (lower, upper) corners.
+type Bounds = (Vec3, Vec3);
+
+const EMPTY_BOUNDS: Bounds = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+
+fn union(a: Bounds, b: Bounds) -> Bounds {
+    (a.0.min(b.0), a.1.max(b.1))
+}
+
+/// `a` clipped to `b`, or `b` if they do not overlap (which a conservative
+/// `b` of what `a` bounds rules out, up to the pre-split references' own
+/// rounding).
+fn clip(a: Bounds, b: Bounds) -> Bounds {
+    let (lo, hi) = (a.0.max(b.0), a.1.min(b.1));
+    if lo.cmple(hi).all() { (lo, hi) } else { b }
+}
+
+/// `x` rounded to an f32 no greater than it.
+fn f32_down(x: f64) -> f32 {
+    let r = x as f32;
+    if f64::from(r) > x { r.next_down() } else { r }
+}
+
+/// `x` rounded to an f32 no smaller than it.
+fn f32_up(x: f64) -> f32 {
+    let r = x as f32;
+    if f64::from(r) < x { r.next_up() } else { r }
+}
+
+impl Bvh8 {
+    /// The tree of `cw`, whose primitive `i` is the triangle `prims[i]`.
+    /// `None` if `cw` is empty or not in the order the conversion relies on
+    /// (each node's children after it), or refers past `prims`.
+    pub(crate) fn from_cwbvh(cw: &CwBvh, prims: &[[Vec3A; 3]]) -> Option<Self> {
+        let n = cw.nodes.len();
+        if n == 0 {
+            return None;
+        }
+        let mut nodes = vec![Node8::EMPTY; n];
+        let mut bounds = vec![EMPTY_BOUNDS; n];
+        // Children come after their parents, so a reverse sweep sees every
+        // child's bounds before its parent needs them.
+        for index in (0..n).rev() {
+            let node = &cw.nodes[index];
+            let extent = node.compute_extent();
+            let quantised = |slot: usize| -> Bounds {
+                let p = node.p;
+                let axis = |k: usize, q: u8, up: bool| {
+                    let x = f64::from(p[k]) + f64::from(extent[k]) * f64::from(q);
+                    if up { f32_up(x) } else { f32_down(x) }
+                };
+                (
+                    Vec3::new(
+                        axis(0, node.child_min_x[slot], false),
+                        axis(1, node.child_min_y[slot], false),
+                        axis(2, node.child_min_z[slot], false),
+                    ),
+                    Vec3::new(
+                        axis(0, node.child_max_x[slot], true),
+                        axis(1, node.child_max_y[slot], true),
+                        axis(2, node.child_max_z[slot], true),
+                    ),
+                )
+            };
+            let mut out = Node8::EMPTY;
+            let mut whole = EMPTY_BOUNDS;
+            for slot in 0..8 {
+                let meta = node.child_meta[slot];
+                let b = if node.imask & (1 << slot) != 0 {
+                    let below = u32::from(node.imask) & ((1u32 << slot) - 1);
+                    let child = node.child_base_idx.checked_add(below.count_ones())?;
+                    if child as usize <= index || child as usize >= n {
+                        return None;
+                    }
+                    out.child[slot] = child;
+                    out.inner |= 1 << slot;
+                    clip(bounds[child as usize], quantised(slot))
+                } else if meta != 0 {
+                    let first = node
+                        .primitive_base_idx
+                        .checked_add(u32::from(meta & 0x1f))?;
+                    let count = (meta >> 5).count_ones();
+                    let mut b = EMPTY_BOUNDS;
+                    for p in first..first.checked_add(count)? {
+                        for v in prims.get(p as usize)? {
+                            let v = Vec3::from(*v);
+                            b = union(b, (v, v));
+                        }
+                    }
+                    out.child[slot] = first;
+                    out.count[slot] = count as u8;
+                    out.leaves |= 1 << slot;
+                    clip(b, quantised(slot))
+                } else {
+                    continue;
+                };
+                for axis in 0..3 {
+                    out.lo[axis][slot] = b.0[axis];
+                    out.hi[axis][slot] = b.1[axis];
+                }
+                whole = union(whole, b);
+            }
+            nodes[index] = out;
+            bounds[index] = whole;
+        }
+        Some(Self { nodes })
+    }
+}
+
+/// What a traversal needs of a ray: origin, safe inverse direction, the
+/// direction's sign per axis and its octant (which orders a node's slots
+/// near to far, as in obvhs).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RayConsts {
+    origin: Vec3,
+    inverse: Vec3,
+    negative: [bool; 3],
+    octant: u32,
+}
+
+impl RayConsts {
+    /// For `origin + t·direction` (finite, non-zero direction).
+    pub(crate) fn new(origin: Vec3, direction: Vec3) -> Self {
+        // A zero component gives a large finite inverse rather than ∞, so
+        // that 0 · ∞ never makes a NaN (a box plane through the origin),
+        // with the sign the planes are chosen by (−0 counts as positive).
+        // 1e20 keeps distances finite for coordinates up to 1e18; a true
+        // inverse past it differs only for an origin within 1e-12 of a
+        // plane the ray runs along, which it leaves at once either way.
+        let safe = |d: f32| {
+            if d.abs() >= 1e-20 {
+                1.0 / d
+            } else if d < 0.0 {
+                -1e20
+            } else {
+                1e20
+            }
+        };
+        let negative = [direction.x < 0.0, direction.y < 0.0, direction.z < 0.0];
+        let octant =
+            u32::from(!negative[0]) << 2 | u32::from(!negative[1]) << 1 | u32::from(!negative[2]);
+        Self {
+            origin,
+            inverse: Vec3::new(safe(direction.x), safe(direction.y), safe(direction.z)),
+            negative,
+            octant,
+        }
+    }
+}
+
+/// An 8-bit mask by child slot rearranged by rank, bit `s ^ octant` for
+/// slot `s` (the XOR exchanges bits, pairs and nibbles).
+#[inline]
+fn by_rank(mut mask: u32, octant: u32) -> u32 {
+    if octant & 1 != 0 {
+        mask = ((mask & 0x55) << 1) | ((mask >> 1) & 0x55);
+    }
+    if octant & 2 != 0 {
+        mask = ((mask & 0x33) << 2) | ((mask >> 2) & 0x33);
+    }
+    if octant & 4 != 0 {
+        mask = ((mask & 0x0f) << 4) | ((mask >> 4) & 0x0f);
+    }
+    mask
+}
+
+/// Pending nodes a traversal keeps on its own stack before it spills to the
+/// heap (a BVH8 of depth 9 needs at most 64).
+const STACK: usize = 64;
+
+/// A stack of pending nodes with their entry distances, `N` of them in
+/// place and the rest on the heap; it starts with the root. The in-place
+/// part is left uninitialised (zeroing it would cost more than most
+/// traversals do): entries below `top` are always written first.
+struct Pending<const N: usize> {
+    top: usize,
+    stack: [std::mem::MaybeUninit<(u32, f32)>; N],
+    spill: Vec<(u32, f32)>,
+}
+
+impl<const N: usize> Pending<N> {
+    #[inline]
+    fn new() -> Self {
+        let mut pending = Self {
+            top: 0,
+            stack: [const { std::mem::MaybeUninit::uninit() }; N],
+            spill: Vec::new(),
+        };
+        pending.push((0, 0.0));
+        pending
+    }
+
+    #[inline]
+    fn push(&mut self, entry: (u32, f32)) {
+        if self.top < N {
+            self.stack[self.top].write(entry);
+            self.top += 1;
+        } else {
+            self.spill.push(entry);
+        }
+    }
+
+    #[inline]
+    fn pop(&mut self) -> Option<(u32, f32)> {
+        if let Some(entry) = self.spill.pop() {
+            return Some(entry);
+        }
+        self.top = self.top.checked_sub(1)?;
+        // SAFETY: every entry below `top` was written by `push`.
+        Some(unsafe { self.stack[self.top].assume_init() })
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{Bvh8, Node8, Pending, RayConsts, TriangleHit, WatertightRay, by_rank, gamma};
+    use glam::Vec3A;
+    use std::arch::x86_64::*;
+
+    /// The ray's entry distances into the node's 8 child boxes and the mask
+    /// of the boxes it meets within `(0, t_max]`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn child_hits(node: &Node8, ray: &RayConsts, t_max: f32) -> (__m256, u32) {
+        let axis = |k: usize| {
+            let (near, far) = if ray.negative[k] {
+                (&node.hi[k], &node.lo[k])
+            } else {
+                (&node.lo[k], &node.hi[k])
+            };
+            let (o, inv) = (
+                _mm256_set1_ps(ray.origin[k]),
+                _mm256_set1_ps(ray.inverse[k]),
+            );
+            // SAFETY: `near` and `far` are 8 f32s each.
+            let (near, far) = unsafe {
+                (
+                    _mm256_loadu_ps(near.as_ptr()),
+                    _mm256_loadu_ps(far.as_ptr()),
+                )
+            };
+            (
+                _mm256_mul_ps(_mm256_sub_ps(near, o), inv),
+                _mm256_mul_ps(_mm256_sub_ps(far, o), inv),
+            )
+        };
+        let (x0, x1) = axis(0);
+        let (y0, y1) = axis(1);
+        let (z0, z1) = axis(2);
+        let entry = _mm256_max_ps(
+            _mm256_max_ps(x0, y0),
+            _mm256_max_ps(z0, _mm256_setzero_ps()),
+        );
+        let exit = _mm256_min_ps(
+            _mm256_min_ps(x1, y1),
+            _mm256_min_ps(z1, _mm256_set1_ps(t_max)),
+        );
+        let exit = _mm256_mul_ps(exit, _mm256_set1_ps(1.0 + 2.0 * gamma(3)));
+        let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(entry, exit)) as u32;
+        (entry, mask)
+    }
+
+    /// Whether `triangle` hits one of the triangles `prims` (by primitive
+    /// index) below `t_max`.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn occluded<const N: usize>(
+        bvh: &Bvh8,
+        ray: &RayConsts,
+        triangle: &WatertightRay,
+        prims: &[[Vec3A; 3]],
+        t_max: f32,
+    ) -> bool {
+        let mut pending = Pending::<N>::new();
+        while let Some((index, _)) = pending.pop() {
+            let node = &bvh.nodes[index as usize];
+            let (_, hits) = child_hits(node, ray, t_max);
+            // Leaves nearest first, then the inner children pushed far to
+            // near so that the nearest pops first.
+            let mut leaves = by_rank(hits & u32::from(node.leaves), ray.octant);
+            while leaves != 0 {
+                let rank = 31 - leaves.leading_zeros();
+                leaves &= !(1 << rank);
+                let slot = (rank ^ ray.octant) as usize;
+                let first = node.child[slot];
+                for p in first..first + u32::from(node.count[slot]) {
+                    if triangle.intersect(&prims[p as usize], t_max).is_some() {
+                        return true;
+                    }
+                }
+            }
+            let mut children = by_rank(hits & u32::from(node.inner), ray.octant);
+            while children != 0 {
+                let rank = children.trailing_zeros();
+                children &= children - 1;
+                pending.push((node.child[(rank ^ ray.octant) as usize], 0.0));
+            }
+        }
+        false
+    }
+
+    /// The nearest hit of `triangle` with the triangles `prims` below
+    /// `t_max`, with its primitive index.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn closest<const N: usize>(
+        bvh: &Bvh8,
+        ray: &RayConsts,
+        triangle: &WatertightRay,
+        prims: &[[Vec3A; 3]],
+        mut t_max: f32,
+    ) -> Option<(usize, TriangleHit)> {
+        let mut best = None;
+        let mut pending = Pending::<N>::new();
+        while let Some((index, entry)) = pending.pop() {
+            if entry > t_max {
+                continue; // entered only past the nearest hit so far
+            }
+            let node = &bvh.nodes[index as usize];
+            let (entries, hits) = child_hits(node, ray, t_max);
+            let mut leaves = by_rank(hits & u32::from(node.leaves), ray.octant);
+            while leaves != 0 {
+                let rank = 31 - leaves.leading_zeros();
+                leaves &= !(1 << rank);
+                let slot = (rank ^ ray.octant) as usize;
+                let first = node.child[slot];
+                for p in first..first + u32::from(node.count[slot]) {
+                    if let Some(h) = triangle.intersect(&prims[p as usize], t_max) {
+                        t_max = h.t;
+                        best = Some((p as usize, h));
+                    }
+                }
+            }
+            let mut children = by_rank(hits & u32::from(node.inner), ray.octant);
+            if children != 0 {
+                let mut entry = [0.0f32; 8];
+                // SAFETY: `entry` has room for 8 f32s.
+                unsafe { _mm256_storeu_ps(entry.as_mut_ptr(), entries) };
+                while children != 0 {
+                    let rank = children.trailing_zeros();
+                    children &= children - 1;
+                    let slot = (rank ^ ray.octant) as usize;
+                    if entry[slot] <= t_max {
+                        pending.push((node.child[slot], entry[slot]));
+                    }
+                }
+            }
+        }
+        best
+    }
+}
+
+/// Whether this CPU runs the AVX2 traversal (the answer is cached by
+/// `std`).
+#[inline]
+pub(crate) fn available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+impl Bvh8 {
+    /// Whether the ray `triangle` (`ray` the same) hits one of `prims`, the
+    /// triangles by primitive index, below `t_max`; `None` where the CPU
+    /// lacks AVX2 (the caller then asks obvhs).
+    #[inline]
+    pub(crate) fn occluded(
+        &self,
+        ray: &RayConsts,
+        triangle: &WatertightRay,
+        prims: &[[Vec3A; 3]],
+        t_max: f32,
+    ) -> Option<bool> {
+        self.occluded_with::<STACK>(ray, triangle, prims, t_max)
+    }
+
+    /// [`Bvh8::occluded`] with `N` pending nodes in place before the heap.
+    #[inline]
+    pub(crate) fn occluded_with<const N: usize>(
+        &self,
+        ray: &RayConsts,
+        triangle: &WatertightRay,
+        prims: &[[Vec3A; 3]],
+        t_max: f32,
+    ) -> Option<bool> {
+        #[cfg(target_arch = "x86_64")]
+        if available() {
+            // SAFETY: the CPU has AVX2.
+            return Some(unsafe { avx2::occluded::<N>(self, ray, triangle, prims, t_max) });
+        }
+        let _ = (ray, triangle, prims, t_max);
+        None
+    }
+
+    /// The nearest hit of the ray `triangle` (`ray` the same) with `prims`
+    /// below `t_max`, with its primitive index; the outer `None` where the
+    /// CPU lacks AVX2.
+    #[inline]
+    pub(crate) fn closest(
+        &self,
+        ray: &RayConsts,
+        triangle: &WatertightRay,
+        prims: &[[Vec3A; 3]],
+        t_max: f32,
+    ) -> Option<Option<(usize, TriangleHit)>> {
+        self.closest_with::<STACK>(ray, triangle, prims, t_max)
+    }
+
+    /// [`Bvh8::closest`] with `N` pending nodes in place before the heap.
+    #[inline]
+    pub(crate) fn closest_with<const N: usize>(
+        &self,
+        ray: &RayConsts,
+        triangle: &WatertightRay,
+        prims: &[[Vec3A; 3]],
+        t_max: f32,
+    ) -> Option<Option<(usize, TriangleHit)>> {
+        #[cfg(target_arch = "x86_64")]
+        if available() {
+            // SAFETY: the CPU has AVX2.
+            return Some(unsafe { avx2::closest::<N>(self, ray, triangle, prims, t_max) });
+        }
+        let _ = (ray, triangle, prims, t_max);
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rounding_outwards_brackets_the_value() {
+        for x in [0.1f64, -0.1, 1.0 / 3.0, 1e-40, -7.0, 16_777_217.0] {
+            assert!(
+                f64::from(f32_down(x)) <= x && x <= f64::from(f32_up(x)),
+                "{x}"
+            );
+            assert!(f32_up(x) - f32_down(x) <= (x as f32).abs() * 1.2e-7 + 1.5e-45);
+        }
+    }
+
+    #[test]
+    fn by_rank_is_the_xor_permutation_of_bits() {
+        for octant in 0..8 {
+            for mask in 0..256u32 {
+                let expected = (0..8)
+                    .filter(|s| mask & (1 << s) != 0)
+                    .fold(0, |m, s| m | 1 << (s ^ octant));
+                assert_eq!(by_rank(mask, octant), expected, "{mask:#b} ^ {octant}");
+            }
+        }
+    }
+}
