@@ -510,6 +510,109 @@ mod tests {
         assert!(ties < 20, "{ties} ties");
     }
 
+    /// The AVX2 traversal finds what testing every triangle finds (the
+    /// nearest distance, and whether anything blocks the segment), on a
+    /// sphere, a floor, an axis-aligned box and a ceiling, whose flat faces
+    /// lie on box planes, from rays all around, along the axes and grazing
+    /// the box's top.
+    #[test]
+    fn avx2_traversal_agrees_with_brute_force() {
+        use crate::render::meshgen::{MeshData, ground_plane};
+        use rand::{RngExt, SeedableRng};
+        let mut g = Geometry::default();
+        let grey = Material::DEFAULT_GREY;
+        g.add_mesh_data(
+            &uv_sphere(Vec3::ZERO, 0.5, 64, 32),
+            &Transform::IDENTITY,
+            grey,
+        );
+        g.add_mesh_data(
+            &ground_plane(Vec3::new(0.0, -0.5, 0.0), 12.0),
+            &Transform::IDENTITY,
+            grey,
+        );
+        g.add_mesh_data(
+            &ground_plane(Vec3::new(0.0, 2.0, 0.0), 3.0),
+            &Transform::IDENTITY,
+            grey,
+        );
+        let (lo, hi) = (Vec3::new(1.0, -0.5, -0.25), Vec3::new(1.5, 0.0, 0.25));
+        let corner = |i: u32| {
+            Vec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            )
+        };
+        let cube = MeshData {
+            positions: (0..8).map(corner).collect(),
+            normals: Vec::new(),
+            triangles: Vec::new(),
+            quads: vec![
+                [0, 1, 3, 2],
+                [4, 6, 7, 5],
+                [0, 4, 5, 1],
+                [2, 3, 7, 6],
+                [0, 2, 6, 4],
+                [1, 5, 7, 3],
+            ],
+        };
+        g.add_mesh_data(&cube, &Transform::IDENTITY, grey);
+        let accel = Accel::build(&g.triangles);
+        let Some(bvh8) = accel.bvh8.as_ref() else {
+            eprintln!("no AVX2 on this CPU: only obvhs' traversal is used");
+            return;
+        };
+        let prims = &accel.vertices;
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(11);
+        let mut unit = || loop {
+            let v = Vec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
+            if (0.01..=1.0).contains(&v.length_squared()) {
+                break v.normalize();
+            }
+        };
+        let axes = [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
+        let (mut hits, mut blocked) = (0, 0);
+        for i in 0..6000 {
+            let (origin, direction) = match i % 4 {
+                0 => (3.0 * unit(), unit()),
+                1 => (0.2 * unit(), unit()),
+                // Across the box's top face, level with it or just above.
+                2 => (
+                    Vec3::new(0.6, [0.0, 1e-7, -1e-7][i / 4 % 3], 0.1 * unit().z),
+                    (Vec3::X + 0.01 * unit()).normalize(),
+                ),
+                _ => (2.0 * unit(), axes[i / 4 % 6]),
+            };
+            let t_max = if i % 5 == 0 { 1.5 } else { f32::INFINITY };
+            let origin = origin * accel.scale;
+            let t_max = t_max * accel.scale;
+            let consts = RayConsts::new(origin, direction);
+            let w = WatertightRay::new(origin, direction);
+            let nearest = prims
+                .iter()
+                .filter_map(|v| w.intersect(v, t_max))
+                .map(|h| h.t)
+                .reduce(f32::min);
+            let found = bvh8.closest(&consts, &w, prims, t_max).expect("AVX2");
+            assert_eq!(
+                found.map(|(_, h)| h.t),
+                nearest,
+                "ray {origin} → {direction}"
+            );
+            let occluded = bvh8.occluded(&consts, &w, prims, t_max).expect("AVX2");
+            assert_eq!(occluded, nearest.is_some(), "ray {origin} → {direction}");
+            hits += usize::from(nearest.is_some());
+            blocked += usize::from(occluded);
+        }
+        assert!((1500..5500).contains(&hits), "{hits} hits");
+        assert_eq!(hits, blocked);
+    }
+
     /// The traversals spill to the heap past their stacks: with room for 0,
     /// 1 or 2 pending nodes only, they answer as obvhs does.
     #[test]

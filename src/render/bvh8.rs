@@ -3,18 +3,20 @@
 //! relative to its node, which a CPU must widen and rescale for every node
 //! it tests (about 65 instructions for 8 children); here the boxes are f32,
 //! in structure-of-arrays order, so a node test is 6 subtractions and 6
-//! multiplications on 8 lanes. The boxes are also tighter: each is the
-//! exact bound of what it holds (its triangles' vertices, or its node's
-//! children), clipped to obvhs' quantised box, which is rounded outwards.
-//! The tree, its child slots and their near-to-far order are obvhs'.
+//! multiplications on 8 lanes. Each box is the exact bound of what it holds
+//! (its triangles' vertices, or its node's children's boxes), so it is
+//! tighter than obvhs' quantised one, and never short of the geometry,
+//! which obvhs' f32 quantisation can be by an ulp. The tree, its child
+//! slots and their near-to-far order are obvhs'.
 //!
 //! A ray–box test is made robust as in pbrt-v4 (PBR 4th ed. §6.8.2): the
-//! exit distance is scaled by `1 + 2γ₃`, so rounding never loses a box the
-//! ray touches. Closest-hit traversal keeps each pending node's entry
-//! distance and drops it once a nearer hit is found; occlusion stops at the
-//! first hit. Both give exactly the answer of testing every triangle: the
-//! nearest distance, and whether anything is hit (two triangles at the same
-//! distance may be found in either order).
+//! exit distance is scaled by `1 + 2γ₅` (pbrt's `1 + 2γ₃`, plus the rounding
+//! of the factor and of its product), so that rounding does not lose a box
+//! the ray touches. Closest-hit traversal drops a pending node whose entry
+//! is past the nearest hit so far, with the same margin; occlusion stops at
+//! the first hit. The answers are those of testing every triangle (tested
+//! against that): the nearest distance, and whether anything is hit; of two
+//! triangles at exactly the same distance either may be reported.
 
 use crate::render::robust::gamma;
 use crate::render::triangle::{TriangleHit, WatertightRay};
@@ -64,26 +66,6 @@ fn union(a: Bounds, b: Bounds) -> Bounds {
     (a.0.min(b.0), a.1.max(b.1))
 }
 
-/// `a` clipped to `b`, or `b` if they do not overlap (which a conservative
-/// `b` of what `a` bounds rules out, up to the pre-split references' own
-/// rounding).
-fn clip(a: Bounds, b: Bounds) -> Bounds {
-    let (lo, hi) = (a.0.max(b.0), a.1.min(b.1));
-    if lo.cmple(hi).all() { (lo, hi) } else { b }
-}
-
-/// `x` rounded to an f32 no greater than it.
-fn f32_down(x: f64) -> f32 {
-    let r = x as f32;
-    if f64::from(r) > x { r.next_down() } else { r }
-}
-
-/// `x` rounded to an f32 no smaller than it.
-fn f32_up(x: f64) -> f32 {
-    let r = x as f32;
-    if f64::from(r) < x { r.next_up() } else { r }
-}
-
 impl Bvh8 {
     /// The tree of `cw`, whose primitive `i` is the triangle `prims[i]`.
     /// `None` if `cw` is empty or not in the order the conversion relies on
@@ -99,26 +81,6 @@ impl Bvh8 {
         // child's bounds before its parent needs them.
         for index in (0..n).rev() {
             let node = &cw.nodes[index];
-            let extent = node.compute_extent();
-            let quantised = |slot: usize| -> Bounds {
-                let p = node.p;
-                let axis = |k: usize, q: u8, up: bool| {
-                    let x = f64::from(p[k]) + f64::from(extent[k]) * f64::from(q);
-                    if up { f32_up(x) } else { f32_down(x) }
-                };
-                (
-                    Vec3::new(
-                        axis(0, node.child_min_x[slot], false),
-                        axis(1, node.child_min_y[slot], false),
-                        axis(2, node.child_min_z[slot], false),
-                    ),
-                    Vec3::new(
-                        axis(0, node.child_max_x[slot], true),
-                        axis(1, node.child_max_y[slot], true),
-                        axis(2, node.child_max_z[slot], true),
-                    ),
-                )
-            };
             let mut out = Node8::EMPTY;
             let mut whole = EMPTY_BOUNDS;
             for slot in 0..8 {
@@ -131,7 +93,7 @@ impl Bvh8 {
                     }
                     out.child[slot] = child;
                     out.inner |= 1 << slot;
-                    clip(bounds[child as usize], quantised(slot))
+                    bounds[child as usize]
                 } else if meta != 0 {
                     let first = node
                         .primitive_base_idx
@@ -147,7 +109,7 @@ impl Bvh8 {
                     out.child[slot] = first;
                     out.count[slot] = count as u8;
                     out.leaves |= 1 << slot;
-                    clip(b, quantised(slot))
+                    b
                 } else {
                     continue;
                 };
@@ -221,6 +183,12 @@ fn by_rank(mut mask: u32, octant: u32) -> u32 {
     mask
 }
 
+/// The factor on a box's exit distance (and on the nearest hit's, when a
+/// pending box's entry is compared with it) that covers the rounding of the
+/// slab distances: pbrt-v4's `1 + 2γ₃`, with two more roundings for the
+/// factor itself and its product.
+const ROBUST_EXIT: f32 = 1.0 + 2.0 * gamma(5);
+
 /// Pending nodes a traversal keeps on its own stack before it spills to the
 /// heap (a BVH8 of depth 9 needs at most 64).
 const STACK: usize = 64;
@@ -270,7 +238,9 @@ impl<const N: usize> Pending<N> {
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::{Bvh8, Node8, Pending, RayConsts, TriangleHit, WatertightRay, by_rank, gamma};
+    use super::{
+        Bvh8, Node8, Pending, ROBUST_EXIT, RayConsts, TriangleHit, WatertightRay, by_rank,
+    };
     use glam::Vec3A;
     use std::arch::x86_64::*;
 
@@ -312,7 +282,7 @@ mod avx2 {
             _mm256_min_ps(x1, y1),
             _mm256_min_ps(z1, _mm256_set1_ps(t_max)),
         );
-        let exit = _mm256_mul_ps(exit, _mm256_set1_ps(1.0 + 2.0 * gamma(3)));
+        let exit = _mm256_mul_ps(exit, _mm256_set1_ps(ROBUST_EXIT));
         let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(entry, exit)) as u32;
         (entry, mask)
     }
@@ -374,7 +344,7 @@ mod avx2 {
         let mut best = None;
         let mut pending = Pending::<N>::new();
         while let Some((index, entry)) = pending.pop() {
-            if entry > t_max {
+            if entry > t_max * ROBUST_EXIT {
                 continue; // entered only past the nearest hit so far
             }
             let node = &bvh.nodes[index as usize];
@@ -401,9 +371,7 @@ mod avx2 {
                     let rank = children.trailing_zeros();
                     children &= children - 1;
                     let slot = (rank ^ ray.octant) as usize;
-                    if entry[slot] <= t_max {
-                        pending.push((node.child[slot], entry[slot]));
-                    }
+                    pending.push((node.child[slot], entry[slot]));
                 }
             }
         }
@@ -494,17 +462,6 @@ impl Bvh8 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn rounding_outwards_brackets_the_value() {
-        for x in [0.1f64, -0.1, 1.0 / 3.0, 1e-40, -7.0, 16_777_217.0] {
-            assert!(
-                f64::from(f32_down(x)) <= x && x <= f64::from(f32_up(x)),
-                "{x}"
-            );
-            assert!(f32_up(x) - f32_down(x) <= (x as f32).abs() * 1.2e-7 + 1.5e-45);
-        }
-    }
 
     #[test]
     fn by_rank_is_the_xor_permutation_of_bits() {
