@@ -463,6 +463,42 @@ impl Bvh8 {
 mod tests {
     use super::*;
 
+    /// A tree the conversion cannot trust is refused, not misread: no
+    /// nodes, a child before its parent, a leaf past the primitives.
+    #[test]
+    fn malformed_trees_are_refused() {
+        use obvhs::cwbvh::node::CwBvhNode;
+        let tri = [[Vec3A::ZERO, Vec3A::X, Vec3A::Y]];
+        assert!(Bvh8::from_cwbvh(&CwBvh::default(), &tri).is_none());
+        let leaf = CwBvhNode {
+            child_meta: [0b0010_0000, 0, 0, 0, 0, 0, 0, 0], // one primitive at 0
+            ..CwBvhNode::default()
+        };
+        let one = CwBvh {
+            nodes: vec![leaf],
+            ..CwBvh::default()
+        };
+        assert!(Bvh8::from_cwbvh(&one, &tri).is_some());
+        assert!(
+            Bvh8::from_cwbvh(&one, &[]).is_none(),
+            "leaf past the primitives"
+        );
+        let cycle = CwBvhNode {
+            imask: 1,
+            child_meta: [0b0011_1000, 0, 0, 0, 0, 0, 0, 0], // inner, slot 0
+            child_base_idx: 0,                              // itself
+            ..CwBvhNode::default()
+        };
+        let looped = CwBvh {
+            nodes: vec![cycle],
+            ..CwBvh::default()
+        };
+        assert!(
+            Bvh8::from_cwbvh(&looped, &tri).is_none(),
+            "child before parent"
+        );
+    }
+
     #[test]
     fn by_rank_is_the_xor_permutation_of_bits() {
         for octant in 0..8 {
