@@ -28,10 +28,10 @@ use obvhs::cwbvh::CwBvh;
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub(crate) struct Node8 {
-    /// Child boxes' lower and upper planes, `[axis][slot]`. An empty slot's
+    /// Child boxes' lower (0) and upper (1) planes, `[axis][side][slot]`: an
+    /// axis' two sides in one 64-byte line. An empty slot's
     /// box is inverted (+∞ below, −∞ above), which no ray enters.
-    lo: [[f32; 8]; 3],
-    hi: [[f32; 8]; 3],
+    planes: [[[f32; 8]; 2]; 3],
     /// An inner child's node index, or a leaf's first primitive.
     child: [u32; 8],
     /// A leaf's primitive count (0 for inner and empty slots).
@@ -43,8 +43,7 @@ pub(crate) struct Node8 {
 
 impl Node8 {
     const EMPTY: Node8 = Node8 {
-        lo: [[f32::INFINITY; 8]; 3],
-        hi: [[f32::NEG_INFINITY; 8]; 3],
+        planes: [[[f32::INFINITY; 8], [f32::NEG_INFINITY; 8]]; 3],
         child: [0; 8],
         count: [0; 8],
         inner: 0,
@@ -114,8 +113,8 @@ impl Bvh8 {
                     continue;
                 };
                 for axis in 0..3 {
-                    out.lo[axis][slot] = b.0[axis];
-                    out.hi[axis][slot] = b.1[axis];
+                    out.planes[axis][0][slot] = b.0[axis];
+                    out.planes[axis][1][slot] = b.1[axis];
                 }
                 whole = union(whole, b);
             }
@@ -133,7 +132,9 @@ impl Bvh8 {
 pub(crate) struct RayConsts {
     origin: Vec3,
     inverse: Vec3,
-    negative: [bool; 3],
+    /// Per axis, which plane of a box the ray meets first: 0 for the lower
+    /// (a positive direction, −0 included), 1 for the upper.
+    near: [usize; 3],
     octant: u32,
 }
 
@@ -161,27 +162,42 @@ impl RayConsts {
         Self {
             origin,
             inverse: Vec3::new(safe(direction.x), safe(direction.y), safe(direction.z)),
-            negative,
+            near: negative.map(usize::from),
             octant,
         }
     }
 }
 
 /// An 8-bit mask by child slot rearranged by rank, bit `s ^ octant` for
-/// slot `s` (the XOR exchanges bits, pairs and nibbles).
+/// slot `s`: one read of a 2 kB table (the three conditional exchanges of
+/// bits, pairs and nibbles it replaces cost 8 % of a render's instructions).
 #[inline]
-fn by_rank(mut mask: u32, octant: u32) -> u32 {
-    if octant & 1 != 0 {
-        mask = ((mask & 0x55) << 1) | ((mask >> 1) & 0x55);
-    }
-    if octant & 2 != 0 {
-        mask = ((mask & 0x33) << 2) | ((mask >> 2) & 0x33);
-    }
-    if octant & 4 != 0 {
-        mask = ((mask & 0x0f) << 4) | ((mask >> 4) & 0x0f);
-    }
-    mask
+fn by_rank(mask: u32, octant: u32) -> u32 {
+    u32::from(BY_RANK[(octant & 7) as usize][(mask & 0xff) as usize])
 }
+
+/// [`by_rank`]'s table, `[octant][mask]`.
+static BY_RANK: [[u8; 256]; 8] = {
+    let mut table = [[0u8; 256]; 8];
+    let mut octant = 0;
+    while octant < 8 {
+        let mut mask = 0;
+        while mask < 256 {
+            let mut ranked = 0u8;
+            let mut slot = 0;
+            while slot < 8 {
+                if mask & (1 << slot) != 0 {
+                    ranked |= 1 << (slot ^ octant);
+                }
+                slot += 1;
+            }
+            table[octant][mask] = ranked;
+            mask += 1;
+        }
+        octant += 1;
+    }
+    table
+};
 
 /// The factor on a box's exit distance (and on the nearest hit's, when a
 /// pending box's entry is compared with it) that covers the rounding of the
@@ -250,11 +266,8 @@ mod avx2 {
     #[target_feature(enable = "avx2")]
     fn child_hits(node: &Node8, ray: &RayConsts, t_max: f32) -> (__m256, u32) {
         let axis = |k: usize| {
-            let (near, far) = if ray.negative[k] {
-                (&node.hi[k], &node.lo[k])
-            } else {
-                (&node.lo[k], &node.hi[k])
-            };
+            let near = ray.near[k];
+            let (near, far) = (&node.planes[k][near], &node.planes[k][near ^ 1]);
             let (o, inv) = (
                 _mm256_set1_ps(ray.origin[k]),
                 _mm256_set1_ps(ray.inverse[k]),
