@@ -170,18 +170,19 @@ impl Accel {
     pub fn closest_hit(&self, origin: Vec3, direction: Vec3, t_max: f32) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
         let origin = origin * self.scale;
-        let ray = make_ray(origin, direction, t_max * self.scale);
+        let t_max = t_max * self.scale;
         let watertight = WatertightRay::new(origin, direction);
         let wide = match (&self.bvh8, self.wide) {
             (Some(bvh8), true) => bvh8.closest(
                 &RayConsts::new(origin, direction),
                 &watertight,
                 &self.vertices,
-                ray.tmax,
+                t_max,
             ),
             _ => None,
         };
         let closest = wide.unwrap_or_else(|| {
+            let ray = make_ray(origin, direction, t_max);
             let mut closest = None;
             bvh.ray_traverse(ray, &mut RayHit::none(), |r, id| {
                 match watertight.intersect(&self.vertices[id], r.tmax) {
@@ -214,18 +215,19 @@ impl Accel {
             return false;
         };
         let origin = origin * self.scale;
-        let ray = make_ray(origin, direction, t_max * self.scale);
+        let t_max = t_max * self.scale;
         let watertight = WatertightRay::new(origin, direction);
         if let (Some(bvh8), true) = (&self.bvh8, self.wide)
             && let Some(hit) = bvh8.occluded(
                 &RayConsts::new(origin, direction),
                 &watertight,
                 &self.vertices,
-                ray.tmax,
+                t_max,
             )
         {
             return hit;
         }
+        let ray = make_ray(origin, direction, t_max);
         !bvh.ray_traverse_miss(ray, |r, id| {
             watertight
                 .intersect(&self.vertices[id], r.tmax)
