@@ -286,13 +286,13 @@ impl Tracer<'_> {
                         st.env_culled += 1;
                         continue;
                     }
-                    let f = material.eval(wo, wi, ns);
+                    let (f, p_bsdf) = material.eval_pdf(wo, wi, ns);
                     if f == Vec3::ZERO {
                         st.env_culled += 1;
                         continue;
                     }
                     let w = match strategy {
-                        Strategy::Mis => power_heuristic(k_f * s.pdf, material.pdf(wo, wi, ns)),
+                        Strategy::Mis => power_heuristic(k_f * s.pdf, p_bsdf),
                         _ => 1.0,
                     };
                     let contribution = beta * f * s.radiance * (cos * s.weight * w);

@@ -149,6 +149,28 @@ impl Material {
         f
     }
 
+    /// [`Material::eval`] and [`Material::pdf`] together, bit for bit the
+    /// same numbers, with the glossy lobe's power computed once (the
+    /// integrator asks for both at every environment sample).
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3, n: Vec3) -> (Vec3, f32) {
+        let cos = n.dot(wi);
+        if cos <= 0.0 {
+            return (Vec3::ZERO, 0.0);
+        }
+        let ps = self.specular_probability;
+        let mut f = self.diffuse * FRAC_1_PI;
+        let mut pdf = (1.0 - ps) * cos * FRAC_1_PI;
+        if ps > 0.0 {
+            let c = Self::mirror(wo, n).dot(wi);
+            if c > 0.0 {
+                let lobe = c.powf(self.exponent);
+                f += self.specular * ((self.exponent + 2.0) * (0.5 * FRAC_1_PI) * lobe);
+                pdf += ps * (self.exponent + 1.0) * (0.5 * FRAC_1_PI) * lobe;
+            }
+        }
+        (f, pdf)
+    }
+
     /// The solid-angle density with which [`Material::sample`] returns `wi`.
     #[inline]
     pub fn pdf(&self, wo: Vec3, wi: Vec3, n: Vec3) -> f32 {
@@ -210,6 +232,34 @@ mod tests {
         let r = (1.0 - z * z).max(0.0).sqrt();
         let phi = 2.0 * PI * u2;
         Vec3::new(r * phi.cos(), r * phi.sin(), z)
+    }
+
+    /// `eval_pdf` is `eval` and `pdf`, bit for bit, for diffuse, glossy and
+    /// mixed materials, above and below the surface and off the lobe.
+    #[test]
+    fn eval_pdf_is_eval_and_pdf() {
+        let n = Vec3::new(0.2, 0.9, -0.1).normalize();
+        let materials = [
+            Material::DEFAULT_GREY,
+            Material::new(Vec3::splat(0.3), Vec3::splat(0.4), 60.0, Vec3::ZERO),
+            Material::new(Vec3::ZERO, Vec3::splat(0.9), 800.0, Vec3::ZERO),
+        ];
+        let mut count = 0;
+        for m in materials {
+            for i in 0..2000 {
+                let a = i as f32 * 0.618_034;
+                let dir = |t: f32| Vec3::new(t.sin(), (1.7 * t).cos(), (0.3 * t).sin()).normalize();
+                let (wo, wi) = (dir(a), dir(a * 1.37 + 0.5));
+                let (f, pdf) = m.eval_pdf(wo, wi, n);
+                assert_eq!(
+                    f.to_array().map(f32::to_bits),
+                    m.eval(wo, wi, n).to_array().map(f32::to_bits)
+                );
+                assert_eq!(pdf.to_bits(), m.pdf(wo, wi, n).to_bits());
+                count += usize::from(pdf > 0.0);
+            }
+        }
+        assert!(count > 1000, "{count} directions above the surface");
     }
 
     #[test]
