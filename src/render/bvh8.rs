@@ -53,7 +53,12 @@ impl Node8 {
 
 /// The tree: node 0 is the root, and every node's children come after it.
 pub(crate) struct Bvh8 {
+    /// Every inner slot's child is an index into `nodes`, and every leaf's
+    /// primitives are below `primitives` (checked when converting), which
+    /// the traversals rely on to index without bounds checks.
     nodes: Vec<Node8>,
+    /// The number of primitives the leaves refer to (at most).
+    primitives: usize,
 }
 
 /// A box as (lower, upper) corners.
@@ -121,7 +126,10 @@ impl Bvh8 {
             nodes[index] = out;
             bounds[index] = whole;
         }
-        Some(Self { nodes })
+        Some(Self {
+            nodes,
+            primitives: prims.len(),
+        })
     }
 }
 
@@ -206,8 +214,9 @@ static BY_RANK: [[u8; 256]; 8] = {
 const ROBUST_EXIT: f32 = 1.0 + 2.0 * gamma(5);
 
 /// Pending nodes a traversal keeps on its own stack before it spills to the
-/// heap (a BVH8 of depth 9 needs at most 64).
-const STACK: usize = 64;
+/// heap: a BVH8 of depth d keeps at most 7d + 1, so this holds depth 36
+/// (the part in place is not initialised, so its size costs nothing).
+const STACK: usize = 256;
 
 /// A stack of pending nodes with their entry distances, `N` of them in
 /// place and the rest on the heap; it starts with the root. The in-place
@@ -241,14 +250,17 @@ impl<const N: usize> Pending<N> {
         }
     }
 
+    /// The last entry pushed to the in-place part, else the heap's (the
+    /// order the traversals' answers do not depend on; the heap is reached
+    /// only past `N` pending nodes).
     #[inline]
     fn pop(&mut self) -> Option<(u32, f32)> {
-        if let Some(entry) = self.spill.pop() {
-            return Some(entry);
+        if self.top > 0 {
+            self.top -= 1;
+            // SAFETY: every entry below `top` was written by `push`.
+            return Some(unsafe { self.stack[self.top].assume_init() });
         }
-        self.top = self.top.checked_sub(1)?;
-        // SAFETY: every entry below `top` was written by `push`.
-        Some(unsafe { self.stack[self.top].assume_init() })
+        self.spill.pop()
     }
 }
 
@@ -304,7 +316,8 @@ mod avx2 {
     /// index) below `t_max`.
     ///
     /// # Safety
-    /// The CPU must have AVX2.
+    /// The CPU must have AVX2, and `prims` must hold `bvh.primitives`
+    /// entries.
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn occluded<const N: usize>(
         bvh: &Bvh8,
@@ -315,7 +328,9 @@ mod avx2 {
     ) -> bool {
         let mut pending = Pending::<N>::new();
         while let Some((index, _)) = pending.pop() {
-            let node = &bvh.nodes[index as usize];
+            // SAFETY: `index` is the root or an inner slot's child, which
+            // the conversion checked is within `nodes`.
+            let node = unsafe { bvh.nodes.get_unchecked(index as usize) };
             let (_, hits) = child_hits(node, ray, t_max);
             // Leaves nearest first, then the inner children pushed far to
             // near so that the nearest pops first.
@@ -326,7 +341,10 @@ mod avx2 {
                 let slot = (rank ^ ray.octant) as usize;
                 let first = node.child[slot];
                 for p in first..first + u32::from(node.count[slot]) {
-                    if triangle.intersect(&prims[p as usize], t_max).is_some() {
+                    // SAFETY: leaves refer below `bvh.primitives`, and
+                    // `prims` is at least that long (checked by the caller).
+                    let prim = unsafe { prims.get_unchecked(p as usize) };
+                    if triangle.intersect(prim, t_max).is_some() {
                         return true;
                     }
                 }
@@ -345,7 +363,8 @@ mod avx2 {
     /// `t_max`, with its primitive index.
     ///
     /// # Safety
-    /// The CPU must have AVX2.
+    /// The CPU must have AVX2, and `prims` must hold `bvh.primitives`
+    /// entries.
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn closest<const N: usize>(
         bvh: &Bvh8,
@@ -360,7 +379,9 @@ mod avx2 {
             if entry > t_max * ROBUST_EXIT {
                 continue; // entered only past the nearest hit so far
             }
-            let node = &bvh.nodes[index as usize];
+            // SAFETY: `index` is the root or an inner slot's child, which
+            // the conversion checked is within `nodes`.
+            let node = unsafe { bvh.nodes.get_unchecked(index as usize) };
             let (entries, hits) = child_hits(node, ray, t_max);
             let mut leaves = by_rank(hits & u32::from(node.leaves), ray.octant);
             while leaves != 0 {
@@ -369,7 +390,9 @@ mod avx2 {
                 let slot = (rank ^ ray.octant) as usize;
                 let first = node.child[slot];
                 for p in first..first + u32::from(node.count[slot]) {
-                    if let Some(h) = triangle.intersect(&prims[p as usize], t_max) {
+                    // SAFETY: as in `occluded`.
+                    let prim = unsafe { prims.get_unchecked(p as usize) };
+                    if let Some(h) = triangle.intersect(prim, t_max) {
                         t_max = h.t;
                         best = Some((p as usize, h));
                     }
@@ -409,7 +432,8 @@ pub(crate) fn available() -> bool {
 impl Bvh8 {
     /// Whether the ray `triangle` (`ray` the same) hits one of `prims`, the
     /// triangles by primitive index, below `t_max`; `None` where the CPU
-    /// lacks AVX2 (the caller then asks obvhs).
+    /// lacks AVX2 or `prims` is shorter than the tree's primitives (the
+    /// caller then asks obvhs).
     #[inline]
     pub(crate) fn occluded(
         &self,
@@ -431,8 +455,9 @@ impl Bvh8 {
         t_max: f32,
     ) -> Option<bool> {
         #[cfg(target_arch = "x86_64")]
-        if available() {
-            // SAFETY: the CPU has AVX2.
+        if available() && prims.len() >= self.primitives {
+            // SAFETY: the CPU has AVX2, and `prims` holds every primitive
+            // the leaves refer to.
             return Some(unsafe { avx2::occluded::<N>(self, ray, triangle, prims, t_max) });
         }
         let _ = (ray, triangle, prims, t_max);
@@ -441,7 +466,7 @@ impl Bvh8 {
 
     /// The nearest hit of the ray `triangle` (`ray` the same) with `prims`
     /// below `t_max`, with its primitive index; the outer `None` where the
-    /// CPU lacks AVX2.
+    /// CPU lacks AVX2 or `prims` is shorter than the tree's primitives.
     #[inline]
     pub(crate) fn closest(
         &self,
@@ -463,8 +488,9 @@ impl Bvh8 {
         t_max: f32,
     ) -> Option<Option<(usize, TriangleHit)>> {
         #[cfg(target_arch = "x86_64")]
-        if available() {
-            // SAFETY: the CPU has AVX2.
+        if available() && prims.len() >= self.primitives {
+            // SAFETY: the CPU has AVX2, and `prims` holds every primitive
+            // the leaves refer to.
             return Some(unsafe { avx2::closest::<N>(self, ray, triangle, prims, t_max) });
         }
         let _ = (ray, triangle, prims, t_max);
@@ -510,6 +536,31 @@ mod tests {
             Bvh8::from_cwbvh(&looped, &tri).is_none(),
             "child before parent"
         );
+    }
+
+    /// Traversal with fewer primitives than the leaves refer to is refused
+    /// (it would read past them), not attempted.
+    #[test]
+    fn traversal_needs_every_primitive() {
+        use obvhs::cwbvh::node::CwBvhNode;
+        let tris = [[Vec3A::ZERO, Vec3A::X, Vec3A::Y]; 2];
+        let leaf = CwBvhNode {
+            child_meta: [0b0110_0000, 0, 0, 0, 0, 0, 0, 0], // primitives 0 and 1
+            ..CwBvhNode::default()
+        };
+        let cw = CwBvh {
+            nodes: vec![leaf],
+            ..CwBvh::default()
+        };
+        let bvh = Bvh8::from_cwbvh(&cw, &tris).expect("a valid tree");
+        let (o, d) = (Vec3::new(0.2, 0.2, 1.0), -Vec3::Z);
+        let (ray, w) = (RayConsts::new(o, d), WatertightRay::new(o, d));
+        if available() {
+            assert_eq!(bvh.occluded(&ray, &w, &tris, f32::INFINITY), Some(true));
+            assert!(bvh.closest(&ray, &w, &tris, f32::INFINITY).is_some());
+        }
+        assert_eq!(bvh.occluded(&ray, &w, &tris[..1], f32::INFINITY), None);
+        assert!(bvh.closest(&ray, &w, &tris[..1], f32::INFINITY).is_none());
     }
 
     #[test]
