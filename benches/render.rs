@@ -3,13 +3,17 @@
 //! criterion as rays per second (primary + shadow + bounce, counted by the
 //! integrator). The project's goal is ≥ 10 M rays/s on the 2-core CI machine.
 //!
-//! Three workloads: the scene's constant-radiance twin with the exact cosine
+//! Four workloads: the scene's constant-radiance twin with the exact cosine
 //! sampler (isolates the BVH and integrator), the scene's own probe behind
 //! the `independent` baseline sampling the whole sphere (culling what falls
-//! below the horizon), and the probe behind `sobol` restricted to the
-//! shading hemisphere (the integrator's default mode; smaller image, as the
+//! below the horizon), the probe behind `sobol` restricted to the shading
+//! hemisphere (the integrator's default mode; smaller image, as the
 //! baselines' hemisphere restriction is costly per call), and the same with
 //! the `polyomino` sampler, the renderer's default, at the same size.
+//!
+//! Where the CPU has AVX2 the renders use the f32 BVH8 traversal, else
+//! obvhs' own (see `src/render/bvh8.rs`); the machine's figures are in
+//! README's performance section.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use polyomino::render::environment::build_sampler;
