@@ -57,7 +57,8 @@ pub(crate) struct Bvh8 {
     /// primitives are below `primitives` (checked when converting), which
     /// the traversals rely on to index without bounds checks.
     nodes: Vec<Node8>,
-    /// The number of primitives the leaves refer to (at most).
+    /// The length of the primitive slice the tree was converted with:
+    /// every leaf refers below it.
     primitives: usize,
 }
 
