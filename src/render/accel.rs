@@ -404,6 +404,28 @@ mod tests {
         }
     }
 
+    /// A uniformly random unit vector (by rejection, away from 0).
+    fn random_unit(rng: &mut rand_pcg::Pcg64Mcg) -> Vec3 {
+        use rand::RngExt;
+        loop {
+            let v = Vec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
+            if (0.01..=1.0).contains(&v.length_squared()) {
+                return v.normalize();
+            }
+        }
+    }
+
+    /// The six axis directions, the negative ones with negative zeros
+    /// (`-Vec3::X` is (−1, −0, −0)), which both traversals must treat as
+    /// positive ones.
+    fn axes() -> [Vec3; 6] {
+        [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z]
+    }
+
     /// The scene's knot on a floor.
     fn knot_on_a_floor() -> Geometry {
         use crate::render::meshgen::{TorusKnot, ground_plane};
@@ -427,17 +449,7 @@ mod tests {
     fn test_segments(g: &Geometry) -> Vec<(Vec3, Vec3, f32)> {
         use rand::{RngExt, SeedableRng};
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
-        let unit = |rng: &mut rand_pcg::Pcg64Mcg| loop {
-            let v = Vec3::new(
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-            );
-            if (0.01..=1.0).contains(&v.length_squared()) {
-                break v.normalize();
-            }
-        };
-        let axes = [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
+        let unit = random_unit;
         (0..20_000)
             .map(|i| {
                 let origin = if i % 2 == 0 {
@@ -448,7 +460,7 @@ mod tests {
                     Vec3::from((t.v0 + t.v1 + t.v2) / 3.0)
                 };
                 let direction = if i % 10 == 0 {
-                    axes[i / 10 % 6]
+                    axes()[i / 10 % 6]
                 } else {
                     unit(&mut rng)
                 };
@@ -520,7 +532,7 @@ mod tests {
     #[test]
     fn avx2_traversal_agrees_with_brute_force() {
         use crate::render::meshgen::{MeshData, ground_plane};
-        use rand::{RngExt, SeedableRng};
+        use rand::SeedableRng;
         let mut g = Geometry::default();
         let grey = Material::DEFAULT_GREY;
         g.add_mesh_data(
@@ -567,17 +579,7 @@ mod tests {
         };
         let prims = &accel.vertices;
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(11);
-        let mut unit = || loop {
-            let v = Vec3::new(
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-            );
-            if (0.01..=1.0).contains(&v.length_squared()) {
-                break v.normalize();
-            }
-        };
-        let axes = [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
+        let mut unit = || random_unit(&mut rng);
         let (mut hits, mut blocked) = (0, 0);
         for i in 0..6000 {
             let (origin, direction) = match i % 4 {
@@ -588,7 +590,7 @@ mod tests {
                     Vec3::new(0.6, [0.0, 1e-7, -1e-7][i / 4 % 3], 0.1 * unit().z),
                     (Vec3::X + 0.01 * unit()).normalize(),
                 ),
-                _ => (2.0 * unit(), axes[i / 4 % 6]),
+                _ => (2.0 * unit(), axes()[i / 4 % 6]),
             };
             let t_max = if i % 5 == 0 { 1.5 } else { f32::INFINITY };
             let origin = origin * accel.scale;

@@ -313,6 +313,20 @@ mod avx2 {
         (entry, mask)
     }
 
+    /// The primitives of the nearest leaf left in `leaves` (a mask by rank),
+    /// which it is taken out of.
+    #[inline]
+    fn next_leaf(node: &Node8, leaves: &mut u32, octant: u32) -> Option<std::ops::Range<u32>> {
+        if *leaves == 0 {
+            return None;
+        }
+        let rank = 31 - leaves.leading_zeros();
+        *leaves &= !(1 << rank);
+        let slot = (rank ^ octant) as usize;
+        let first = node.child[slot];
+        Some(first..first + u32::from(node.count[slot]))
+    }
+
     /// Whether `triangle` hits one of the triangles `prims` (by primitive
     /// index) below `t_max`.
     ///
@@ -336,12 +350,8 @@ mod avx2 {
             // Leaves nearest first, then the inner children pushed far to
             // near so that the nearest pops first.
             let mut leaves = by_rank(hits & u32::from(node.leaves), ray.octant);
-            while leaves != 0 {
-                let rank = 31 - leaves.leading_zeros();
-                leaves &= !(1 << rank);
-                let slot = (rank ^ ray.octant) as usize;
-                let first = node.child[slot];
-                for p in first..first + u32::from(node.count[slot]) {
+            while let Some(range) = next_leaf(node, &mut leaves, ray.octant) {
+                for p in range {
                     // SAFETY: leaves refer below `bvh.primitives`, and
                     // `prims` is at least that long (checked by the caller).
                     let prim = unsafe { prims.get_unchecked(p as usize) };
@@ -385,12 +395,8 @@ mod avx2 {
             let node = unsafe { bvh.nodes.get_unchecked(index as usize) };
             let (entries, hits) = child_hits(node, ray, t_max);
             let mut leaves = by_rank(hits & u32::from(node.leaves), ray.octant);
-            while leaves != 0 {
-                let rank = 31 - leaves.leading_zeros();
-                leaves &= !(1 << rank);
-                let slot = (rank ^ ray.octant) as usize;
-                let first = node.child[slot];
-                for p in first..first + u32::from(node.count[slot]) {
+            while let Some(range) = next_leaf(node, &mut leaves, ray.octant) {
+                for p in range {
                     // SAFETY: as in `occluded`.
                     let prim = unsafe { prims.get_unchecked(p as usize) };
                     if let Some(h) = triangle.intersect(prim, t_max) {

@@ -135,23 +135,13 @@ impl Material {
     /// `wi` is below the shading horizon.
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3, n: Vec3) -> Vec3 {
-        if n.dot(wi) <= 0.0 {
-            return Vec3::ZERO;
-        }
-        let mut f = self.diffuse * FRAC_1_PI;
-        if self.specular_probability > 0.0 {
-            let c = Self::mirror(wo, n).dot(wi);
-            if c > 0.0 {
-                f += self.specular
-                    * ((self.exponent + 2.0) * (0.5 * FRAC_1_PI) * c.powf(self.exponent));
-            }
-        }
-        f
+        self.eval_pdf(wo, wi, n).0
     }
 
-    /// [`Material::eval`] and [`Material::pdf`] together, bit for bit the
-    /// same numbers, with the glossy lobe's power computed once (the
-    /// integrator asks for both at every environment sample).
+    /// [`Material::eval`] and [`Material::pdf`] together, with the glossy
+    /// lobe's power computed once (the integrator asks for both at every
+    /// environment sample, and [`Material::sample`] for its direction).
+    #[inline]
     pub fn eval_pdf(&self, wo: Vec3, wi: Vec3, n: Vec3) -> (Vec3, f32) {
         let cos = n.dot(wi);
         if cos <= 0.0 {
@@ -174,19 +164,7 @@ impl Material {
     /// The solid-angle density with which [`Material::sample`] returns `wi`.
     #[inline]
     pub fn pdf(&self, wo: Vec3, wi: Vec3, n: Vec3) -> f32 {
-        let cos = n.dot(wi);
-        if cos <= 0.0 {
-            return 0.0;
-        }
-        let ps = self.specular_probability;
-        let mut pdf = (1.0 - ps) * cos * FRAC_1_PI;
-        if ps > 0.0 {
-            let c = Self::mirror(wo, n).dot(wi);
-            if c > 0.0 {
-                pdf += ps * (self.exponent + 1.0) * (0.5 * FRAC_1_PI) * c.powf(self.exponent);
-            }
-        }
-        pdf
+        self.eval_pdf(wo, wi, n).1
     }
 
     /// Samples an incident direction from the mixture of a cosine-weighted
@@ -210,13 +188,13 @@ impl Material {
             let z = (1.0 - u[1]).max(0.0).sqrt();
             Frame::from_normal(n).to_world(Vec3::new(r * cos_phi, r * sin_phi, z))
         };
-        let pdf = self.pdf(wo, wi, n);
+        let (value, pdf) = self.eval_pdf(wo, wi, n);
         if pdf <= 0.0 || !pdf.is_finite() {
             return None;
         }
         Some(BsdfSample {
             direction: wi,
-            value: self.eval(wo, wi, n),
+            value,
             pdf,
         })
     }
