@@ -1,23 +1,26 @@
 //! One call of the polyomino sampler: ADAPTIVESAMP over one face's seed
 //! patch (subdivision by expected count, acceptance by the paper's shifted
 //! thresholds or by the systematic cursor, the horizon test), the placement
-//! of each accepted pentomino's point and its weight, and the turning of a
-//! face point into an [`EnvSample`].
+//! of each accepted pentomino's point and its weight; the turning of a face
+//! point into an [`crate::sampler::EnvSample`] is in `emit`.
 
 use super::acceptance::{Acceptance, Systematic};
 use super::face_sat::positive;
 use super::frame::{PatchFrame, Rect, pentomino_face_area};
-use super::horizon::{Cap, Side, bounds, side_of, side_of_cells};
+use super::horizon::{Side, bounds, side_of};
 use super::piece_energy::{REMAINDER_FLOOR, children_energies, union_energy};
 use super::place::place_in_pentomino;
-use super::roots::root_offset;
+use super::roots::{Roots, root_offset};
 use super::{HYBRID_UNIFORMITY, Placement, PolyominoSampler};
-use crate::probe::{Probe, healpix_to_world, world_to_healpix};
-use crate::sampler::{EnvSample, Hemisphere};
+use crate::probe::world_to_healpix;
+use crate::sampler::Hemisphere;
 use crate::tables::{family_context, root_context};
 use crate::tiling::Pentomino;
-use glam::{DVec2, DVec3, Vec3};
+use glam::{DVec2, DVec3};
 use std::cell::Cell;
+
+mod emit;
+pub(super) use emit::RadianceBatch;
 use std::f64::consts::FRAC_PI_3;
 
 /// An accepted pentomino's point on its face, with its estimator weight
@@ -49,52 +52,6 @@ pub(super) struct Pending {
 
 /// The [`Pending::context`] of a root.
 const ROOT: u8 = u8::MAX;
-
-/// The 20 level-0 pieces of one face's patch, with their ranks, and the
-/// face's level-0 lattice cells, from which a root's energy and its side of
-/// the horizon follow (read as the walk reaches each root: a call at small
-/// `n` passes over most of a face's roots, and over the rest of a face once
-/// no point of the systematic cursor can fall in it).
-#[derive(Clone, Copy)]
-pub(super) struct Roots<'a> {
-    pub(super) pieces: &'a [Pentomino],
-    pub(super) ranks: &'a [u8; 20],
-    /// Each root's 5 lattice cells in the patch's frame (`cy · 10 + cx`).
-    pub(super) cells: &'a [[u8; 5]; 20],
-    /// Where each patch-frame cell lies on the face under the symmetry.
-    pub(super) map: &'a [u8; 100],
-    /// The face's 100 lattice cells' energies and bounding caps.
-    pub(super) cell_energy: &'a [f64],
-    pub(super) cell_caps: &'a [Cap],
-    /// The sum of the face's cell energies, as the roots' energies add up.
-    pub(super) face_energy: f64,
-    /// The visiting order of the roots (systematic acceptance only; else
-    /// the patch's own order).
-    pub(super) order: Option<&'a [u8; 20]>,
-}
-
-impl Roots<'_> {
-    /// The face cells of root `k`.
-    #[inline]
-    fn face_cells(&self, k: usize) -> impl Iterator<Item = usize> + '_ {
-        self.cells[k]
-            .iter()
-            .map(|&c| usize::from(self.map[usize::from(c)]))
-    }
-
-    /// The energy of root `k`: the sum of its 5 lattice cells'.
-    #[inline]
-    pub(super) fn energy(&self, k: usize) -> f64 {
-        self.face_cells(k).map(|c| self.cell_energy[c]).sum()
-    }
-
-    /// Root `k` against a horizon (HEALPix-frame normal), from its cells'
-    /// caps.
-    #[inline]
-    fn side(&self, k: usize, normal: DVec3) -> Side {
-        side_of_cells(self.face_cells(k).map(|c| self.cell_caps[c].side(normal)))
-    }
-}
 
 /// One call's fixed state.
 pub(super) struct Call<'a> {
@@ -483,97 +440,6 @@ impl<'a> Call<'a> {
             hi = hi.max(e);
         }
         positive(lo) && hi <= HYBRID_UNIFORMITY * lo && positive(energy)
-    }
-
-    /// Turns a located face point into a sample on the sphere, or drops it
-    /// below the horizon. Its radiance is read later, by `radiance`.
-    pub(super) fn emit(
-        &self,
-        face: u8,
-        located: Located,
-        out: &mut Vec<EnvSample>,
-        radiance: &mut RadianceBatch,
-    ) {
-        let Located {
-            xy,
-            weight,
-            density,
-        } = located;
-        let Ok(v_h) = healpix::face_to_vec(healpix::FacePoint {
-            face,
-            x: xy.x,
-            y: xy.y,
-        }) else {
-            return;
-        };
-        if self.normal.is_some_and(|normal| v_h.dot(normal) <= 0.0) {
-            return;
-        }
-        let direction = healpix_to_world(v_h).normalize();
-        // The f32 world direction must be above the caller's horizon too.
-        if self
-            .world_hemisphere
-            .is_some_and(|h| !h.contains(direction))
-        {
-            return;
-        }
-        // The density of the cell the point was placed in: what `pdf` finds
-        // for this direction, without a second cell lookup.
-        let pdf = (density / (FRAC_PI_3 * self.normaliser)) as f32;
-        if !(pdf.is_finite() && pdf > 0.0 && weight.is_finite() && weight > 0.0) {
-            return;
-        }
-        out.push(EnvSample {
-            direction,
-            pdf,
-            weight: weight as f32,
-            radiance: Vec3::ZERO,
-        });
-        radiance.push(&self.sampler.probe, direction, out);
-    }
-}
-
-/// How many samples wait for their radiance at most.
-const RADIANCE_BATCH: usize = 64;
-
-/// The probe pixels of the last samples pushed, whose radiance is still to
-/// be read. Each sample's pixel is a cache miss into the probe (a few per
-/// call at small `n`); read one at a time, at the end of each sample's long
-/// chain of work, they queue up one after another, while read here in a
-/// tight loop over up to [`RADIANCE_BATCH`] samples they overlap. (With
-/// the probe lookup replaced by a constant, n = 4 calls were 30 % faster:
-/// the lookup's angles and its miss together.)
-pub(super) struct RadianceBatch {
-    pixels: [usize; RADIANCE_BATCH],
-    len: usize,
-}
-
-impl RadianceBatch {
-    pub(super) fn new() -> Self {
-        Self {
-            pixels: [0; RADIANCE_BATCH],
-            len: 0,
-        }
-    }
-
-    /// Notes the pixel of the sample just pushed onto `out` (in direction
-    /// `direction`), reading the batch in when it is full.
-    #[inline]
-    fn push(&mut self, probe: &Probe, direction: Vec3, out: &mut [EnvSample]) {
-        self.pixels[self.len] = probe.pixel_index(direction);
-        self.len += 1;
-        if self.len == RADIANCE_BATCH {
-            self.flush(probe, out);
-        }
-    }
-
-    /// Fills in the radiance of the last `len` samples of `out`.
-    pub(super) fn flush(&mut self, probe: &Probe, out: &mut [EnvSample]) {
-        let start = out.len() - self.len;
-        for (sample, &pixel) in out[start..].iter_mut().zip(&self.pixels[..self.len]) {
-            sample.radiance = probe.pixel_at(pixel);
-        }
-        self.len = 0;
     }
 }
 

@@ -2,14 +2,63 @@
 //! threshold. Level-0 codes are all 0, so without a rank all 20 roots of a
 //! patch (and the 12 faces' patches) would share one threshold; the ranks
 //! order them farthest-point first within the patch and across the faces,
-//! so any prefix of the order is spread evenly.
+//! so any prefix of the order is spread evenly. Also what a call reads of
+//! a face's roots ([`Roots`]): their pieces, ranks and lattice cells, from
+//! which each root's energy and side of the horizon follow.
 
 use super::frame;
-use crate::tiling::{PATCH_SIDE, SeedPatch, Symmetry, UNITS_PER_LEVEL0_CELL};
+use super::horizon::{Cap, Side, side_of_cells};
+use crate::tiling::{PATCH_SIDE, Pentomino, SeedPatch, Symmetry, UNITS_PER_LEVEL0_CELL};
 use glam::{DVec3, IVec2};
 
 /// Level-0 lattice cells per patch (and face) side.
 const SIDE: usize = PATCH_SIDE as usize;
+
+/// The 20 level-0 pieces of one face's patch, with their ranks, and the
+/// face's level-0 lattice cells, from which a root's energy and its side of
+/// the horizon follow (read as the walk reaches each root: a call at small
+/// `n` passes over most of a face's roots, and over the rest of a face once
+/// no point of the systematic cursor can fall in it).
+#[derive(Clone, Copy)]
+pub(super) struct Roots<'a> {
+    pub(super) pieces: &'a [Pentomino],
+    pub(super) ranks: &'a [u8; 20],
+    /// Each root's 5 lattice cells in the patch's frame (`cy · 10 + cx`).
+    pub(super) cells: &'a [[u8; 5]; 20],
+    /// Where each patch-frame cell lies on the face under the symmetry.
+    pub(super) map: &'a [u8; 100],
+    /// The face's 100 lattice cells' energies and bounding caps.
+    pub(super) cell_energy: &'a [f64],
+    pub(super) cell_caps: &'a [Cap],
+    /// The sum of the face's cell energies, as the roots' energies add up.
+    pub(super) face_energy: f64,
+    /// The visiting order of the roots (systematic acceptance only; else
+    /// the patch's own order).
+    pub(super) order: Option<&'a [u8; 20]>,
+}
+
+impl Roots<'_> {
+    /// The face cells of root `k`.
+    #[inline]
+    fn face_cells(&self, k: usize) -> impl Iterator<Item = usize> + '_ {
+        self.cells[k]
+            .iter()
+            .map(|&c| usize::from(self.map[usize::from(c)]))
+    }
+
+    /// The energy of root `k`: the sum of its 5 lattice cells'.
+    #[inline]
+    pub(super) fn energy(&self, k: usize) -> f64 {
+        self.face_cells(k).map(|c| self.cell_energy[c]).sum()
+    }
+
+    /// Root `k` against a horizon (HEALPix-frame normal), from its cells'
+    /// caps.
+    #[inline]
+    pub(super) fn side(&self, k: usize, normal: DVec3) -> Side {
+        side_of_cells(self.face_cells(k).map(|c| self.cell_caps[c].side(normal)))
+    }
+}
 
 /// The level-0 lattice cells (`cy · 10 + cx`) of each of a patch's 20
 /// pieces, in the patch's own frame: a root's energy is the sum of its 5

@@ -1,0 +1,103 @@
+//! The end of a sample's way through a call: a located face point becomes
+//! a direction in the world frame with its pdf and weight, or is dropped
+//! below the horizon; its radiance is read later, in batches, so that the
+//! probe's cache misses of many samples overlap.
+
+use super::{Call, Located};
+use crate::probe::{Probe, healpix_to_world};
+use crate::sampler::EnvSample;
+use glam::Vec3;
+use std::f64::consts::FRAC_PI_3;
+
+impl Call<'_> {
+    /// Turns a located face point into a sample on the sphere, or drops it
+    /// below the horizon. Its radiance is read later, by `radiance`.
+    pub(in crate::sampler::polyomino) fn emit(
+        &self,
+        face: u8,
+        located: Located,
+        out: &mut Vec<EnvSample>,
+        radiance: &mut RadianceBatch,
+    ) {
+        let Located {
+            xy,
+            weight,
+            density,
+        } = located;
+        let Ok(v_h) = healpix::face_to_vec(healpix::FacePoint {
+            face,
+            x: xy.x,
+            y: xy.y,
+        }) else {
+            return;
+        };
+        if self.normal.is_some_and(|normal| v_h.dot(normal) <= 0.0) {
+            return;
+        }
+        let direction = healpix_to_world(v_h).normalize();
+        // The f32 world direction must be above the caller's horizon too.
+        if self
+            .world_hemisphere
+            .is_some_and(|h| !h.contains(direction))
+        {
+            return;
+        }
+        // The density of the cell the point was placed in: what `pdf` finds
+        // for this direction, without a second cell lookup.
+        let pdf = (density / (FRAC_PI_3 * self.normaliser)) as f32;
+        if !(pdf.is_finite() && pdf > 0.0 && weight.is_finite() && weight > 0.0) {
+            return;
+        }
+        out.push(EnvSample {
+            direction,
+            pdf,
+            weight: weight as f32,
+            radiance: Vec3::ZERO,
+        });
+        radiance.push(&self.sampler.probe, direction, out);
+    }
+}
+
+/// How many samples wait for their radiance at most.
+const RADIANCE_BATCH: usize = 64;
+
+/// The probe pixels of the last samples pushed, whose radiance is still to
+/// be read. Each sample's pixel is a cache miss into the probe (a few per
+/// call at small `n`); read one at a time, at the end of each sample's long
+/// chain of work, they queue up one after another, while read here in a
+/// tight loop over up to [`RADIANCE_BATCH`] samples they overlap. (With
+/// the probe lookup replaced by a constant, n = 4 calls were 30 % faster:
+/// the lookup's angles and its miss together.)
+pub(in crate::sampler::polyomino) struct RadianceBatch {
+    pixels: [usize; RADIANCE_BATCH],
+    len: usize,
+}
+
+impl RadianceBatch {
+    pub(in crate::sampler::polyomino) fn new() -> Self {
+        Self {
+            pixels: [0; RADIANCE_BATCH],
+            len: 0,
+        }
+    }
+
+    /// Notes the pixel of the sample just pushed onto `out` (in direction
+    /// `direction`), reading the batch in when it is full.
+    #[inline]
+    fn push(&mut self, probe: &Probe, direction: Vec3, out: &mut [EnvSample]) {
+        self.pixels[self.len] = probe.pixel_index(direction);
+        self.len += 1;
+        if self.len == RADIANCE_BATCH {
+            self.flush(probe, out);
+        }
+    }
+
+    /// Fills in the radiance of the last `len` samples of `out`.
+    pub(in crate::sampler::polyomino) fn flush(&mut self, probe: &Probe, out: &mut [EnvSample]) {
+        let start = out.len() - self.len;
+        for (sample, &pixel) in out[start..].iter_mut().zip(&self.pixels[..self.len]) {
+            sample.radiance = probe.pixel_at(pixel);
+        }
+        self.len = 0;
+    }
+}
