@@ -365,7 +365,6 @@ impl<'a> Call<'a> {
         rng: &mut dyn rand::Rng,
     ) -> Option<Located> {
         let sat = &self.sampler.sat;
-        let face = frame.face as usize;
         let tabulated = !straddles
             && match self.sampler.options.placement {
                 Placement::Density => false,
@@ -373,24 +372,7 @@ impl<'a> Call<'a> {
                 Placement::Hybrid => self.nearly_uniform(frame, piece, energy),
             };
         if tabulated {
-            let table = crate::tables::positions();
-            let k = if self.sampler.options.placement == Placement::TabulatedUniform {
-                table.uniform_position(piece.structural_index)
-            } else {
-                let column = if context == ROOT {
-                    root_context(v)
-                } else {
-                    usize::from(context)
-                };
-                table.position(piece.structural_index, column)
-            };
-            let q = frame.position(piece, k);
-            let area = FRAC_PI_3 * pentomino_face_area(piece.level);
-            return Some(Located {
-                xy: q,
-                weight: area / v,
-                density: sat.density(face, q.x, q.y),
-            });
+            return Some(self.locate_tabulated(frame, piece, v, context));
         }
         let alias = || self.sampler.cell_alias(piece.level);
         let p = place_in_pentomino(sat, frame, piece, rects, energy, alias, rng)?;
@@ -401,6 +383,38 @@ impl<'a> Call<'a> {
             weight: 1.0 / (self.n * pdf),
             density: p.density,
         })
+    }
+
+    /// The tabulated position of an accepted pentomino (expected count `v`,
+    /// [`Pending::context`] `context`), with its weight. Never inlined: in
+    /// the caller, the compiler evaluated this path's logarithm (for the
+    /// table column) ahead of the placement choice, for every point.
+    #[inline(never)]
+    fn locate_tabulated(
+        &self,
+        frame: PatchFrame,
+        piece: &Pentomino,
+        v: f64,
+        context: u8,
+    ) -> Located {
+        let table = crate::tables::positions();
+        let k = if self.sampler.options.placement == Placement::TabulatedUniform {
+            table.uniform_position(piece.structural_index)
+        } else {
+            let column = if context == ROOT {
+                root_context(v)
+            } else {
+                usize::from(context)
+            };
+            table.position(piece.structural_index, column)
+        };
+        let q = frame.position(piece, k);
+        let area = FRAC_PI_3 * pentomino_face_area(piece.level);
+        Located {
+            xy: q,
+            weight: area / v,
+            density: self.sampler.sat.density(usize::from(frame.face), q.x, q.y),
+        }
     }
 
     /// The energy of a piece on its face.

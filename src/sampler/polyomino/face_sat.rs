@@ -262,8 +262,18 @@ fn split(x: f64, side: usize) -> (usize, f64) {
 pub(super) fn cell_span(lo: f64, hi: f64, side: usize) -> (usize, usize) {
     let s = side as f64;
     let i0 = ((lo.clamp(0.0, 1.0) * s) as usize).min(side - 1);
-    let i1 = ((hi.clamp(0.0, 1.0) * s).ceil() as usize).clamp(i0 + 1, side);
+    let i1 = ceil_index(hi.clamp(0.0, 1.0) * s).clamp(i0 + 1, side);
     (i0, i1)
+}
+
+/// `x.ceil() as usize` for 0 ≤ x < 2^52 (0 for NaN), in a few instructions:
+/// compiled for baseline x86-64, which has no SSE4.1 rounding instruction,
+/// `ceil` is a call into the runtime's soft implementation (about 2 % of a
+/// small call's instructions, all from here).
+#[inline]
+fn ceil_index(x: f64) -> usize {
+    let t = x as usize; // truncation, the floor for x ≥ 0
+    t + usize::from((t as f64) < x)
 }
 
 /// Cell (i, j) of `side` per unit clipped to `bounds` (x0, y0, x1, y1).
@@ -352,6 +362,28 @@ pub fn interleave(ix: u32, iy: u32) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The shortcut ceiling is `ceil` wherever cell spans use it: integers,
+    /// their neighbours an ulp away, fractions and the ends of the range.
+    #[test]
+    fn ceil_index_is_the_ceiling() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            1.0,
+            2.0f64.powi(52) - 1.0,
+            f64::MIN_POSITIVE,
+        ];
+        for k in 0..=1024u32 {
+            let x = f64::from(k);
+            xs.extend([x, x.next_up(), x.next_down().max(0.0), x + 0.25, x + 0.999]);
+        }
+        for x in xs {
+            assert_eq!(ceil_index(x), x.ceil() as usize, "{x:e}");
+        }
+        assert_eq!(ceil_index(f64::NAN), 0);
+    }
 
     /// A deterministic pseudo-random energy per cell, with some zero cells.
     fn energies(depth: u8) -> impl Fn(u64) -> f64 {
