@@ -1,7 +1,7 @@
 //! The traversals' agreement tests: the AVX2 walk of the f32 tree (module
-//! `bvh8`) against obvhs' own traversal and against testing every
-//! triangle, on the knot scene and on flat faces lying on box planes, with
-//! stacks small enough to spill.
+//! `bvh8`) is on where the CPU has AVX2, and answers as obvhs' own
+//! traversal and as testing every triangle do, on the knot scene and on
+//! flat faces lying on box planes, with stacks small enough to spill.
 
 use super::*;
 use crate::render::geometry::{Geometry, Transform};

@@ -18,10 +18,10 @@ use crate::tables::{family_context, root_context};
 use crate::tiling::Pentomino;
 use glam::{DVec2, DVec3};
 use std::cell::Cell;
+use std::f64::consts::FRAC_PI_3;
 
 mod emit;
 pub(super) use emit::RadianceBatch;
-use std::f64::consts::FRAC_PI_3;
 
 /// An accepted pentomino's point on its face, with its estimator weight
 /// (steradians per sample) and the importance density there (energy per

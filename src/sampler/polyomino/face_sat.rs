@@ -268,7 +268,7 @@ pub(super) fn cell_span(lo: f64, hi: f64, side: usize) -> (usize, usize) {
 
 /// `x.ceil() as usize` for 0 ≤ x < 2^52 (0 for NaN), in a few instructions:
 /// compiled for baseline x86-64, which has no SSE4.1 rounding instruction,
-/// `ceil` is a call into the runtime's soft implementation (about 2 % of a
+/// `ceil` is a call into compiler-builtins' soft version (about 2 % of a
 /// small call's instructions, all from here).
 #[inline]
 fn ceil_index(x: f64) -> usize {
@@ -363,8 +363,9 @@ pub fn interleave(ix: u32, iy: u32) -> u64 {
 mod tests {
     use super::*;
 
-    /// The shortcut ceiling is `ceil` wherever cell spans use it: integers,
-    /// their neighbours an ulp away, fractions and the ends of the range.
+    /// The shortcut ceiling is `ceil`: on integers up to 1024 (cell spans
+    /// reach 2^13, by the same arithmetic), their neighbours an ulp away,
+    /// fractions, the ends of the range, −0 and NaN.
     #[test]
     fn ceil_index_is_the_ceiling() {
         let mut xs = vec![
