@@ -62,15 +62,21 @@ impl PatchFrame {
     }
 
     /// [`PatchFrame::rects`] in exact patch units.
+    ///
+    /// The frame's symmetry is linear about the patch centre, so the
+    /// corners are the mapped origin plus multiples of the piece's basis
+    /// mapped through the composed symmetry, whose matrix columns are the
+    /// images of the axes: one point mapped instead of six (the corners and
+    /// the basis), the same integers.
     #[inline]
     pub fn fixed_rects(&self, p: &Pentomino) -> [FixedRect; 2] {
-        let o = p.origin;
-        let (v1, v2) = p.basis();
-        let span = |a: I64Vec2, b: I64Vec2| {
-            let a = self.face_point_fixed(a);
-            let b = self.face_point_fixed(b);
-            [a.x.min(b.x), a.y.min(b.y), a.x.max(b.x), a.y.max(b.y)]
-        };
+        let o = self.face_point_fixed(p.origin);
+        let m = self.symmetry.compose(p.orientation).matrix();
+        let s = p.cell_size();
+        let v1 = I64Vec2::new(i64::from(m[0]) * s, i64::from(m[2]) * s);
+        let v2 = I64Vec2::new(i64::from(m[1]) * s, i64::from(m[3]) * s);
+        let span =
+            |a: I64Vec2, b: I64Vec2| [a.x.min(b.x), a.y.min(b.y), a.x.max(b.x), a.y.max(b.y)];
         [
             span(o, o + 2 * v1 + 2 * v2),
             span(o + 2 * v2, o + v1 + 3 * v2),
@@ -95,6 +101,59 @@ pub fn pentomino_face_area(level: u8) -> f64 {
 mod tests {
     use super::*;
     use crate::tiling::seed_patches;
+
+    /// The rectangles as the corners mapped one by one through the frame
+    /// (the definition [`PatchFrame::fixed_rects`] shortcuts).
+    fn fixed_rects_by_corners(frame: &PatchFrame, p: &Pentomino) -> [FixedRect; 2] {
+        let o = p.origin;
+        let (v1, v2) = p.basis();
+        let span = |a: I64Vec2, b: I64Vec2| {
+            let a = frame.face_point_fixed(a);
+            let b = frame.face_point_fixed(b);
+            [a.x.min(b.x), a.y.min(b.y), a.x.max(b.x), a.y.max(b.y)]
+        };
+        [
+            span(o, o + 2 * v1 + 2 * v2),
+            span(o + 2 * v2, o + v1 + 3 * v2),
+        ]
+    }
+
+    /// The shortcut gives the corner-by-corner rectangles exactly, for every
+    /// piece of 8 seed patches down to level 3 (plus one deep path to level
+    /// 12), under all 8 symmetries.
+    #[test]
+    fn fixed_rects_map_the_corners_exactly() {
+        let patches = seed_patches();
+        let mut checked = 0;
+        for patch in patches.iter().step_by(patches.len() / 8) {
+            let mut pieces: Vec<Pentomino> = patch.pieces.to_vec();
+            let mut level = pieces.clone();
+            for _ in 0..3 {
+                level = level.iter().flat_map(|p| p.children().unwrap()).collect();
+                pieces.extend(&level);
+            }
+            let mut deep = patch.pieces[7];
+            for k in 0..12 {
+                deep = deep.children().unwrap()[k % 4];
+                pieces.push(deep);
+            }
+            for s in Symmetry::ALL {
+                let frame = PatchFrame {
+                    face: 3,
+                    symmetry: s,
+                };
+                for p in &pieces {
+                    assert_eq!(
+                        frame.fixed_rects(p),
+                        fixed_rects_by_corners(&frame, p),
+                        "{s:?} {p:?}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 8 * 8 * 1700, "{checked}");
+    }
 
     #[test]
     fn a_patch_covers_the_face_exactly_under_every_symmetry() {
