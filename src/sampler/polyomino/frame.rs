@@ -65,9 +65,10 @@ impl PatchFrame {
     ///
     /// The frame's symmetry is linear about the patch centre, so the
     /// corners are the mapped origin plus multiples of the piece's basis
-    /// mapped through the composed symmetry, whose matrix columns are the
-    /// images of the axes: one point mapped instead of six (the corners and
-    /// the basis), the same integers.
+    /// mapped through the frame's symmetry. That mapped basis is the cell
+    /// size times the columns of the matrix of `symmetry ∘ orientation`
+    /// (the images of the canonical axes): one point mapped instead of six
+    /// (the corners and the basis), the same integers.
     #[inline]
     pub fn fixed_rects(&self, p: &Pentomino) -> [FixedRect; 2] {
         let o = self.face_point_fixed(p.origin);
