@@ -64,7 +64,7 @@ use glam::{DVec2, DVec3, Vec3};
 use hemisphere::HemisphereEnergy;
 use horizon::lattice_cell_caps;
 use lattice::LatticeSums;
-use roots::{FACE_PATH, Roots, face_ranks, hilbert_root_order, root_cells, symmetric_cells};
+use roots::{FACE_PATH, Roots, face_ranks, framed_root_cells, hilbert_root_order, symmetric_cells};
 pub use roots::{root_offset, root_ranks};
 use std::f64::consts::FRAC_PI_3;
 use std::sync::{Arc, OnceLock};
@@ -158,12 +158,11 @@ pub struct PolyominoSampler {
     face_rank: [u8; 12],
     /// Built on the first hemisphere-restricted call only.
     hemisphere: OnceLock<HemisphereEnergy>,
-    /// `root_cells[patch][piece]`: the level-0 lattice cells of each root,
-    /// in the patch's frame (see [`root_cells`]).
-    root_cells: Vec<[[u8; 5]; 20]>,
-    /// `symmetric_cells[symmetry][cell]`: where a lattice cell goes under
-    /// each symmetry of a patch.
-    symmetric_cells: [[u8; 100]; 8],
+    /// `root_cells[patch][symmetry][piece]`: the face's level-0 lattice
+    /// cells of each root under each symmetry (see [`framed_root_cells`]):
+    /// 800 bytes per patch, 819 kB in all, of which a call reads one
+    /// 100-byte row per face, as it read the patch's unmapped cells before.
+    root_cells: Vec<[[[u8; 5]; 20]; 8]>,
     /// The energy of each level-0 lattice cell, `[face · 100 + cy · 10 + cx]`:
     /// 9.6 kB, so a root's energy (5 of them) costs no cache miss.
     lattice_cell_energy: Vec<f64>,
@@ -227,8 +226,13 @@ impl PolyominoSampler {
             root_rank: seed_patches().iter().map(root_ranks).collect(),
             face_rank: face_ranks(),
             hemisphere: OnceLock::new(),
-            root_cells: seed_patches().iter().map(root_cells).collect(),
-            symmetric_cells: symmetric_cells(),
+            root_cells: {
+                let map = symmetric_cells();
+                seed_patches()
+                    .iter()
+                    .map(|patch| framed_root_cells(patch, &map))
+                    .collect()
+            },
             lattice_cell_energy,
             lattice_face_energy,
             root_order: OnceLock::new(),
@@ -260,8 +264,7 @@ impl PolyominoSampler {
         Roots {
             pieces: &self.patches[patch].pieces,
             ranks: &self.root_rank[patch],
-            cells: &self.root_cells[patch],
-            map: &self.symmetric_cells[usize::from(symmetry.index())],
+            cells: &self.root_cells[patch][usize::from(symmetry.index())],
             cell_energy: &self.lattice_cell_energy[face * 100..][..100],
             cell_caps: &lattice_cell_caps()[face * 100..][..100],
             face_energy: self.lattice_face_energy[face],

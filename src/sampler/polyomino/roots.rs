@@ -23,10 +23,9 @@ const SIDE: usize = PATCH_SIDE as usize;
 pub(super) struct Roots<'a> {
     pub(super) pieces: &'a [Pentomino],
     pub(super) ranks: &'a [u8; 20],
-    /// Each root's 5 lattice cells in the patch's frame (`cy · 10 + cx`).
+    /// Each root's 5 lattice cells on the face (`cy · 10 + cx`), under the
+    /// patch's symmetry.
     pub(super) cells: &'a [[u8; 5]; 20],
-    /// Where each patch-frame cell lies on the face under the symmetry.
-    pub(super) map: &'a [u8; 100],
     /// The face's 100 lattice cells' energies and bounding caps.
     pub(super) cell_energy: &'a [f64],
     pub(super) cell_caps: &'a [Cap],
@@ -41,9 +40,7 @@ impl Roots<'_> {
     /// The face cells of root `k`.
     #[inline]
     fn face_cells(&self, k: usize) -> impl Iterator<Item = usize> + '_ {
-        self.cells[k]
-            .iter()
-            .map(|&c| usize::from(self.map[usize::from(c)]))
+        self.cells[k].iter().map(|&c| usize::from(c))
     }
 
     /// The energy of root `k`: the sum of its 5 lattice cells'.
@@ -83,6 +80,17 @@ pub(super) fn root_cells(patch: &SeedPatch) -> [[u8; 5]; 20] {
         }
         cells
     })
+}
+
+/// [`root_cells`] of `patch` mapped onto the face under each symmetry
+/// (`map`, from [`symmetric_cells`]), `[symmetry][piece]`: a call reads a
+/// root's face cells directly, without the symmetry's table in between.
+pub(super) fn framed_root_cells(
+    patch: &SeedPatch,
+    map: &[[u8; SIDE * SIDE]; 8],
+) -> [[[u8; 5]; 20]; 8] {
+    let cells = root_cells(patch);
+    std::array::from_fn(|s| cells.map(|root| root.map(|c| map[s][usize::from(c)])))
 }
 
 /// `symmetric_cells()[s][c]`: the lattice cell that cell `c` (`cy · 10 + cx`)
@@ -217,7 +225,7 @@ mod tests {
     fn root_cells_under_each_symmetry_are_the_cells_of_the_framed_piece() {
         let map = symmetric_cells();
         for patch in crate::tiling::seed_patches().iter().step_by(61) {
-            let cells = root_cells(patch);
+            let framed = framed_root_cells(patch, &map);
             for s in 0..8u8 {
                 let frame = frame::PatchFrame {
                     face: 3,
@@ -232,10 +240,7 @@ mod tests {
                             }
                         }
                     }
-                    let mut got: Vec<u8> = cells[k]
-                        .iter()
-                        .map(|&c| map[usize::from(s)][usize::from(c)])
-                        .collect();
+                    let mut got: Vec<u8> = framed[usize::from(s)][k].to_vec();
                     want.sort_unstable();
                     got.sort_unstable();
                     assert_eq!(got, want, "symmetry {s}, piece {k}");
