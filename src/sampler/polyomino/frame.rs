@@ -65,17 +65,17 @@ impl PatchFrame {
     ///
     /// The frame's symmetry is linear about the patch centre, so the
     /// corners are the mapped origin plus multiples of the piece's basis
-    /// mapped through the frame's symmetry. That mapped basis is the cell
-    /// size times the columns of the matrix of `symmetry ∘ orientation`
-    /// (the images of the canonical axes): one point mapped instead of six
-    /// (the corners and the basis), the same integers.
+    /// mapped through the frame's symmetry, which is the canonical axes
+    /// (times the cell size) mapped through `symmetry ∘ orientation`: one
+    /// point mapped about the centre instead of six (the corners and the
+    /// basis), the same integers.
     #[inline]
     pub fn fixed_rects(&self, p: &Pentomino) -> [FixedRect; 2] {
         let o = self.face_point_fixed(p.origin);
-        let m = self.symmetry.compose(p.orientation).matrix();
+        let mapped = self.symmetry.compose(p.orientation);
         let s = p.cell_size();
-        let v1 = I64Vec2::new(i64::from(m[0]) * s, i64::from(m[2]) * s);
-        let v2 = I64Vec2::new(i64::from(m[1]) * s, i64::from(m[3]) * s);
+        let v1 = mapped.apply_i64(I64Vec2::new(s, 0));
+        let v2 = mapped.apply_i64(I64Vec2::new(0, s));
         let span =
             |a: I64Vec2, b: I64Vec2| [a.x.min(b.x), a.y.min(b.y), a.x.max(b.x), a.y.max(b.y)];
         [
