@@ -92,7 +92,16 @@ pub struct Pentomino {
 impl Pentomino {
     /// Width of one cell of this piece's level, in fixed-point units.
     pub fn cell_size(&self) -> i64 {
-        1i64 << (MAX_LEVEL - self.level.min(MAX_LEVEL))
+        1i64 << self.cell_shift()
+    }
+
+    /// log₂ of [`Pentomino::cell_size`]: a coordinate's cell is
+    /// `coordinate >> cell_shift()`, the floor of its division by the cell
+    /// size (an arithmetic shift, where `/` would be a hardware division
+    /// of 20–40 cycles).
+    #[inline]
+    pub fn cell_shift(&self) -> u32 {
+        u32::from(MAX_LEVEL - self.level.min(MAX_LEVEL))
     }
 
     /// The basis vectors `(v1, v2)`: the canonical axes under the
@@ -232,6 +241,36 @@ impl Pentomino {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The shift gives each coordinate's cell as the division did (the
+    /// quotient for the non-negative coordinates of a patch or face, the
+    /// floor below 0), at every level.
+    #[test]
+    fn cell_shift_is_the_division_by_the_cell_size() {
+        for level in 0..=MAX_LEVEL + 2 {
+            let p = Pentomino {
+                level,
+                scheme: 0,
+                orientation: Symmetry::IDENTITY,
+                origin: I64Vec2::ZERO,
+                code: 0,
+                structural_index: StructuralIndex::default(),
+            };
+            let size = p.cell_size();
+            assert_eq!(size, 1i64 << (MAX_LEVEL - level.min(MAX_LEVEL)));
+            let patch = 10 * UNITS_PER_LEVEL0_CELL;
+            for x in [0, 1, size - 1, size, size + 1, 3 * size, patch - 1, patch] {
+                assert_eq!(x >> p.cell_shift(), x / size, "level {level}, x = {x}");
+            }
+            for x in [-1, -size, -size - 1, -patch] {
+                assert_eq!(
+                    x >> p.cell_shift(),
+                    x.div_euclid(size),
+                    "level {level}, x = {x}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn canonical_containment_matches_cells() {

@@ -363,10 +363,15 @@ impl PolyominoSampler {
     fn patch_choice(&self, randomise: bool, rng: &mut dyn rand::Rng) -> (usize, Symmetry) {
         if randomise {
             let r = rng.next_u64();
-            (
-                ((r >> 3) % self.patches.len() as u64) as usize,
-                Symmetry::from_index((r & 7) as u8),
-            )
+            let count = self.patches.len() as u64;
+            // The shipped 1024 patches take a mask, the same index as the
+            // remainder without a division per face (12 per call).
+            let index = if count.is_power_of_two() {
+                (r >> 3) & (count - 1)
+            } else {
+                (r >> 3) % count
+            };
+            (index as usize, Symmetry::from_index((r & 7) as u8))
         } else {
             (0, Symmetry::IDENTITY)
         }

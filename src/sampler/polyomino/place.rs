@@ -176,14 +176,17 @@ fn place_by_alias(
     rng: &mut dyn rand::Rng,
 ) -> Option<Placed> {
     let face = frame.face as usize;
-    let unit = piece.cell_size();
+    // A lattice cell's index is a face coordinate over the cell size, as
+    // a shift (the coordinates are non-negative, so it is the quotient):
+    // as 8 divisions it took about a tenth of an n = 4 call's cycles.
+    let shift = piece.cell_shift();
     // (cx, cy, running energy) of the piece's lattice cells.
     let mut cells = [(0usize, 0usize, 0.0f64); 5];
     let mut count = 0;
     let mut running = 0.0;
     for r in frame.fixed_rects(piece) {
-        for cy in r[1] / unit..r[3] / unit {
-            for cx in r[0] / unit..r[2] / unit {
+        for cy in r[1] >> shift..r[3] >> shift {
+            for cx in r[0] >> shift..r[2] >> shift {
                 let (cx, cy) = (cx as usize, cy as usize);
                 if let Some(cell) = cells.get_mut(count) {
                     running += alias.energy(face, cx, cy);
