@@ -97,8 +97,8 @@ impl Pentomino {
 
     /// log₂ of [`Pentomino::cell_size`]: a coordinate's cell is
     /// `coordinate >> cell_shift()`, the floor of its division by the cell
-    /// size (an arithmetic shift, where `/` would be a hardware division
-    /// of 20–40 cycles).
+    /// size (an arithmetic shift, where `/` by a size known only at run time
+    /// is a hardware division, tens of cycles on current x86 CPUs).
     #[inline]
     pub fn cell_shift(&self) -> u32 {
         u32::from(MAX_LEVEL - self.level.min(MAX_LEVEL))
@@ -242,9 +242,10 @@ impl Pentomino {
 mod tests {
     use super::*;
 
-    /// The shift gives each coordinate's cell as the division did (the
-    /// quotient for the non-negative coordinates of a patch or face, the
-    /// floor below 0), at every level.
+    /// The shift gives each coordinate's cell: the quotient of the division
+    /// it replaced for the non-negative coordinates of a patch or face, and
+    /// below 0 the floor (as `div_euclid`; `/` would truncate), at every
+    /// level, with the cell size itself checked against its formula.
     #[test]
     fn cell_shift_is_the_division_by_the_cell_size() {
         for level in 0..=MAX_LEVEL + 2 {

@@ -176,15 +176,20 @@ fn place_by_alias(
     rng: &mut dyn rand::Rng,
 ) -> Option<Placed> {
     let face = frame.face as usize;
-    // A lattice cell's index is a face coordinate over the cell size, as
-    // a shift (the coordinates are non-negative, so it is the quotient):
-    // as 8 divisions it took about a tenth of an n = 4 call's cycles.
+    // A lattice cell's index is a face coordinate over the cell size, as a
+    // shift rather than a division (8 distinct quotients per point, each
+    // tens of cycles). The coordinates are exact multiples of the cell size
+    // (and non-negative), so the shift is the quotient exactly.
     let shift = piece.cell_shift();
     // (cx, cy, running energy) of the piece's lattice cells.
     let mut cells = [(0usize, 0usize, 0.0f64); 5];
     let mut count = 0;
     let mut running = 0.0;
     for r in frame.fixed_rects(piece) {
+        debug_assert!(
+            r.iter().all(|&c| c >= 0 && c % piece.cell_size() == 0),
+            "{r:?}"
+        );
         for cy in r[1] >> shift..r[3] >> shift {
             for cx in r[0] >> shift..r[2] >> shift {
                 let (cx, cy) = (cx as usize, cy as usize);
