@@ -6,7 +6,7 @@
 
 use super::acceptance::{Acceptance, Systematic};
 use super::face_sat::positive;
-use super::frame::{PatchFrame, Rect, pentomino_face_area};
+use super::frame::{PatchFrame, PieceRects, pentomino_face_area};
 use super::horizon::{Side, bounds, side_of};
 use super::piece_energy::{REMAINDER_FLOOR, children_energies, union_energy};
 use super::place::place_in_pentomino;
@@ -259,11 +259,11 @@ impl<'a> Call<'a> {
             if !subdivide && count == 0 {
                 continue; // rejected: no geometry needed
             }
-            let rects = frame.rects(&piece);
+            let rects = frame.piece_rects(&piece);
             let mut straddles = false;
             let mut above = known_above;
             if let (Some(normal), false) = (self.normal, known_above) {
-                match side_of(frame.face, bounds(&rects), normal) {
+                match side_of(frame.face, bounds(&rects.face), normal) {
                     Side::Below => continue,
                     Side::Above => above = true,
                     Side::Straddles => straddles = true,
@@ -357,7 +357,7 @@ impl<'a> Call<'a> {
         &self,
         frame: PatchFrame,
         piece: &Pentomino,
-        rects: &[Rect; 2],
+        rects: &PieceRects,
         energy: f64,
         v: f64,
         context: u8,

@@ -17,6 +17,14 @@ pub type Rect = (f64, f64, f64, f64);
 /// symmetry, `[x0, y0, x1, y1]`.
 pub type FixedRect = [i64; 4];
 
+/// A piece's two rectangles, exactly and in face coordinates: the walk
+/// computes them once for the horizon test and the placement.
+#[derive(Clone, Copy, Debug)]
+pub struct PieceRects {
+    pub fixed: [FixedRect; 2],
+    pub face: [Rect; 2],
+}
+
 /// Half the patch side in fixed-point units (the centre of the symmetries).
 const HALF_PATCH: i64 = PATCH_SIDE as i64 * UNITS_PER_LEVEL0_CELL / 2;
 
@@ -44,15 +52,25 @@ impl PatchFrame {
     /// (0,0)–(1,1)) and its fifth cell (canonical (0,2)).
     #[inline]
     pub fn rects(&self, p: &Pentomino) -> [Rect; 2] {
-        self.fixed_rects(p).map(|r| {
-            let s = 1.0 / PATCH_UNITS;
-            (
-                r[0] as f64 * s,
-                r[1] as f64 * s,
-                r[2] as f64 * s,
-                r[3] as f64 * s,
-            )
-        })
+        self.piece_rects(p).face
+    }
+
+    /// [`PatchFrame::fixed_rects`] and [`PatchFrame::rects`] together.
+    #[inline]
+    pub fn piece_rects(&self, p: &Pentomino) -> PieceRects {
+        let fixed = self.fixed_rects(p);
+        let s = 1.0 / PATCH_UNITS;
+        PieceRects {
+            fixed,
+            face: fixed.map(|r| {
+                (
+                    r[0] as f64 * s,
+                    r[1] as f64 * s,
+                    r[2] as f64 * s,
+                    r[3] as f64 * s,
+                )
+            }),
+        }
     }
 
     /// A patch point after the frame's symmetry, exactly (patch units).

@@ -17,7 +17,7 @@
 
 use super::cell_alias::LatticeCellAlias;
 use super::face_sat::{FaceSat, Placed, cell_span, clip_cell, positive, row_cell_energy};
-use super::frame::{PatchFrame, Rect};
+use super::frame::{FixedRect, PatchFrame, PieceRects, Rect};
 use crate::sampler::warp::uniform_f64 as uniform;
 use crate::tiling::Pentomino;
 
@@ -56,19 +56,20 @@ pub(super) fn place_in_pentomino<'a>(
     sat: &FaceSat,
     frame: PatchFrame,
     piece: &Pentomino,
-    rects: &[Rect; 2],
+    rects: &PieceRects,
     energy: f64,
     alias: impl FnOnce() -> Option<&'a LatticeCellAlias>,
     rng: &mut dyn rand::Rng,
 ) -> Option<Placed> {
-    let spans = spans(sat.side(), rects);
+    let face = usize::from(frame.face);
+    let spans = spans(sat.side(), &rects.face);
     if cell_count(&spans) > MAX_CELLS
         && let Some(alias) = alias()
     {
-        return place_by_alias(alias, sat, frame, piece, rng);
+        return place_by_alias(alias, sat, face, piece, &rects.fixed, rng);
     }
     let u = [uniform(rng), uniform(rng), uniform(rng)];
-    place_in_cells(sat, usize::from(frame.face), rects, &spans, energy, u)
+    place_in_cells(sat, face, &rects.face, &spans, energy, u)
 }
 
 /// Places a point in the union of the two disjoint rectangles `rects` of
@@ -166,16 +167,17 @@ fn place_by_inversion(
     sat.sample_in_rect(face, r, u[1], u[2])
 }
 
-/// Density placement in a coarse piece: one of its 5 lattice cells by
-/// energy, then that cell's alias table (`alias`, of the piece's level).
+/// Density placement in a coarse piece (its rectangles `fixed` on `face`):
+/// one of its 5 lattice cells by energy, then that cell's alias table
+/// (`alias`, of the piece's level).
 fn place_by_alias(
     alias: &LatticeCellAlias,
     sat: &FaceSat,
-    frame: PatchFrame,
+    face: usize,
     piece: &Pentomino,
+    fixed: &[FixedRect; 2],
     rng: &mut dyn rand::Rng,
 ) -> Option<Placed> {
-    let face = frame.face as usize;
     // A lattice cell's index is a face coordinate over the cell size, as a
     // shift rather than a division (8 distinct quotients per point, each
     // tens of cycles). The coordinates are exact multiples of the cell size
@@ -185,7 +187,7 @@ fn place_by_alias(
     let mut cells = [(0usize, 0usize, 0.0f64); 5];
     let mut count = 0;
     let mut running = 0.0;
-    for r in frame.fixed_rects(piece) {
+    for r in fixed {
         debug_assert!(
             r.iter().all(|&c| c >= 0 && c % piece.cell_size() == 0),
             "{r:?}"
@@ -434,7 +436,8 @@ mod tests {
             let u = [uniform(&mut rng), uniform(&mut rng), uniform(&mut rng)];
             let mut placed = vec![place_u(sat, usize::from(face), &rects, energy, u)];
             if let Some(alias) = aliases.get(usize::from(level)) {
-                placed.push(place_by_alias(alias, sat, frame, &piece, &mut rng));
+                let fixed = frame.fixed_rects(&piece);
+                placed.push(place_by_alias(alias, sat, usize::from(face), &piece, &fixed, &mut rng));
             }
             for p in placed {
                 // A piece with no energy places nothing; one with energy
