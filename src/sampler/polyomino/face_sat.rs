@@ -11,6 +11,8 @@
 //! density exactly proportional to the importance, and it inverts the
 //! marginal and conditional CDFs inside a rectangle, their fallback.
 
+use crate::tiling::{MAX_LEVEL, PATCH_SIDE};
+
 /// Per-face summed-area tables of cell energies at one HEALPix depth.
 #[derive(Clone, Debug)]
 pub struct FaceSat {
@@ -20,6 +22,9 @@ pub struct FaceSat {
     /// energy of cells [0,i)×[0,j) of that face (ix along x, iy along y).
     sums: Vec<f64>,
     total: f64,
+    /// `1 / (PATCH_SIDE · 2^(MAX_LEVEL − depth))`: the reciprocal of a cell's
+    /// width in patch units, for [`FaceSat::cumulative_fixed`].
+    inv_cell_units: f64,
 }
 
 /// A point placed inside a rectangle, with the importance density there.
@@ -34,8 +39,10 @@ pub struct Placed {
 impl FaceSat {
     /// Builds the tables from the energy of each nested cell at `depth`
     /// (`energy(index)` for index in 0..12·4^depth). Negative or non-finite
-    /// energies count as 0.
+    /// energies count as 0. `depth` is at most HEALPix's 29 (and so below the
+    /// tiling's `MAX_LEVEL`, which [`FaceSat::cumulative_fixed`] relies on).
     pub fn from_cell_energies(depth: u8, energy: impl Fn(u64) -> f64) -> Self {
+        debug_assert!(depth <= MAX_LEVEL, "depth {depth}");
         let side = 1usize << depth;
         let stride = side + 1;
         let per_face = stride * stride;
@@ -59,6 +66,7 @@ impl FaceSat {
             side,
             sums,
             total,
+            inv_cell_units: 1.0 / cell_units(depth) as f64,
         }
     }
 
@@ -104,6 +112,45 @@ impl FaceSat {
         // Bilinear interpolation of the prefix sums is the exact integral of a
         // density that is constant inside the cell.
         s00 + fx * (s10 - s00) + fy * (s01 - s00) + fx * fy * (s11 - s10 - s01 + s00)
+    }
+
+    /// [`FaceSat::cumulative`] at a point given exactly in patch units, the
+    /// tiling's integer coordinates (`0..=PATCH_SIDE · 2^MAX_LEVEL` across the
+    /// face). The cell index is found with integer shifts and a constant
+    /// division instead of converting, clamping and truncating in f64; the
+    /// walk's piece energies make 4–6 of these per piece.
+    #[inline]
+    pub(super) fn cumulative_fixed(&self, face: usize, x: i64, y: i64) -> f64 {
+        let t = self.table(face);
+        let stride = self.side + 1;
+        let (i, fx) = self.split_fixed(x);
+        let (j, fy) = self.split_fixed(y);
+        let s00 = t[j * stride + i];
+        if fx == 0.0 && fy == 0.0 {
+            return s00;
+        }
+        let i1 = (i + 1).min(self.side);
+        let j1 = (j + 1).min(self.side);
+        let s10 = t[j * stride + i1];
+        let s01 = t[j1 * stride + i];
+        let s11 = t[j1 * stride + i1];
+        s00 + fx * (s10 - s00) + fy * (s01 - s00) + fx * fy * (s11 - s10 - s01 + s00)
+    }
+
+    /// A patch-unit coordinate's cell and the fraction inside it: the index
+    /// is `⌊x / (PATCH_SIDE · 2^(MAX_LEVEL − depth))⌋`, as a shift and a
+    /// division by the constant `PATCH_SIDE` (a multiplication), and the
+    /// fraction is the exact remainder scaled once.
+    #[inline]
+    fn split_fixed(&self, x: i64) -> (usize, f64) {
+        let x = x.clamp(0, FACE_UNITS);
+        let shift = u32::from(MAX_LEVEL - self.depth);
+        let i = ((x >> shift) / PATCH_SIDE_UNITS) as usize;
+        if i >= self.side {
+            return (self.side, 0.0);
+        }
+        let rest = x - ((i as i64 * PATCH_SIDE_UNITS) << shift);
+        (i, rest as f64 * self.inv_cell_units)
     }
 
     /// The cell holding the whole rectangle, if it lies inside one cell.
@@ -247,6 +294,18 @@ pub fn positive(x: f64) -> bool {
     x > 0.0
 }
 
+/// The tiling's cells per face side at level 0, as the divisor of
+/// [`FaceSat::split_fixed`].
+const PATCH_SIDE_UNITS: i64 = PATCH_SIDE as i64;
+
+/// A face's width in patch units.
+const FACE_UNITS: i64 = PATCH_SIDE_UNITS << MAX_LEVEL;
+
+/// A cell's width in patch units at HEALPix depth `depth` (≤ [`MAX_LEVEL`]).
+fn cell_units(depth: u8) -> i64 {
+    PATCH_SIDE_UNITS << (MAX_LEVEL - depth)
+}
+
 /// Splits a face coordinate into a cell index and the fraction inside it.
 #[inline]
 fn split(x: f64, side: usize) -> (usize, f64) {
@@ -384,6 +443,48 @@ mod tests {
             assert_eq!(ceil_index(x), x.ceil() as usize, "{x:e}");
         }
         assert_eq!(ceil_index(f64::NAN), 0);
+    }
+
+    /// The integer lookup reads the prefix sum itself at every cell corner,
+    /// and agrees with the f64 path to round-off elsewhere: on every level-6
+    /// tiling point of a face, at depths 0, 3 and 7, plus the clamped ends.
+    #[test]
+    fn the_integer_lookup_is_the_f64_lookup() {
+        let units = |k: i64, level: u32| k << (MAX_LEVEL as u32 - level);
+        let level = 6;
+        let points = PATCH_SIDE_UNITS << level; // level-6 cells per face side
+        for depth in [0u8, 3, 7] {
+            let sat = FaceSat::from_cell_energies(depth, energies(depth));
+            let stride = sat.side + 1;
+            let cell = cell_units(depth);
+            let scale = sat.face_total(5);
+            let mut on_corners = 0;
+            for ky in 0..=points {
+                for kx in 0..=points {
+                    let (x, y) = (units(kx, level), units(ky, level));
+                    let got = sat.cumulative_fixed(5, x, y);
+                    if x % cell == 0 && y % cell == 0 {
+                        let (i, j) = ((x / cell) as usize, (y / cell) as usize);
+                        assert_eq!(got, sat.table(5)[j * stride + i], "({kx}, {ky})");
+                        on_corners += 1;
+                    }
+                    let f = 1.0 / (PATCH_SIDE_UNITS << MAX_LEVEL) as f64;
+                    let want = sat.cumulative(5, x as f64 * f, y as f64 * f);
+                    assert!((got - want).abs() <= 1e-12 * scale, "{got} vs {want}");
+                }
+            }
+            let corners_per_side = (1usize << depth) + 1;
+            assert_eq!(
+                on_corners,
+                corners_per_side * corners_per_side,
+                "depth {depth}"
+            );
+            assert_eq!(
+                sat.cumulative_fixed(5, -7, FACE_UNITS + 9),
+                sat.cumulative(5, 0.0, 1.0)
+            );
+            assert_eq!(sat.cumulative_fixed(5, FACE_UNITS, FACE_UNITS), scale);
+        }
     }
 
     /// A deterministic pseudo-random energy per cell, with some zero cells.

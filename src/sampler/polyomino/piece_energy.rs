@@ -3,7 +3,7 @@
 //! the last as its parent's remainder. What `call.rs` walks with.
 
 use super::face_sat::FaceSat;
-use super::frame::{FixedRect, PATCH_UNITS};
+use super::frame::FixedRect;
 use crate::tiling::Pentomino;
 
 /// A last child's energy is looked up rather than taken as its parent's
@@ -21,33 +21,48 @@ const REMAINDER_SHARE: f64 = 1e-6;
 pub(super) const REMAINDER_FLOOR: f64 = 1e-12;
 
 /// The energy of a pentomino's two rectangles (exact patch units) from the
-/// summed-area table. Of their 8 signed corner sums, the corner the P's square
-/// and cell share enters once with each sign, so it is left out: 6 lookups.
+/// summed-area table. Of their 8 signed corner sums, the corner the P's block
+/// and fifth cell share enters once with each sign, so it is left out: 6
+/// lookups, each at an exact integer point ([`FaceSat::cumulative_fixed`]).
 pub(super) fn union_energy(sat: &FaceSat, face: usize, fixed: &[FixedRect; 2]) -> f64 {
+    let [block, cell] = fixed;
+    let (px, py) = shared_corner(block, cell);
+    // A rectangle's corners with their inclusion-exclusion signs, the shared
+    // one skipped: it enters the block and the cell with opposite signs.
     let corners = |r: &FixedRect| {
-        [
+        let mut e = 0.0;
+        for (x, y, s) in [
             (r[2], r[3], 1.0),
             (r[0], r[3], -1.0),
             (r[2], r[1], -1.0),
             (r[0], r[1], 1.0),
-        ]
+        ] {
+            if x != px || y != py {
+                e += s * sat.cumulative_fixed(face, x, y);
+            }
+        }
+        e
     };
-    let (a, b) = (corners(&fixed[0]), corners(&fixed[1]));
-    let cancels = |(x, y, s): (i64, i64, f64), other: &[(i64, i64, f64); 4]| {
-        other
-            .iter()
-            .any(|&(x2, y2, s2)| x == x2 && y == y2 && s == -s2)
+    (corners(block) + corners(cell)).max(0.0)
+}
+
+/// The corner a P-pentomino's 2×2 block and its fifth cell share. The cell
+/// lies along one side of the block, flush with one of its corners, so
+/// exactly one of the block's x edges is also an x edge of the cell, and
+/// likewise in y.
+#[inline]
+fn shared_corner(block: &FixedRect, cell: &FixedRect) -> (i64, i64) {
+    let x = if block[0] == cell[0] || block[0] == cell[2] {
+        block[0]
+    } else {
+        block[2]
     };
-    let scale = 1.0 / PATCH_UNITS;
-    let lookup =
-        |(x, y, s): (i64, i64, f64)| s * sat.cumulative(face, x as f64 * scale, y as f64 * scale);
-    let sum: f64 = a
-        .iter()
-        .filter(|&&c| !cancels(c, &b))
-        .chain(b.iter().filter(|&&c| !cancels(c, &a)))
-        .map(|&c| lookup(c))
-        .sum();
-    sum.max(0.0)
+    let y = if block[1] == cell[1] || block[1] == cell[3] {
+        block[1]
+    } else {
+        block[3]
+    };
+    (x, y)
 }
 
 /// The energies of the 4 children of a piece of energy `parent`, from
