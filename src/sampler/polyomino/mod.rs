@@ -14,9 +14,10 @@
 //! Placement inside an accepted pentomino, and the weights:
 //! - [`Placement::Density`] (default): a point drawn inside the pentomino
 //!   with density proportional to the importance (exact: one of its HEALPix
-//!   cells by mass, uniform inside it; the cells enumerated from the
-//!   summed-area tables of [`face_sat`] for small pieces, `place.rs`, or one
-//!   of its lattice cells and then that cell's alias table for pieces of
+//!   cells by mass, uniform inside it; a row of its cells and then a cell
+//!   of that row from the summed-area tables of [`face_sat`] for small
+//!   pieces, `place.rs`, or one of its lattice cells and then that cell's
+//!   alias table for pieces of
 //!   levels 0–3, `cell_alias.rs`). The expected sample density
 //!   is then exactly `n·pdf(ω)` everywhere, and the weight `1/(n·pdf(ω))` makes
 //!   `Σ w f` unbiased for every integrand.

@@ -5,9 +5,9 @@
 //! The importance is constant inside each HEALPix cell of the summed-area
 //! table, so the pentomino is a union of clipped cells, each uniform: the
 //! point goes into one of them, chosen by mass, uniformly. A small pentomino
-//! (the bulk of a large call) spans at most [`MAX_CELLS`] of them, and they
-//! are enumerated in one pass over a few adjacent table rows
-//! ([`place_in_pentomino`]). A coarse one (tiling levels 0–3) chooses one of
+//! (the bulk of a large call) spans at most [`MAX_CELLS`] of them: a row of
+//! them is chosen by its mass, from the table's prefix sums along the row,
+//! then a cell of that row ([`place_in_cells`]). A coarse one (tiling levels 0–3) chooses one of
 //! its 5 lattice cells by energy, then that lattice cell's alias table
 //! ([`place_by_alias`], tables in [`super::cell_alias`]). Inverting the
 //! marginal and conditional CDFs of the summed-area table
@@ -26,7 +26,8 @@ use crate::tiling::Pentomino;
 /// pieces at depth 9 (up to 80 cells), so that the alias tables are needed
 /// for levels 0–2 and 0–3. In bulk calls on the courtyard probe it was 4–10 %
 /// faster than 48, with which the level-3 pieces went through the alias
-/// tables.
+/// tables (measured when the cells were enumerated one by one, before
+/// [`place_in_cells`] chose a row first).
 const MAX_CELLS: usize = 96;
 
 /// The HEALPix cells `([i0, i1), [j0, j1))` each rectangle overlaps.
@@ -72,13 +73,22 @@ pub(super) fn place_in_pentomino<'a>(
     place_in_cells(sat, face, &rects.face, &spans, energy, u)
 }
 
+/// The most table rows [`place_in_cells`] keeps running masses for. A
+/// pentomino's block is square and its cell half as wide, so the
+/// [`MAX_CELLS`] cells of a piece it places span at most about 16 rows.
+const MAX_ROWS: usize = 24;
+
 /// Places a point in the union of the two disjoint rectangles `rects` of
 /// `face` (overlapping the cells `spans`), with density proportional to the
 /// importance, from three uniform numbers in [0, 1): `u[0]` chooses where,
-/// `u[1]` and `u[2]` place the point there. Enumerates the cells, or inverts
-/// the CDFs past [`MAX_CELLS`]; `energy` is the pentomino's energy as the
-/// caller knows it (used only on the inversion path). `None` when the
-/// pentomino holds no energy.
+/// `u[1]` and `u[2]` place the point there. `energy` is the pentomino's
+/// energy as the caller knows it (used only past [`MAX_CELLS`], where the
+/// CDFs are inverted). `None` when the pentomino holds no energy.
+///
+/// A row of clipped cells first, by its mass, then a cell of that row:
+/// the row's mass is its prefix sum along x at the rectangle's right edge
+/// minus at its left (8 reads), so the cost is rows plus columns, not their
+/// product. `u[0]` does both choices, rescaled to the chosen row.
 fn place_in_cells(
     sat: &FaceSat,
     face: usize,
@@ -87,58 +97,91 @@ fn place_in_cells(
     energy: f64,
     u: [f64; 3],
 ) -> Option<Placed> {
-    if cell_count(spans) > MAX_CELLS {
+    let rows: usize = spans.iter().map(|(_, (j0, j1))| j1 - j0).sum();
+    if cell_count(spans) > MAX_CELLS || rows > MAX_ROWS {
         return place_by_inversion(sat, face, rects, energy, u);
     }
     let side = sat.side();
     // side is a power of two, so k·inv is k/side exactly.
     let inv = 1.0 / side as f64;
-    // Running masses of the clipped cells in span order, zero-mass cells
-    // included (they never hold the first running mass past the target),
-    // so that a cell's place in the order gives back which cell it is.
-    let mut cumulative = [0.0f64; MAX_CELLS];
+    let s = side as f64;
+    // Running masses of the rows, in span order, empty rows included (they
+    // never hold the first running mass past the target), so that a row's
+    // place in the order gives back which row it is.
+    let mut running = [0.0f64; MAX_ROWS];
     let mut count = 0;
     let mut total = 0.0f64;
     for (&r, &((i0, i1), (j0, j1))) in rects.iter().zip(spans) {
+        // The first and last columns' covered fractions start at `fa` and
+        // end at `fb` (cell widths).
+        let (a, b) = (i0, i1 - 1);
+        let fa = (r.0 * s - a as f64).clamp(0.0, 1.0);
+        let fb = (r.2 * s - b as f64).clamp(0.0, 1.0);
         for j in j0..j1 {
             let height = (r.3.min((j + 1) as f64 * inv) - r.1.max(j as f64 * inv)).max(0.0);
             let (lower, upper) = sat.row_pair(face, j);
-            for i in i0..i1 {
-                let w = (r.2.min((i + 1) as f64 * inv) - r.0.max(i as f64 * inv)).max(0.0);
-                let mass = row_cell_energy(lower, upper, i) * w * height;
-                if positive(mass) {
-                    total += mass;
-                }
-                cumulative[count] = total;
-                count += 1;
+            // Cells a..b of the row, whole: the row's prefix sums at b and a.
+            let whole = (upper[b] - lower[b]) - (upper[a] - lower[a]);
+            let ends =
+                fb * row_cell_energy(lower, upper, b) - fa * row_cell_energy(lower, upper, a);
+            let mass = (whole + ends) * height;
+            if positive(mass) {
+                total += mass;
             }
+            running[count] = total;
+            count += 1;
         }
     }
     if !positive(total) {
         return None;
     }
     let target = u[0] * total;
-    // The first cell whose running mass passes the target; round-off past the
-    // end falls on the last cell that holds mass.
-    let chosen = cumulative[..count]
-        .iter()
-        .position(|&c| c > target)
-        .unwrap_or_else(|| {
-            (0..count)
-                .rev()
-                .find(|&k| k == 0 || cumulative[k] > cumulative[k - 1])
-                .unwrap_or(0)
-        });
-    // Back from the place in the order to the rectangle and the cell.
+    let chosen = first_past(&running[..count], target);
+    let before = if chosen == 0 {
+        0.0
+    } else {
+        running[chosen - 1]
+    };
+    // Where the target falls inside the chosen row, in [0, 1].
+    let within = ((target - before) / (running[chosen] - before)).clamp(0.0, 1.0);
+    // Back from the place in the order to the rectangle and the row.
     let mut rest = chosen;
     for (&r, &((i0, i1), (j0, j1))) in rects.iter().zip(spans) {
-        let columns = i1 - i0;
-        let cells = columns * (j1 - j0);
-        if rest >= cells {
-            rest -= cells;
+        if rest >= j1 - j0 {
+            rest -= j1 - j0;
             continue;
         }
-        let (i, j) = (i0 + rest % columns, j0 + rest / columns);
+        let j = j0 + rest;
+        let (lower, upper) = sat.row_pair(face, j);
+        // The row's clipped cells by mass (its height is common to them):
+        // their total, then the first whose running mass passes the target.
+        let cell_mass = |i: usize| {
+            let w = (r.2.min((i + 1) as f64 * inv) - r.0.max(i as f64 * inv)).max(0.0);
+            let mass = row_cell_energy(lower, upper, i) * w;
+            if positive(mass) { mass } else { 0.0 }
+        };
+        let row_total: f64 = (i0..i1).map(cell_mass).sum();
+        if !positive(row_total) {
+            // The row's mass was round-off of its prefix sums: the exact
+            // inversion, rather than losing the point.
+            return place_by_inversion(sat, face, rects, energy, u);
+        }
+        let target = within * row_total;
+        let (mut sum, mut last) = (0.0, i0);
+        let mut i = None;
+        for c in i0..i1 {
+            let mass = cell_mass(c);
+            if mass > 0.0 {
+                last = c;
+            }
+            sum += mass;
+            if sum > target {
+                i = Some(c);
+                break;
+            }
+        }
+        // Round-off past the end falls on the last cell that holds mass.
+        let i = i.unwrap_or(last);
         let (x0, y0, x1, y1) = clip_cell(r, i, j, side);
         return Some(Placed {
             x: x0 + u[1] * (x1 - x0),
@@ -147,6 +190,18 @@ fn place_in_cells(
         });
     }
     None
+}
+
+/// The first entry of the running masses `running` past `target`; round-off
+/// past the end falls on the last entry that adds mass.
+#[inline]
+fn first_past(running: &[f64], target: f64) -> usize {
+    running.iter().position(|&c| c > target).unwrap_or_else(|| {
+        (0..running.len())
+            .rev()
+            .find(|&k| k == 0 || running[k] > running[k - 1])
+            .unwrap_or(0)
+    })
 }
 
 /// The large-pentomino path: one rectangle by its share of `energy`, then the
@@ -304,7 +359,7 @@ mod tests {
     }
 
     #[test]
-    fn small_pentominoes_enumerate_cells_and_follow_the_density() {
+    fn small_pentominoes_choose_a_row_then_a_cell_and_follow_the_density() {
         // Depth 5: 32 cells per side. A 2×2 square of side 0.1 and its 1×1
         // neighbour span 4–5 and 2–3 cells per side: the enumeration path.
         let sat = sat(5);
@@ -312,7 +367,7 @@ mod tests {
         let cells = cell_count(&spans(32, &rects));
         assert!(
             cells <= MAX_CELLS,
-            "{cells} cells: not the enumeration path"
+            "{cells} cells: not the row-and-cell path"
         );
         check_follows_density(&sat, 3, rects);
     }
