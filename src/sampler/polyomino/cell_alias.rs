@@ -4,7 +4,7 @@
 //! A level-L pentomino is the union of 5 cells of the (10·2^L)² lattice of
 //! its face. At the coarse levels it is too large (about 100 HEALPix cells
 //! across at level 0 and depth 9) for
-//! [`place_in_pentomino`](super::place::place_in_pentomino) to enumerate, so
+//! [`place_in_pentomino`](super::place::place_in_pentomino) to scan, so
 //! it would be placed by bisecting the summed-area table: some twenty
 //! dependent cache misses, which at a few samples per call (the renderer's
 //! case) were most of the sampler's time. Here each lattice cell has a

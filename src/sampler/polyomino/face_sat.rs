@@ -11,7 +11,7 @@
 //! density exactly proportional to the importance, and it inverts the
 //! marginal and conditional CDFs inside a rectangle, their fallback.
 
-use crate::tiling::{MAX_LEVEL, PATCH_SIDE};
+use crate::tiling::{MAX_LEVEL, PATCH_SIDE, UNITS_PER_LEVEL0_CELL};
 
 /// Per-face summed-area tables of cell energies at one HEALPix depth.
 #[derive(Clone, Debug)]
@@ -117,8 +117,8 @@ impl FaceSat {
     /// [`FaceSat::cumulative`] at a point given exactly in patch units, the
     /// tiling's integer coordinates (`0..=PATCH_SIDE · 2^MAX_LEVEL` across the
     /// face). The cell index is found with integer shifts and a constant
-    /// division instead of converting, clamping and truncating in f64; the
-    /// walk's piece energies make 4–6 of these per piece.
+    /// division instead of converting, clamping and truncating in f64; a
+    /// deep piece's energy makes 6 of these.
     #[inline]
     pub(super) fn cumulative_fixed(&self, face: usize, x: i64, y: i64) -> f64 {
         let t = self.table(face);
@@ -145,11 +145,11 @@ impl FaceSat {
     fn split_fixed(&self, x: i64) -> (usize, f64) {
         let x = x.clamp(0, FACE_UNITS);
         let shift = u32::from(MAX_LEVEL - self.depth);
-        let i = ((x >> shift) / PATCH_SIDE_UNITS) as usize;
+        let i = ((x >> shift) / LEVEL0_CELLS_PER_SIDE) as usize;
         if i >= self.side {
             return (self.side, 0.0);
         }
-        let rest = x - ((i as i64 * PATCH_SIDE_UNITS) << shift);
+        let rest = x - ((i as i64 * LEVEL0_CELLS_PER_SIDE) << shift);
         (i, rest as f64 * self.inv_cell_units)
     }
 
@@ -294,16 +294,16 @@ pub fn positive(x: f64) -> bool {
     x > 0.0
 }
 
-/// The tiling's cells per face side at level 0, as the divisor of
-/// [`FaceSat::split_fixed`].
-const PATCH_SIDE_UNITS: i64 = PATCH_SIDE as i64;
+/// The tiling's level-0 cells per face side (a patch covers a face), the
+/// constant divisor of [`FaceSat::split_fixed`].
+const LEVEL0_CELLS_PER_SIDE: i64 = PATCH_SIDE as i64;
 
-/// A face's width in patch units.
-const FACE_UNITS: i64 = PATCH_SIDE_UNITS << MAX_LEVEL;
+/// A face's width in patch units (`frame::PATCH_UNITS` as an integer).
+const FACE_UNITS: i64 = LEVEL0_CELLS_PER_SIDE * UNITS_PER_LEVEL0_CELL;
 
 /// A cell's width in patch units at HEALPix depth `depth` (≤ [`MAX_LEVEL`]).
 fn cell_units(depth: u8) -> i64 {
-    PATCH_SIDE_UNITS << (MAX_LEVEL - depth)
+    LEVEL0_CELLS_PER_SIDE << (MAX_LEVEL - depth)
 }
 
 /// Splits a face coordinate into a cell index and the fraction inside it.
@@ -419,198 +419,7 @@ pub fn interleave(ix: u32, iy: u32) -> u64 {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The shortcut ceiling is `ceil`: on integers up to 1024 (cell spans
-    /// reach 2^13, by the same arithmetic), their neighbours an ulp away,
-    /// fractions, the ends of the range, −0 and NaN.
-    #[test]
-    fn ceil_index_is_the_ceiling() {
-        let mut xs = vec![
-            0.0,
-            -0.0,
-            0.5,
-            1.0,
-            2.0f64.powi(52) - 1.0,
-            f64::MIN_POSITIVE,
-        ];
-        for k in 0..=1024u32 {
-            let x = f64::from(k);
-            xs.extend([x, x.next_up(), x.next_down().max(0.0), x + 0.25, x + 0.999]);
-        }
-        for x in xs {
-            assert_eq!(ceil_index(x), x.ceil() as usize, "{x:e}");
-        }
-        assert_eq!(ceil_index(f64::NAN), 0);
-    }
-
-    /// The integer lookup reads the prefix sum itself at every cell corner,
-    /// and agrees with the f64 path to round-off elsewhere: on every level-6
-    /// tiling point of a face, at depths 0, 3 and 7, plus the clamped ends.
-    #[test]
-    fn the_integer_lookup_is_the_f64_lookup() {
-        let units = |k: i64, level: u32| k << (MAX_LEVEL as u32 - level);
-        let level = 6;
-        let points = PATCH_SIDE_UNITS << level; // level-6 cells per face side
-        for depth in [0u8, 3, 7] {
-            let sat = FaceSat::from_cell_energies(depth, energies(depth));
-            let stride = sat.side + 1;
-            let cell = cell_units(depth);
-            let scale = sat.face_total(5);
-            let mut on_corners = 0;
-            for ky in 0..=points {
-                for kx in 0..=points {
-                    let (x, y) = (units(kx, level), units(ky, level));
-                    let got = sat.cumulative_fixed(5, x, y);
-                    if x % cell == 0 && y % cell == 0 {
-                        let (i, j) = ((x / cell) as usize, (y / cell) as usize);
-                        assert_eq!(got, sat.table(5)[j * stride + i], "({kx}, {ky})");
-                        on_corners += 1;
-                    }
-                    let f = 1.0 / (PATCH_SIDE_UNITS << MAX_LEVEL) as f64;
-                    let want = sat.cumulative(5, x as f64 * f, y as f64 * f);
-                    assert!((got - want).abs() <= 1e-12 * scale, "{got} vs {want}");
-                }
-            }
-            let corners_per_side = (1usize << depth) + 1;
-            assert_eq!(
-                on_corners,
-                corners_per_side * corners_per_side,
-                "depth {depth}"
-            );
-            assert_eq!(
-                sat.cumulative_fixed(5, -7, FACE_UNITS + 9),
-                sat.cumulative(5, 0.0, 1.0)
-            );
-            assert_eq!(sat.cumulative_fixed(5, FACE_UNITS, FACE_UNITS), scale);
-        }
-    }
-
-    /// A deterministic pseudo-random energy per cell, with some zero cells.
-    fn energies(depth: u8) -> impl Fn(u64) -> f64 {
-        move |i: u64| {
-            let h = i.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(17) ^ depth as u64;
-            if h.is_multiple_of(7) {
-                0.0
-            } else {
-                (h % 1000) as f64 / 100.0
-            }
-        }
-    }
-
-    fn brute_rect(depth: u8, face: usize, r: (f64, f64, f64, f64)) -> f64 {
-        let side = 1usize << depth;
-        let e = energies(depth);
-        let mut sum = 0.0;
-        for iy in 0..side {
-            for ix in 0..side {
-                let cx0 = ix as f64 / side as f64;
-                let cy0 = iy as f64 / side as f64;
-                let cx1 = cx0 + 1.0 / side as f64;
-                let cy1 = cy0 + 1.0 / side as f64;
-                let ox = (r.2.min(cx1) - r.0.max(cx0)).max(0.0);
-                let oy = (r.3.min(cy1) - r.1.max(cy0)).max(0.0);
-                let idx = face as u64 * (side * side) as u64 + interleave(ix as u32, iy as u32);
-                sum += e(idx) * ox * oy * (side * side) as f64;
-            }
-        }
-        sum
-    }
-
-    #[test]
-    fn interleave_matches_definition() {
-        assert_eq!(interleave(0b11, 0), 0b0101);
-        assert_eq!(interleave(0, 0b11), 0b1010);
-        assert_eq!(interleave(u32::MAX >> 3, 0).count_ones(), 29);
-    }
-
-    #[test]
-    fn rectangle_integrals_are_exact_for_piecewise_constant_density() {
-        let depth = 4;
-        let sat = FaceSat::from_cell_energies(depth, energies(depth));
-        let rects = [
-            (0.0, 0.0, 1.0, 1.0),
-            (0.1, 0.2, 0.37, 0.9),
-            (0.03125, 0.5, 0.0625, 0.5625),
-            (0.49, 0.49, 0.51, 0.51),
-            (0.51, 0.52, 0.55, 0.56),
-            (0.7, 0.0, 1.0, 0.013),
-        ];
-        for face in [0usize, 5, 11] {
-            for r in rects {
-                let want = brute_rect(depth, face, r);
-                let got = sat.rect(face, r.0, r.1, r.2, r.3);
-                assert!(
-                    (got - want).abs() <= 1e-11 * want.max(1.0),
-                    "{r:?}: {got} vs {want}"
-                );
-            }
-        }
-        let all: f64 = (0..12).map(|f| sat.face_total(f)).sum();
-        assert!((all - sat.total()).abs() < 1e-9);
-    }
-
-    #[test]
-    fn sampling_in_a_rectangle_follows_the_density() {
-        // Histogram of placed points over the cells a rectangle overlaps, against
-        // each overlap's share of the rectangle's energy.
-        let depth = 3;
-        let sat = FaceSat::from_cell_energies(depth, energies(depth));
-        let face = 4;
-        let r = (0.1, 0.3, 0.6, 0.45);
-        let side = 8usize;
-        let mut hist = vec![0usize; side * side];
-        let n = 200_000;
-        let mut state = 12345u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
-        for _ in 0..n {
-            let p = sat
-                .sample_in_rect(face, r, next(), next())
-                .expect("rectangle has energy");
-            assert!(
-                p.x >= r.0 && p.x <= r.2 && p.y >= r.1 && p.y <= r.3,
-                "{p:?}"
-            );
-            assert!(p.density > 0.0, "placed on a zero-density cell: {p:?}");
-            hist[cell_of(p.y, side) * side + cell_of(p.x, side)] += 1;
-        }
-        let mass = sat.rect(face, r.0, r.1, r.2, r.3);
-        for iy in 0..side {
-            for ix in 0..side {
-                let c = (
-                    (ix as f64 / 8.0).max(r.0),
-                    (iy as f64 / 8.0).max(r.1),
-                    ((ix + 1) as f64 / 8.0).min(r.2),
-                    ((iy + 1) as f64 / 8.0).min(r.3),
-                );
-                let expect = if c.2 > c.0 && c.3 > c.1 {
-                    n as f64 * sat.rect(face, c.0, c.1, c.2, c.3) / mass
-                } else {
-                    0.0
-                };
-                let got = hist[iy * side + ix] as f64;
-                let tol = 5.0 * expect.sqrt() + 1.0;
-                assert!(
-                    (got - expect).abs() <= tol,
-                    "cell ({ix},{iy}): {got} vs {expect}"
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn empty_rectangle_places_nothing() {
-        let sat = FaceSat::from_cell_energies(2, |_| 0.0);
-        assert_eq!(sat.sample_in_rect(0, (0.0, 0.0, 1.0, 1.0), 0.5, 0.5), None);
-        assert_eq!(sat.rect(0, 0.0, 0.0, 1.0, 1.0), 0.0);
-    }
-}
+mod tests;
 
 #[cfg(test)]
 mod single_cell_tests {

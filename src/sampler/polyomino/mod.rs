@@ -88,7 +88,7 @@ const LATTICE_LEVEL: u8 = 5;
 
 /// The deepest tiling level whose pentominoes are placed through the
 /// lattice cells' alias tables (below it they span few enough HEALPix cells
-/// to enumerate).
+/// to be placed by a row and a cell of them).
 const ALIAS_LEVEL: u8 = 3;
 
 /// The most samples one call may ask for.

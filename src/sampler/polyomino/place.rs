@@ -7,8 +7,9 @@
 //! point goes into one of them, chosen by mass, uniformly. A small pentomino
 //! (the bulk of a large call) spans at most [`MAX_CELLS`] of them: a row of
 //! them is chosen by its mass, from the table's prefix sums along the row,
-//! then a cell of that row ([`place_in_cells`]). A coarse one (tiling levels 0–3) chooses one of
-//! its 5 lattice cells by energy, then that lattice cell's alias table
+//! then a cell of that row ([`place_by_rows`]). A coarse one (tiling levels
+//! 0–3) chooses one of its 5 lattice cells by energy, then that lattice
+//! cell's alias table
 //! ([`place_by_alias`], tables in [`super::cell_alias`]). Inverting the
 //! marginal and conditional CDFs of the summed-area table
 //! ([`FaceSat::sample_in_rect`]) remains as the fallback for a piece that
@@ -21,13 +22,14 @@ use super::frame::{FixedRect, PatchFrame, PieceRects, Rect};
 use crate::sampler::warp::uniform_f64 as uniform;
 use crate::tiling::Pentomino;
 
-/// The most clipped cells enumerated for one pentomino. 96 covers the
+/// The most clipped cells of a pentomino placed by a row and a cell
+/// ([`place_by_rows`]); past it, the alias tables take it. 96 covers the
 /// level-3 pieces at depth 8 (the shipped probes' depth) and the level-4
 /// pieces at depth 9 (up to 80 cells), so that the alias tables are needed
 /// for levels 0–2 and 0–3. In bulk calls on the courtyard probe it was 4–10 %
 /// faster than 48, with which the level-3 pieces went through the alias
 /// tables (measured when the cells were enumerated one by one, before
-/// [`place_in_cells`] chose a row first).
+/// [`place_by_rows`] chose a row first).
 const MAX_CELLS: usize = 96;
 
 /// The HEALPix cells `([i0, i1), [j0, j1))` each rectangle overlaps.
@@ -48,8 +50,8 @@ fn cell_count(spans: &Spans) -> usize {
 }
 
 /// Density placement in an accepted piece (`rects` on `frame`'s face, of
-/// energy `energy`): its cells enumerated when there are at most
-/// [`MAX_CELLS`]; else through `alias()`, the lattice cells' alias tables of
+/// energy `energy`): a row of its cells and a cell of that row when there
+/// are at most [`MAX_CELLS`]; else through `alias()`, the lattice cells' alias tables of
 /// the piece's level, when there are some (asked for only then, since they
 /// are built on first use); else by inverting the summed-area table's CDFs.
 /// `None` when the piece holds no energy.
@@ -73,7 +75,7 @@ pub(super) fn place_in_pentomino<'a>(
     place_in_cells(sat, face, &rects.face, &spans, energy, u)
 }
 
-/// The most table rows [`place_in_cells`] keeps running masses for. A
+/// The most table rows [`place_by_rows`] keeps running masses for. A
 /// pentomino's block is square and its cell half as wide, so the
 /// [`MAX_CELLS`] cells of a piece it places span at most about 16 rows.
 const MAX_ROWS: usize = 24;
@@ -81,14 +83,10 @@ const MAX_ROWS: usize = 24;
 /// Places a point in the union of the two disjoint rectangles `rects` of
 /// `face` (overlapping the cells `spans`), with density proportional to the
 /// importance, from three uniform numbers in [0, 1): `u[0]` chooses where,
-/// `u[1]` and `u[2]` place the point there. `energy` is the pentomino's
-/// energy as the caller knows it (used only past [`MAX_CELLS`], where the
-/// CDFs are inverted). `None` when the pentomino holds no energy.
-///
-/// A row of clipped cells first, by its mass, then a cell of that row:
-/// the row's mass is its prefix sum along x at the rectangle's right edge
-/// minus at its left (8 reads), so the cost is rows plus columns, not their
-/// product. `u[0]` does both choices, rescaled to the chosen row.
+/// `u[1]` and `u[2]` place the point there. A row and then a cell
+/// ([`place_by_rows`]) up to [`MAX_CELLS`]; past it, or where that falls
+/// back, the CDF inversion, for which `energy` is the pentomino's energy as
+/// the caller knows it. `None` when the pentomino holds no energy.
 fn place_in_cells(
     sat: &FaceSat,
     face: usize,
@@ -97,9 +95,34 @@ fn place_in_cells(
     energy: f64,
     u: [f64; 3],
 ) -> Option<Placed> {
+    if cell_count(spans) <= MAX_CELLS
+        && let Some(placed) = place_by_rows(sat, face, rects, spans, u)
+    {
+        return placed;
+    }
+    place_by_inversion(sat, face, rects, energy, u)
+}
+
+/// [`place_in_cells`] by a row of clipped cells, chosen by its mass, and
+/// then a cell of that row: the row's mass is its prefix sum along x at the
+/// rectangle's right edge minus at its left (8 reads), so the cost is rows
+/// plus columns, not their product. `u[0]` makes both choices, rescaled to
+/// the chosen row, so that the cell is the one a scan of every cell in row
+/// order would pick, up to round-off at the boundaries. `Some(None)` when
+/// the pentomino holds no energy; `None` when the rows cannot place it:
+/// more than [`MAX_ROWS`] of them, or a chosen row whose mass was round-off
+/// of the prefix sums with no cell of positive mass (reached with a
+/// probability of that round-off's order, about 1e-16 of the face).
+fn place_by_rows(
+    sat: &FaceSat,
+    face: usize,
+    rects: &[Rect; 2],
+    spans: &Spans,
+    u: [f64; 3],
+) -> Option<Option<Placed>> {
     let rows: usize = spans.iter().map(|(_, (j0, j1))| j1 - j0).sum();
-    if cell_count(spans) > MAX_CELLS || rows > MAX_ROWS {
-        return place_by_inversion(sat, face, rects, energy, u);
+    if rows > MAX_ROWS {
+        return None;
     }
     let side = sat.side();
     // side is a power of two, so k·inv is k/side exactly.
@@ -133,7 +156,7 @@ fn place_in_cells(
         }
     }
     if !positive(total) {
-        return None;
+        return Some(None);
     }
     let target = u[0] * total;
     let chosen = first_past(&running[..count], target);
@@ -162,9 +185,7 @@ fn place_in_cells(
         };
         let row_total: f64 = (i0..i1).map(cell_mass).sum();
         if !positive(row_total) {
-            // The row's mass was round-off of its prefix sums: the exact
-            // inversion, rather than losing the point.
-            return place_by_inversion(sat, face, rects, energy, u);
+            return None;
         }
         let target = within * row_total;
         let (mut sum, mut last) = (0.0, i0);
@@ -183,13 +204,13 @@ fn place_in_cells(
         // Round-off past the end falls on the last cell that holds mass.
         let i = i.unwrap_or(last);
         let (x0, y0, x1, y1) = clip_cell(r, i, j, side);
-        return Some(Placed {
+        return Some(Some(Placed {
             x: x0 + u[1] * (x1 - x0),
             y: y0 + u[2] * (y1 - y0),
             density: sat.cell_energy(face, i, j) * (side * side) as f64,
-        });
+        }));
     }
-    None
+    Some(None)
 }
 
 /// The first entry of the running masses `running` past `target`; round-off
@@ -312,11 +333,20 @@ mod tests {
         (*state >> 11) as f64 / (1u64 << 53) as f64
     }
 
+    /// How a check expects the points to be placed.
+    #[derive(Clone, Copy, PartialEq)]
+    enum Path {
+        /// Every point by a row and a cell, none by the fallback.
+        Rows,
+        /// By the CDF inversion (past [`MAX_CELLS`]).
+        Inversion,
+    }
+
     /// Histograms placed points over a grid of sub-rectangles and checks
     /// each against its share of the pentomino's energy; also checks that
     /// every point lies in one of the rectangles, on a cell of positive
-    /// density equal to the one reported.
-    fn check_follows_density(sat: &FaceSat, face: usize, rects: [Rect; 2]) {
+    /// density equal to the one reported, and came by `path`.
+    fn check_follows_density(sat: &FaceSat, face: usize, rects: [Rect; 2], path: Path) {
         let energy: f64 = rects
             .iter()
             .map(|r| sat.rect(face, r.0, r.1, r.2, r.3))
@@ -334,6 +364,11 @@ mod tests {
         for _ in 0..n {
             let u = [next(&mut state), next(&mut state), next(&mut state)];
             let p = place_u(sat, face, &rects, energy, u).expect("energy > 0");
+            let by_rows = place_by_rows(sat, face, &rects, &spans(sat.side(), &rects), u);
+            match path {
+                Path::Rows => assert_eq!(by_rows, Some(Some(p)), "not by rows: {u:?}"),
+                Path::Inversion => assert!(cell_count(&spans(sat.side(), &rects)) > MAX_CELLS),
+            }
             let k = rects
                 .iter()
                 .position(|r| p.x >= r.0 && p.x <= r.2 && p.y >= r.1 && p.y <= r.3)
@@ -361,7 +396,7 @@ mod tests {
     #[test]
     fn small_pentominoes_choose_a_row_then_a_cell_and_follow_the_density() {
         // Depth 5: 32 cells per side. A 2×2 square of side 0.1 and its 1×1
-        // neighbour span 4–5 and 2–3 cells per side: the enumeration path.
+        // neighbour span 4–5 and 2–3 cells per side.
         let sat = sat(5);
         let rects = [(0.31, 0.42, 0.41, 0.52), (0.31, 0.52, 0.36, 0.57)];
         let cells = cell_count(&spans(32, &rects));
@@ -369,18 +404,30 @@ mod tests {
             cells <= MAX_CELLS,
             "{cells} cells: not the row-and-cell path"
         );
-        check_follows_density(&sat, 3, rects);
+        check_follows_density(&sat, 3, rects, Path::Rows);
+    }
+
+    /// Rectangles narrower than a cell, inside one column each (the row's
+    /// first cell is its last, covered from `fa` to `fb`), over 2–3 rows.
+    #[test]
+    fn sub_cell_pentominoes_follow_the_density_by_rows() {
+        let sat = sat(5); // cells of 1/32 = 0.03125
+        let rects = [(0.3187, 0.4, 0.3237, 0.45), (0.3441, 0.4, 0.3550, 0.43)];
+        for ((i0, i1), _) in spans(32, &rects) {
+            assert_eq!(i1 - i0, 1, "{rects:?}");
+        }
+        check_follows_density(&sat, 4, rects, Path::Rows);
     }
 
     #[test]
     fn large_pentominoes_invert_the_cdf_and_follow_the_density() {
         let sat = sat(5);
         let rects = [(0.1, 0.2, 0.5, 0.6), (0.1, 0.6, 0.3, 0.8)];
-        check_follows_density(&sat, 7, rects);
+        check_follows_density(&sat, 7, rects, Path::Inversion);
     }
 
     #[test]
-    fn rectangles_on_cell_edges_enumerate_only_overlapping_cells() {
+    fn rectangles_on_cell_edges_place_only_in_overlapping_cells() {
         // [0.25, 0.5] at 4 cells per side is exactly cell 1: one cell, not 2.
         assert_eq!(cell_span(0.25, 0.5, 4), (1, 2));
         assert_eq!(cell_span(0.0, 1.0, 4), (0, 4));
