@@ -37,10 +37,8 @@ pub(super) struct Located {
 #[derive(Clone, Copy)]
 pub(super) struct Pending {
     piece: Pentomino,
-    /// Known to lie wholly above the horizon (always, without one); `false`
-    /// may also mean only that the walk is to test it (see `sample_face`
-    /// for the roots under tabulated placement).
-    above: bool,
+    /// What is known of it against the horizon.
+    horizon: Horizon,
     /// Its root's threshold offset.
     root_offset: u64,
     /// Its energy.
@@ -48,6 +46,20 @@ pub(super) struct Pending {
     /// Its column of the position table: its [`family_context`], or
     /// [`ROOT`] for a root, whose column follows from its expected count.
     context: u8,
+}
+
+/// What a pending piece is known to be against the call's horizon.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Horizon {
+    /// Wholly above it (always, without a horizon).
+    Above,
+    /// Crossing it, by its root's cell caps, under density placement: the
+    /// walk's own test of the piece ([`side_of`], looser than the caps) is
+    /// not repeated. Its children are tested.
+    Straddles,
+    /// To be tested by the walk. Under tabulated placement the roots the
+    /// caps put above are tested again too (see `sample_face`).
+    Untested,
 }
 
 /// The [`Pending::context`] of a root.
@@ -136,16 +148,22 @@ impl<'a> Call<'a> {
         // on a cosine-weighted integrand grew from within 1 % to 2.1 %
         // (`tests/render_correctness.rs`, irradiance).
         let density_placement = self.sampler.options.placement == Placement::Density;
+        // Under density placement a root the caps put across the horizon is
+        // not tested again by the walk either: its corners with their wider
+        // margin said the same for every one of 20,000 tests in n = 4
+        // hemisphere calls on the courtyard probe, and a point is checked
+        // against the horizon when it is emitted anyway.
         let root = |k: usize, energy: f64| {
-            let above = match self.normal.map(|normal| roots.side(k, normal)) {
-                None => true,
-                Some(Side::Above) => density_placement,
+            let horizon = match self.normal.map(|normal| roots.side(k, normal)) {
+                None => Horizon::Above,
+                Some(Side::Above) if density_placement => Horizon::Above,
+                Some(Side::Straddles) if density_placement => Horizon::Straddles,
                 Some(Side::Below) => return None,
-                Some(Side::Straddles) => false,
+                Some(Side::Above | Side::Straddles) => Horizon::Untested,
             };
             Some(Pending {
                 piece: roots.pieces[k],
-                above,
+                horizon,
                 root_offset: root_offset(roots.ranks[k], face_rank),
                 energy,
                 context: ROOT,
@@ -231,7 +249,7 @@ impl<'a> Call<'a> {
         while let Some(pending) = stack.pop() {
             let Pending {
                 piece,
-                above: known_above,
+                horizon,
                 root_offset,
                 energy,
                 context,
@@ -260,9 +278,9 @@ impl<'a> Call<'a> {
                 continue; // rejected: no geometry needed
             }
             let rects = frame.piece_rects(&piece);
-            let mut straddles = false;
-            let mut above = known_above;
-            if let (Some(normal), false) = (self.normal, known_above) {
+            let mut straddles = horizon == Horizon::Straddles;
+            let mut above = horizon == Horizon::Above;
+            if let (Some(normal), Horizon::Untested) = (self.normal, horizon) {
                 match side_of(frame.face, bounds(&rects.face), normal) {
                     Side::Below => continue,
                     Side::Above => above = true,
@@ -279,7 +297,11 @@ impl<'a> Call<'a> {
                     };
                     stack.extend((0..4).map(|o| Pending {
                         piece: children[o],
-                        above,
+                        horizon: if above {
+                            Horizon::Above
+                        } else {
+                            Horizon::Untested
+                        },
                         root_offset,
                         energy: energies[o],
                         context: family_context(o, kept) as u8,
@@ -537,7 +559,7 @@ mod tests {
                             let cursor = call.systematic.as_ref().map(Cell::get);
                             let mut stack = vec![Pending {
                                 piece: root,
-                                above: true,
+                                horizon: Horizon::Above,
                                 root_offset: offset,
                                 energy,
                                 context: ROOT,
