@@ -53,9 +53,9 @@ pub(super) struct Pending {
 pub(super) enum Horizon {
     /// Wholly above it (always, without a horizon).
     Above,
-    /// Crossing it, by its root's cell caps, under density placement: the
-    /// walk's own test of the piece ([`side_of`], looser than the caps) is
-    /// not repeated. Its children are tested.
+    /// Not decided by its root's cell caps (they may cross it), under
+    /// density placement: the walk's own test of the piece ([`side_of`],
+    /// looser than the caps) is not repeated. Its children are tested.
     Straddles,
     /// To be tested by the walk. Under tabulated placement the roots the
     /// caps put above are tested again too (see `sample_face`).
@@ -148,11 +148,14 @@ impl<'a> Call<'a> {
         // on a cosine-weighted integrand grew from within 1 % to 2.1 %
         // (`tests/render_correctness.rs`, irradiance).
         let density_placement = self.sampler.options.placement == Placement::Density;
-        // Under density placement a root the caps put across the horizon is
-        // not tested again by the walk either: its corners with their wider
-        // margin said the same for every one of 20,000 tests in n = 4
-        // hemisphere calls on the courtyard probe, and a point is checked
-        // against the horizon when it is emitted anyway.
+        // Under density placement a root the caps leave undecided is not
+        // tested again by the walk either. The walk's corner test has the
+        // wider margin (1.5 chords of the root's bounds, against its cells'
+        // cap radii), so it should leave such a root undecided too (an
+        // estimate, not a proof). Of the walk's first 20,000 corner tests
+        // (roots and deeper pieces) in n = 4 hemisphere calls on the
+        // courtyard probe, every one said "straddles". And every emitted
+        // point is checked against the horizon anyway.
         let root = |k: usize, energy: f64| {
             let horizon = match self.normal.map(|normal| roots.side(k, normal)) {
                 None => Horizon::Above,

@@ -111,8 +111,9 @@ fn place_in_cells(
 /// order would pick, up to round-off at the boundaries. `Some(None)` when
 /// the pentomino holds no energy; `None` when the rows cannot place it:
 /// more than [`MAX_ROWS`] of them, or a chosen row whose mass was round-off
-/// of the prefix sums with no cell of positive mass (reached with a
-/// probability of that round-off's order, about 1e-16 of the face).
+/// of the prefix sums with no cell of positive mass (reached with the
+/// probability of that round-off, about 1e-16 of the face's energy, over
+/// the piece's mass).
 fn place_by_rows(
     sat: &FaceSat,
     face: usize,
@@ -367,7 +368,9 @@ mod tests {
             let by_rows = place_by_rows(sat, face, &rects, &spans(sat.side(), &rects), u);
             match path {
                 Path::Rows => assert_eq!(by_rows, Some(Some(p)), "not by rows: {u:?}"),
-                Path::Inversion => assert!(cell_count(&spans(sat.side(), &rects)) > MAX_CELLS),
+                Path::Inversion => {
+                    assert_eq!(Some(p), place_by_inversion(sat, face, &rects, energy, u))
+                }
             }
             let k = rects
                 .iter()

@@ -28,9 +28,10 @@ fn ceil_index_is_the_ceiling() {
 
 /// The integer lookup reads the prefix sum itself at every cell corner,
 /// and agrees with the f64 path to round-off elsewhere: at depths 0, 3, 7
-/// and 9 (the deepest table), on every level-6 tiling point of a face, and
-/// a unit on either side of every cell edge, where the floor decides the
-/// cell; coordinates past either end clamp to the face.
+/// and 9 (the deepest table), on every level-6 tiling point of a face
+/// (every 7th row of them at depth 9), and a unit on either side of every
+/// cell edge, where the floor decides the cell; coordinates past either end
+/// clamp to the face.
 #[test]
 fn the_integer_lookup_is_the_f64_lookup() {
     let to_face = 1.0 / FACE_UNITS as f64;
@@ -62,7 +63,8 @@ fn the_integer_lookup_is_the_f64_lookup() {
             }
         }
         // A unit either side of each cell edge, against a fixed other
-        // coordinate inside a cell.
+        // coordinate (inside a cell, except at depth 0, where it clamps to
+        // the face's edge).
         let inner = cell / 3 + 5 * cell / 2;
         for k in 0..=side as i64 {
             for d in [-1, 1] {
