@@ -96,22 +96,7 @@ impl FaceSat {
     /// density. Coordinates are clamped to \[0,1\].
     #[inline]
     pub fn cumulative(&self, face: usize, x: f64, y: f64) -> f64 {
-        let t = self.table(face);
-        let stride = self.side + 1;
-        let (i, fx) = split(x, self.side);
-        let (j, fy) = split(y, self.side);
-        let s00 = t[j * stride + i];
-        if fx == 0.0 && fy == 0.0 {
-            return s00;
-        }
-        let i1 = (i + 1).min(self.side);
-        let j1 = (j + 1).min(self.side);
-        let s10 = t[j * stride + i1];
-        let s01 = t[j1 * stride + i];
-        let s11 = t[j1 * stride + i1];
-        // Bilinear interpolation of the prefix sums is the exact integral of a
-        // density that is constant inside the cell.
-        s00 + fx * (s10 - s00) + fy * (s01 - s00) + fx * fy * (s11 - s10 - s01 + s00)
+        self.interpolate(face, split(x, self.side), split(y, self.side))
     }
 
     /// [`FaceSat::cumulative`] at a point given exactly in patch units, the
@@ -121,10 +106,18 @@ impl FaceSat {
     /// deep piece's energy makes 6 of these.
     #[inline]
     pub(super) fn cumulative_fixed(&self, face: usize, x: i64, y: i64) -> f64 {
+        self.interpolate(face, self.split_fixed(x), self.split_fixed(y))
+    }
+
+    /// The prefix sums of `face` at cell `(i, j)` plus the fractions
+    /// `(fx, fy)` inside it, for [`FaceSat::cumulative`] and
+    /// [`FaceSat::cumulative_fixed`]. Bilinear interpolation of the prefix
+    /// sums is the exact integral of a density that is constant inside the
+    /// cell.
+    #[inline]
+    fn interpolate(&self, face: usize, (i, fx): (usize, f64), (j, fy): (usize, f64)) -> f64 {
         let t = self.table(face);
         let stride = self.side + 1;
-        let (i, fx) = self.split_fixed(x);
-        let (j, fy) = self.split_fixed(y);
         let s00 = t[j * stride + i];
         if fx == 0.0 && fy == 0.0 {
             return s00;

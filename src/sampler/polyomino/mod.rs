@@ -17,10 +17,9 @@
 //!   cells by mass, uniform inside it; a row of its cells and then a cell
 //!   of that row from the summed-area tables of [`face_sat`] for small
 //!   pieces, `place.rs`, or one of its lattice cells and then that cell's
-//!   alias table for pieces of
-//!   levels 0–3, `cell_alias.rs`). The expected sample density
-//!   is then exactly `n·pdf(ω)` everywhere, and the weight `1/(n·pdf(ω))` makes
-//!   `Σ w f` unbiased for every integrand.
+//!   alias table for pieces of levels 0–3, `cell_alias.rs`). The expected
+//!   sample density is then exactly `n·pdf(ω)` everywhere, and the weight
+//!   `1/(n·pdf(ω))` makes `Σ w f` unbiased for every integrand.
 //! - [`Placement::Tabulated`]: the paper's `lut[structural index][…]`
 //!   position, its second index the piece's family context, which siblings
 //!   the same call accepts, in place of the paper's importance index (see

@@ -9,9 +9,8 @@
 //! them is chosen by its mass, from the table's prefix sums along the row,
 //! then a cell of that row ([`place_by_rows`]). A coarse one (tiling levels
 //! 0–3) chooses one of its 5 lattice cells by energy, then that lattice
-//! cell's alias table
-//! ([`place_by_alias`], tables in [`super::cell_alias`]). Inverting the
-//! marginal and conditional CDFs of the summed-area table
+//! cell's alias table ([`place_by_alias`], tables in [`super::cell_alias`]).
+//! Inverting the marginal and conditional CDFs of the summed-area table
 //! ([`FaceSat::sample_in_rect`]) remains as the fallback for a piece that
 //! neither covers, which no table depth up to 9 produces. All three give the
 //! same distribution.
@@ -51,9 +50,10 @@ fn cell_count(spans: &Spans) -> usize {
 
 /// Density placement in an accepted piece (`rects` on `frame`'s face, of
 /// energy `energy`): a row of its cells and a cell of that row when there
-/// are at most [`MAX_CELLS`]; else through `alias()`, the lattice cells' alias tables of
-/// the piece's level, when there are some (asked for only then, since they
-/// are built on first use); else by inverting the summed-area table's CDFs.
+/// are at most [`MAX_CELLS`]; else through `alias()`, the lattice cells'
+/// alias tables of the piece's level, when there are some (asked for only
+/// then, since they are built on first use); else by inverting the
+/// summed-area table's CDFs.
 /// `None` when the piece holds no energy.
 pub(super) fn place_in_pentomino<'a>(
     sat: &FaceSat,
