@@ -195,6 +195,17 @@ impl RankTable {
             .map_or(ordinal as u8 & 3, |d| d[ordinal & 3])
     }
 
+    /// The code digits of all 4 children of a parent with index `parent`
+    /// (the identity outside the table): [`RankTable::digit`] for each
+    /// ordinal.
+    #[inline]
+    pub fn digits(&self, parent: StructuralIndex) -> [u8; 4] {
+        self.digits
+            .get(parent as usize)
+            .copied()
+            .unwrap_or([0, 1, 2, 3])
+    }
+
     /// All rows.
     pub fn rows(&self) -> &[[u8; 4]] {
         &self.digits

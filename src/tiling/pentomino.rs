@@ -17,7 +17,7 @@
 //!   significant and `code / 4^level ∈ [0, 1)` is the threshold.
 
 use super::TilingError;
-use super::rules::rules;
+use super::rules::oriented_rules;
 use super::symmetry::Symmetry;
 use crate::structure::StructuralIndex;
 use glam::{DVec2, I64Vec2, IVec2};
@@ -215,23 +215,24 @@ impl Pentomino {
                 level: self.level.saturating_add(1),
             });
         }
-        let rule = rules()
+        let children = oriented_rules()
             .get(usize::from(self.scheme))
             .ok_or(TilingError::UnknownScheme {
                 scheme: self.scheme,
-            })?;
+            })?[usize::from(self.orientation.index())];
         let child_indices = crate::structure::try_children_of(self.structural_index)?;
+        let digits = crate::tables::ranks().digits(self.structural_index);
         let child_size = self.cell_size() / 2;
-        let place = 4u64.pow(u32::from(self.level));
+        // 4^level as a shift: the new digit's place, 2·level ≤ 60 bits up.
+        let place = 2 * u32::from(self.level);
         Ok(std::array::from_fn(|i| {
-            let rc = rule.children[i];
+            let child = children[i];
             Pentomino {
                 level: self.level + 1,
-                scheme: rc.scheme,
-                orientation: self.orientation.compose(rc.orientation),
-                origin: self.origin
-                    + self.orientation.apply_i64(rc.origin.as_i64vec2()) * child_size,
-                code: self.code + code_digit(self.structural_index, i) * place,
+                scheme: child.scheme,
+                orientation: child.orientation,
+                origin: self.origin + child.offset.as_i64vec2() * child_size,
+                code: self.code + (u64::from(digits[i]) << place),
                 structural_index: child_indices[i],
             }
         }))
@@ -241,6 +242,55 @@ impl Pentomino {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tiling::rules;
+
+    /// The table-driven subdivision is the production rule's definition:
+    /// each child's orientation is the parent's composed with the rule's,
+    /// its origin the parent's plus the rule's origin under the parent's
+    /// orientation, in child cells, and its code the parent's plus its rank
+    /// digit times 4^level; for both schemes, every orientation, negative
+    /// and positive origins, and levels up to the last that subdivides.
+    #[test]
+    fn children_follow_the_production_rules() {
+        let indices = crate::structure::hierarchy().index_count() as StructuralIndex;
+        let mut checked = 0;
+        for scheme in 0..2u8 {
+            for orientation in Symmetry::ALL {
+                for level in [0u8, 1, 7, 19, MAX_LEVEL - 1] {
+                    let size = 1i64 << (MAX_LEVEL - level);
+                    let parent = Pentomino {
+                        level,
+                        scheme,
+                        orientation,
+                        origin: I64Vec2::new(3 * size, -5 * size),
+                        code: (1u64 << (2 * u32::from(level))) - 1,
+                        structural_index: (u32::from(level) * 7 + u32::from(scheme)) % indices,
+                    };
+                    let children = parent.children().unwrap();
+                    let rule = &rules()[usize::from(scheme)];
+                    let child_indices =
+                        crate::structure::try_children_of(parent.structural_index).unwrap();
+                    for (i, child) in children.iter().enumerate() {
+                        let rc = rule.children[i];
+                        let expected = Pentomino {
+                            level: level + 1,
+                            scheme: rc.scheme,
+                            orientation: orientation.compose(rc.orientation),
+                            origin: parent.origin
+                                + orientation.apply_i64(rc.origin.as_i64vec2()) * (size / 2),
+                            code: parent.code
+                                + code_digit(parent.structural_index, i)
+                                    * 4u64.pow(u32::from(level)),
+                            structural_index: child_indices[i],
+                        };
+                        assert_eq!(*child, expected, "scheme {scheme}, {orientation:?}, {i}");
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(checked, 2 * 8 * 5 * 4);
+    }
 
     /// The shift gives each coordinate's cell: the quotient of the division
     /// it replaced for the non-negative coordinates of a patch or face, and

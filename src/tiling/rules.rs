@@ -160,6 +160,39 @@ pub fn rules() -> &'static [Rule; 2] {
     })
 }
 
+/// One child of a piece in the piece's own frame: [`RuleChild`] with the
+/// parent's orientation already applied, so that a subdivision is table
+/// reads, additions and one multiplication per coordinate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OrientedChild {
+    /// The child's orientation (the parent's composed with the rule's).
+    pub orientation: Symmetry,
+    /// The child's reference point relative to the parent's, in child cells.
+    pub offset: IVec2,
+    /// The subdivision scheme the child itself uses.
+    pub scheme: u8,
+}
+
+/// `oriented_rules()[scheme][orientation]`: the 4 children, in the rule's
+/// geometric order, of a piece of that scheme and orientation (from
+/// [`rules`]).
+pub fn oriented_rules() -> &'static [[[OrientedChild; 4]; 8]; 2] {
+    static ORIENTED: OnceLock<[[[OrientedChild; 4]; 8]; 2]> = OnceLock::new();
+    ORIENTED.get_or_init(|| {
+        let rules = rules();
+        std::array::from_fn(|scheme| {
+            std::array::from_fn(|o| {
+                let parent = Symmetry::from_index(o as u8);
+                rules[scheme].children.map(|rc| OrientedChild {
+                    orientation: parent.compose(rc.orientation),
+                    offset: parent.apply(rc.origin),
+                    scheme: rc.scheme,
+                })
+            })
+        })
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -65,6 +65,28 @@ pub(super) enum Horizon {
 /// The [`Pending::context`] of a root.
 const ROOT: u8 = u8::MAX;
 
+/// The traversal stack's starting capacity: 20 roots plus 3 more pieces per
+/// level for 31 levels is its deepest, 114.
+const STACK_CAPACITY: usize = 128;
+
+thread_local! {
+    /// Each thread's traversal stack, kept between calls: a fresh one was
+    /// an 8 kB allocation and free per call, about 3 % of an n = 4 call's
+    /// instructions.
+    static STACK: std::cell::RefCell<Vec<Pending>> =
+        std::cell::RefCell::new(Vec::with_capacity(STACK_CAPACITY));
+}
+
+/// Runs `f` with this thread's traversal stack (a new one if it is already
+/// in use further up this thread's stack, as a re-entrant call would find
+/// it).
+pub(super) fn with_stack<R>(f: impl FnOnce(&mut Vec<Pending>) -> R) -> R {
+    STACK.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut stack) => f(&mut stack),
+        Err(_) => f(&mut Vec::with_capacity(STACK_CAPACITY)),
+    })
+}
+
 /// One call's fixed state.
 pub(super) struct Call<'a> {
     sampler: &'a PolyominoSampler,

@@ -28,6 +28,34 @@ pub struct PieceRects {
 /// Half the patch side in fixed-point units (the centre of the symmetries).
 const HALF_PATCH: i64 = PATCH_SIDE as i64 * UNITS_PER_LEVEL0_CELL / 2;
 
+/// `RECT_STEPS[orientation]`: a P's 2×2 block and fifth cell under an
+/// orientation, as `[x0, y0, x1, y1]` in cells from its reference point.
+/// The block spans `o` to `o + 2·v1 + 2·v2` and the cell `o + 2·v2` to
+/// `o + v1 + 3·v2`, with `(v1, v2)` the canonical axes under the
+/// orientation.
+const RECT_STEPS: [[FixedRect; 2]; 8] = rect_steps();
+
+const fn rect_steps() -> [[FixedRect; 2]; 8] {
+    const fn span(a: [i64; 2], b: [i64; 2]) -> FixedRect {
+        let (x0, x1) = if a[0] < b[0] { (a[0], b[0]) } else { (b[0], a[0]) };
+        let (y0, y1) = if a[1] < b[1] { (a[1], b[1]) } else { (b[1], a[1]) };
+        [x0, y0, x1, y1]
+    }
+    let mut out = [[[0; 4]; 2]; 8];
+    let mut k = 0;
+    while k < 8 {
+        let m = Symmetry::from_index(k as u8).matrix();
+        // v1 = (m0, m2), v2 = (m1, m3).
+        let (a, b, c, d) = (m[0] as i64, m[1] as i64, m[2] as i64, m[3] as i64);
+        out[k] = [
+            span([0, 0], [2 * a + 2 * b, 2 * c + 2 * d]),
+            span([2 * b, 2 * d], [a + 3 * b, c + 3 * d]),
+        ];
+        k += 1;
+    }
+    out
+}
+
 /// A patch laid onto a face under a symmetry of the square.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PatchFrame {
@@ -82,9 +110,8 @@ impl PatchFrame {
     /// [`PatchFrame::rects`] in exact patch units.
     ///
     /// The frame's symmetry is linear about the patch centre, so the
-    /// corners are the mapped origin plus multiples of the piece's basis
-    /// mapped through the frame's symmetry, which is the canonical axes
-    /// (times the cell size) mapped through `symmetry ∘ orientation`: one
+    /// corners are the mapped origin plus multiples of the cell size, the
+    /// multiples fixed by `symmetry ∘ orientation` ([`RECT_STEPS`]): one
     /// point mapped about the centre instead of six (the corners and the
     /// basis), the same integers.
     #[inline]
@@ -92,14 +119,8 @@ impl PatchFrame {
         let o = self.face_point_fixed(p.origin);
         let mapped = self.symmetry.compose(p.orientation);
         let s = p.cell_size();
-        let v1 = mapped.apply_i64(I64Vec2::new(s, 0));
-        let v2 = mapped.apply_i64(I64Vec2::new(0, s));
-        let span =
-            |a: I64Vec2, b: I64Vec2| [a.x.min(b.x), a.y.min(b.y), a.x.max(b.x), a.y.max(b.y)];
-        [
-            span(o, o + 2 * v1 + 2 * v2),
-            span(o + 2 * v2, o + v1 + 3 * v2),
-        ]
+        RECT_STEPS[usize::from(mapped.index())]
+            .map(|[x0, y0, x1, y1]| [o.x + x0 * s, o.y + y0 * s, o.x + x1 * s, o.y + y1 * s])
     }
 
     /// Face coordinates of a canonical-frame position inside the pentomino.

@@ -348,14 +348,15 @@ impl PolyominoSampler {
         let shift = if randomise { rng.next_u64() } else { 0 };
         let (patch, symmetry) = self.patch_choice(randomise, rng);
         let call = Call::new(self, n, normaliser, shift, None);
-        let mut stack = Vec::with_capacity(128);
-        call.sample_face(
-            PatchFrame { face, symmetry },
-            self.roots(patch, symmetry, face),
-            &mut stack,
-            rng,
-            &mut |located| out.push(located.xy),
-        );
+        call::with_stack(|stack| {
+            call.sample_face(
+                PatchFrame { face, symmetry },
+                self.roots(patch, symmetry, face),
+                stack,
+                rng,
+                &mut |located| out.push(located.xy),
+            )
+        });
         Ok(())
     }
 
@@ -413,7 +414,6 @@ impl EnvSampler for PolyominoSampler {
         let shift = if randomise { rng.next_u64() } else { 0 };
         let call = Call::new(self, n, normaliser, shift, hemisphere);
         out.reserve(n + n / 4 + 4);
-        let mut stack = Vec::with_capacity(128);
         let mut radiance = RadianceBatch::new();
         let faces: [u8; 12] = match self.options.acceptance {
             Acceptance::Systematic => FACE_PATH,
@@ -421,24 +421,26 @@ impl EnvSampler for PolyominoSampler {
         };
         let choices: [(usize, Symmetry); 12] =
             std::array::from_fn(|_| self.patch_choice(randomise, rng));
-        for (face, (patch, symmetry)) in faces.into_iter().zip(choices) {
-            let face_total = self.sat.face_total(face as usize);
-            if !positive(face_total) {
-                continue;
+        call::with_stack(|stack| {
+            for (face, (patch, symmetry)) in faces.into_iter().zip(choices) {
+                let face_total = self.sat.face_total(face as usize);
+                if !positive(face_total) {
+                    continue;
+                }
+                // Systematic acceptance: a face whose mass holds no point of
+                // s + ℤ is passed over whole (at n = 4, most of the 12).
+                if call.with_cursor(|c| c.skip(call.count(face_total))) == Some(true) {
+                    continue;
+                }
+                call.sample_face(
+                    PatchFrame { face, symmetry },
+                    self.roots(patch, symmetry, face),
+                    stack,
+                    rng,
+                    &mut |located| call.emit(face, located, out, &mut radiance),
+                );
             }
-            // Systematic acceptance: a face whose mass holds no point of
-            // s + ℤ is passed over whole (at n = 4, most of the 12).
-            if call.with_cursor(|c| c.skip(call.count(face_total))) == Some(true) {
-                continue;
-            }
-            call.sample_face(
-                PatchFrame { face, symmetry },
-                self.roots(patch, symmetry, face),
-                &mut stack,
-                rng,
-                &mut |located| call.emit(face, located, out, &mut radiance),
-            );
-        }
+        });
         radiance.flush(&self.probe, out);
         Ok(())
     }

@@ -39,6 +39,27 @@ fn spans(side: usize, rects: &[Rect; 2]) -> Spans {
     rects.map(|r| (cell_span(r.0, r.2, side), cell_span(r.1, r.3, side)))
 }
 
+/// The fewest cells of a table of side `2^depth` that a level-`level`
+/// pentomino's two rectangles overlap, wherever it lies: a level-`level` cell
+/// is `w = 2^(depth − level) / 10` table cells wide, and a side of length
+/// `w` (the fifth cell) or `2w` (the block) overlaps at least `⌈w⌉` or
+/// `⌈2w⌉` of them, and at least 1. (Coordinates are multiples of the piece's
+/// cell, so a rectangle's edges are exactly on a table edge or at least a
+/// tenth of a table cell (or 2^-31 / 10 of a face) away from one, far past
+/// the round-off of [`spans`], which can then only add cells.)
+#[inline]
+fn fewest_cells(depth: u8, level: u8) -> usize {
+    let (block, cell) = match depth.checked_sub(level) {
+        Some(k) if k < 60 => {
+            let q = 1usize << k;
+            ((2 * q).div_ceil(10), q.div_ceil(10))
+        }
+        Some(_) => (usize::MAX / 4, usize::MAX / 4),
+        None => (1, 1),
+    };
+    block.saturating_mul(block).saturating_add(cell.saturating_mul(cell))
+}
+
 /// How many cells the spans hold.
 #[inline]
 fn cell_count(spans: &Spans) -> usize {
@@ -65,12 +86,17 @@ pub(super) fn place_in_pentomino<'a>(
     rng: &mut dyn rand::Rng,
 ) -> Option<Placed> {
     let face = usize::from(frame.face);
-    let spans = spans(sat.side(), &rects.face);
-    if cell_count(&spans) > MAX_CELLS
+    // The coarse levels always overlap more than MAX_CELLS cells, so their
+    // spans are not worked out just to say so.
+    let many = fewest_cells(sat.depth(), piece.level) > MAX_CELLS;
+    debug_assert!(!many || cell_count(&spans(sat.side(), &rects.face)) > MAX_CELLS);
+    let known = (!many).then(|| spans(sat.side(), &rects.face));
+    if known.is_none_or(|s| cell_count(&s) > MAX_CELLS)
         && let Some(alias) = alias()
     {
         return place_by_alias(alias, sat, face, piece, &rects.fixed, rng);
     }
+    let spans = known.unwrap_or_else(|| spans(sat.side(), &rects.face));
     let u = [uniform(rng), uniform(rng), uniform(rng)];
     place_in_cells(sat, face, &rects.face, &spans, energy, u)
 }
@@ -299,6 +325,46 @@ fn place_by_alias(
 mod tests {
     use super::*;
     use crate::sampler::polyomino::piece_energy::union_energy;
+
+    /// [`fewest_cells`] is a lower bound of the cells a piece's spans hold,
+    /// and the least of them at each level (reached somewhere), for every
+    /// piece of levels 0–4 of a few seed patches under every symmetry, at
+    /// table depths 3–9: whether a level's pieces all go to the alias tables
+    /// is decided from it without their spans.
+    #[test]
+    fn fewest_cells_is_the_least_count_of_each_level() {
+        let patches = seed_patches();
+        let mut checked = 0;
+        for depth in 3..=9u8 {
+            let side = 1usize << depth;
+            let mut least = [usize::MAX; 5];
+            for patch in patches.iter().step_by(patches.len() / 3) {
+                let mut level: Vec<Pentomino> = patch.pieces.to_vec();
+                for l in 0..5u8 {
+                    for symmetry in Symmetry::ALL {
+                        let frame = PatchFrame { face: 0, symmetry };
+                        for piece in &level {
+                            let count = cell_count(&spans(side, &frame.rects(piece)));
+                            assert!(
+                                count >= fewest_cells(depth, l),
+                                "depth {depth}, level {l}: {count} < {}",
+                                fewest_cells(depth, l)
+                            );
+                            least[usize::from(l)] = least[usize::from(l)].min(count);
+                            checked += 1;
+                        }
+                    }
+                    if l < 4 {
+                        level = level.iter().flat_map(|p| p.children().unwrap()).collect();
+                    }
+                }
+            }
+            for (l, &least) in least.iter().enumerate() {
+                assert_eq!(least, fewest_cells(depth, l as u8), "depth {depth}, level {l}");
+            }
+        }
+        assert!(checked > 7 * 3 * 8 * 6000, "{checked}");
+    }
 
     /// [`place_in_cells`] from explicit uniform numbers.
     fn place_u(
