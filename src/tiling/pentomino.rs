@@ -215,11 +215,12 @@ impl Pentomino {
                 level: self.level.saturating_add(1),
             });
         }
-        let children = oriented_rules()
-            .get(usize::from(self.scheme))
-            .ok_or(TilingError::UnknownScheme {
-                scheme: self.scheme,
-            })?[usize::from(self.orientation.index())];
+        let children =
+            oriented_rules()
+                .get(usize::from(self.scheme))
+                .ok_or(TilingError::UnknownScheme {
+                    scheme: self.scheme,
+                })?[usize::from(self.orientation.index())];
         let child_indices = crate::structure::try_children_of(self.structural_index)?;
         let digits = crate::tables::ranks().digits(self.structural_index);
         let child_size = self.cell_size() / 2;

@@ -13,6 +13,9 @@
 
 use crate::tiling::{MAX_LEVEL, PATCH_SIDE, UNITS_PER_LEVEL0_CELL};
 
+/// A coordinate's table cell and the fraction of the cell below it.
+pub(super) type FixedSplit = (usize, f64);
+
 /// Per-face summed-area tables of cell energies at one HEALPix depth.
 #[derive(Clone, Debug)]
 pub struct FaceSat {
@@ -99,19 +102,25 @@ impl FaceSat {
         self.interpolate(face, split(x, self.side), split(y, self.side))
     }
 
-    /// [`FaceSat::cumulative`] at a point given exactly in patch units, the
-    /// tiling's integer coordinates (`0..=PATCH_SIDE · 2^MAX_LEVEL` across the
-    /// face). The cell index is found with integer shifts and a constant
-    /// division instead of converting, clamping and truncating in f64; a
-    /// deep piece's energy makes 6 of these.
-    #[inline]
+    /// [`FaceSat::cumulative`] at a point given exactly in patch units (the
+    /// tests' reference for [`FaceSat::split_fixed`]).
+    #[cfg(test)]
     pub(super) fn cumulative_fixed(&self, face: usize, x: i64, y: i64) -> f64 {
         self.interpolate(face, self.split_fixed(x), self.split_fixed(y))
     }
 
+    /// [`FaceSat::cumulative`] at a point given exactly in patch units, the
+    /// tiling's integer coordinates (`0..=PATCH_SIDE · 2^MAX_LEVEL` across the
+    /// face), already split by [`FaceSat::split_fixed`]: a deep piece's 6
+    /// corners share 3 x and 3 y values, so its energy splits each once.
+    #[inline]
+    pub(super) fn cumulative_split(&self, face: usize, x: FixedSplit, y: FixedSplit) -> f64 {
+        self.interpolate(face, x, y)
+    }
+
     /// The prefix sums of `face` at cell `(i, j)` plus the fractions
     /// `(fx, fy)` inside it, for [`FaceSat::cumulative`] and
-    /// [`FaceSat::cumulative_fixed`]. Bilinear interpolation of the prefix
+    /// [`FaceSat::cumulative_split`]. Bilinear interpolation of the prefix
     /// sums is the exact integral of a density that is constant inside the
     /// cell.
     #[inline]
@@ -135,7 +144,7 @@ impl FaceSat {
     /// division by the constant `PATCH_SIDE` (a multiplication), and the
     /// fraction is the exact remainder scaled once.
     #[inline]
-    fn split_fixed(&self, x: i64) -> (usize, f64) {
+    pub(super) fn split_fixed(&self, x: i64) -> FixedSplit {
         let x = x.clamp(0, FACE_UNITS);
         let shift = u32::from(MAX_LEVEL - self.depth);
         let i = ((x >> shift) / LEVEL0_CELLS_PER_SIDE) as usize;

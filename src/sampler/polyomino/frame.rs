@@ -37,8 +37,16 @@ const RECT_STEPS: [[FixedRect; 2]; 8] = rect_steps();
 
 const fn rect_steps() -> [[FixedRect; 2]; 8] {
     const fn span(a: [i64; 2], b: [i64; 2]) -> FixedRect {
-        let (x0, x1) = if a[0] < b[0] { (a[0], b[0]) } else { (b[0], a[0]) };
-        let (y0, y1) = if a[1] < b[1] { (a[1], b[1]) } else { (b[1], a[1]) };
+        let (x0, x1) = if a[0] < b[0] {
+            (a[0], b[0])
+        } else {
+            (b[0], a[0])
+        };
+        let (y0, y1) = if a[1] < b[1] {
+            (a[1], b[1])
+        } else {
+            (b[1], a[1])
+        };
         [x0, y0, x1, y1]
     }
     let mut out = [[[0; 4]; 2]; 8];

@@ -23,27 +23,32 @@ pub(super) const REMAINDER_FLOOR: f64 = 1e-12;
 /// The energy of a pentomino's two rectangles (exact patch units) from the
 /// summed-area table. Of their 8 signed corner sums, the corner the P's block
 /// and fifth cell share enters once with each sign, so it is left out: 6
-/// lookups, each at an exact integer point ([`FaceSat::cumulative_fixed`]).
+/// lookups at exact integer points, whose 3 x and 3 y values are each
+/// split into a table cell and a fraction once ([`FaceSat::split_fixed`]).
 pub(super) fn union_energy(sat: &FaceSat, face: usize, fixed: &[FixedRect; 2]) -> f64 {
     let [block, cell] = fixed;
     let (px, py) = shared_corner(block, cell);
-    // A rectangle's corners with their inclusion-exclusion signs, the shared
-    // one skipped: it enters the block and the cell with opposite signs.
-    let corners = |r: &FixedRect| {
-        let mut e = 0.0;
-        for (x, y, s) in [
-            (r[2], r[3], 1.0),
-            (r[0], r[3], -1.0),
-            (r[2], r[1], -1.0),
-            (r[0], r[1], 1.0),
-        ] {
-            if x != px || y != py {
-                e += s * sat.cumulative_fixed(face, x, y);
-            }
-        }
-        e
+    // The block's other edges (b) and the cell's (q): the cell shares one x
+    // edge and one y edge with the block, so the 6 corners take 3 distinct
+    // x and 3 distinct y values, each split into its table cell once.
+    let bx = if block[0] == px { block[2] } else { block[0] };
+    let by = if block[1] == py { block[3] } else { block[1] };
+    let qx = if cell[0] == px { cell[2] } else { cell[0] };
+    let qy = if cell[1] == py { cell[3] } else { cell[1] };
+    let [sp, sb, sq] = [px, bx, qx].map(|x| sat.split_fixed(x));
+    let [tp, tb, tq] = [py, by, qy].map(|y| sat.split_fixed(y));
+    let at = |x, y| sat.cumulative_split(face, x, y);
+    // Inclusion-exclusion: a corner's sign in its rectangle is + where its
+    // x and y edges are both high or both low. The shared corner (p, p) has
+    // opposite signs in the two, and the cell's signs are the block's
+    // mirrored, so one sign `k` (the shared corner's in the block) serves.
+    let k = if (px == block[2]) == (py == block[3]) {
+        1.0
+    } else {
+        -1.0
     };
-    (corners(block) + corners(cell)).max(0.0)
+    let sum = at(sb, tb) - at(sb, tp) - at(sp, tb) + at(sq, tp) + at(sp, tq) - at(sq, tq);
+    (k * sum).max(0.0)
 }
 
 /// The corner a P-pentomino's 2×2 block and its fifth cell share. The cell

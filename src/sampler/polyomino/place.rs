@@ -57,7 +57,9 @@ fn fewest_cells(depth: u8, level: u8) -> usize {
         Some(_) => (usize::MAX / 4, usize::MAX / 4),
         None => (1, 1),
     };
-    block.saturating_mul(block).saturating_add(cell.saturating_mul(cell))
+    block
+        .saturating_mul(block)
+        .saturating_add(cell.saturating_mul(cell))
 }
 
 /// How many cells the spans hold.
@@ -360,7 +362,11 @@ mod tests {
                 }
             }
             for (l, &least) in least.iter().enumerate() {
-                assert_eq!(least, fewest_cells(depth, l as u8), "depth {depth}, level {l}");
+                assert_eq!(
+                    least,
+                    fewest_cells(depth, l as u8),
+                    "depth {depth}, level {l}"
+                );
             }
         }
         assert!(checked > 7 * 3 * 8 * 6000, "{checked}");
