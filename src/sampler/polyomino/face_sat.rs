@@ -122,8 +122,9 @@ impl FaceSat {
     /// `(fx, fy)` inside it, for [`FaceSat::cumulative`] and
     /// [`FaceSat::cumulative_split`]. Bilinear interpolation of the prefix
     /// sums is the exact integral of a density that is constant inside the
-    /// cell.
-    #[inline]
+    /// cell. Always inlined: called out of line, it cost bulk calls 175 of their
+    /// 3,762 instructions per sample in call overhead.
+    #[inline(always)]
     fn interpolate(&self, face: usize, (i, fx): (usize, f64), (j, fy): (usize, f64)) -> f64 {
         let t = self.table(face);
         let stride = self.side + 1;
