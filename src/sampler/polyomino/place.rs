@@ -4,16 +4,17 @@
 //!
 //! The importance is constant inside each HEALPix cell of the summed-area
 //! table, so the pentomino is a union of clipped cells, each uniform: the
-//! point goes into one of them, chosen by mass, uniformly. A small pentomino
-//! (the bulk of a large call) spans at most [`MAX_CELLS`] of them: a row of
-//! them is chosen by its mass, from the table's prefix sums along the row,
-//! then a cell of that row ([`place_by_rows`]). A coarse one (tiling levels
-//! 0–3) chooses one of its 5 lattice cells by energy, then that lattice
-//! cell's alias table ([`place_by_alias`], tables in [`super::cell_alias`]).
-//! Inverting the marginal and conditional CDFs of the summed-area table
-//! ([`FaceSat::sample_in_rect`]) remains as the fallback for a piece that
-//! neither covers, which no table depth up to 9 produces. All three give the
-//! same distribution.
+//! point goes into one of them, chosen by mass, uniformly. Most pieces of a
+//! large call overlap at most [`FEW_CELLS`] of them, which are enumerated
+//! ([`place_by_cells`]). A small pentomino spans at most [`MAX_CELLS`] of
+//! them: a row of them is chosen by its mass, from the table's prefix sums
+//! along the row, then a cell of that row ([`place_by_rows`]). A coarse one
+//! (tiling levels 0–3) chooses one of its 5 lattice cells by energy, then
+//! that lattice cell's alias table ([`place_by_alias`], tables in
+//! [`super::cell_alias`]). Inverting the marginal and conditional CDFs of
+//! the summed-area table ([`FaceSat::sample_in_rect`]) remains as the
+//! fallback for a piece that none covers, which no table depth up to 9
+//! produces. All four give the same distribution.
 
 use super::cell_alias::LatticeCellAlias;
 use super::face_sat::{FaceSat, Placed, cell_span, clip_cell, positive, row_cell_energy};
@@ -123,12 +124,81 @@ fn place_in_cells(
     energy: f64,
     u: [f64; 3],
 ) -> Option<Placed> {
-    if cell_count(spans) <= MAX_CELLS
+    let cells = cell_count(spans);
+    if cells <= FEW_CELLS {
+        return place_by_cells(sat, face, rects, spans, u);
+    }
+    if cells <= MAX_CELLS
         && let Some(placed) = place_by_rows(sat, face, rects, spans, u)
     {
         return placed;
     }
     place_by_inversion(sat, face, rects, energy, u)
+}
+
+/// The most clipped cells [`place_by_cells`] enumerates one by one. Most
+/// pieces of a bulk call overlap 2–6 table cells (75 % of them in a bulk call
+/// on the courtyard probe), for which a row's prefix-sum mass
+/// ([`place_by_rows`]) costs more reads than its cells' own energies.
+const FEW_CELLS: usize = 8;
+
+/// [`place_in_cells`] for at most [`FEW_CELLS`] clipped cells: each cell's
+/// mass is its energy times its clipped area, and `u[0]` picks the first
+/// cell, in row order, whose running mass passes it, the same cell a scan
+/// by rows picks up to round-off at the boundaries. `Some(None)` when the
+/// pentomino holds no energy.
+fn place_by_cells(
+    sat: &FaceSat,
+    face: usize,
+    rects: &[Rect; 2],
+    spans: &Spans,
+    u: [f64; 3],
+) -> Option<Placed> {
+    let side = sat.side();
+    // side is a power of two, so k·inv is k/side exactly.
+    let inv = 1.0 / side as f64;
+    // (rectangle, column, row, running mass, energy) of each clipped cell.
+    let mut cells = [(0usize, 0usize, 0usize, 0.0f64, 0.0f64); FEW_CELLS];
+    let mut count = 0;
+    let mut total = 0.0f64;
+    for (k, (&r, &((i0, i1), (j0, j1)))) in rects.iter().zip(spans).enumerate() {
+        for j in j0..j1 {
+            let height = (r.3.min((j + 1) as f64 * inv) - r.1.max(j as f64 * inv)).max(0.0);
+            let (lower, upper) = sat.row_pair(face, j);
+            for i in i0..i1 {
+                let width = (r.2.min((i + 1) as f64 * inv) - r.0.max(i as f64 * inv)).max(0.0);
+                let energy = row_cell_energy(lower, upper, i);
+                let mass = energy * width * height;
+                if positive(mass) {
+                    total += mass;
+                }
+                if let Some(cell) = cells.get_mut(count) {
+                    *cell = (k, i, j, total, energy);
+                    count += 1;
+                }
+            }
+        }
+    }
+    if !positive(total) {
+        return None;
+    }
+    let cells = &cells[..count];
+    let target = u[0] * total;
+    // Round-off past the end falls on the last cell that adds mass.
+    let &(k, i, j, _, energy) = cells.iter().find(|c| c.3 > target).or_else(|| {
+        cells
+            .iter()
+            .enumerate()
+            .rev()
+            .find(|&(n, c)| n == 0 || c.3 > cells[n - 1].3)
+            .map(|(_, c)| c)
+    })?;
+    let (x0, y0, x1, y1) = clip_cell(rects[k], i, j, side);
+    Some(Placed {
+        x: x0 + u[1] * (x1 - x0),
+        y: y0 + u[2] * (y1 - y0),
+        density: energy * (side * side) as f64,
+    })
 }
 
 /// [`place_in_cells`] by a row of clipped cells, chosen by its mass, and
@@ -411,6 +481,9 @@ mod tests {
     enum Path {
         /// Every point by a row and a cell, none by the fallback.
         Rows,
+        /// Every point by enumerating the few cells (at most
+        /// [`FEW_CELLS`]).
+        Cells,
         /// By the CDF inversion (past [`MAX_CELLS`]).
         Inversion,
     }
@@ -432,6 +505,9 @@ mod tests {
             by.min(bins - 1) * bins + bx.min(bins - 1)
         };
         let mut hist = vec![0usize; 2 * bins * bins];
+        // Points by cells that a scan by rows put elsewhere (round-off at
+        // the running masses' boundaries only).
+        let mut moved = 0;
         let n = 120_000;
         let mut state = 99u64;
         for _ in 0..n {
@@ -440,6 +516,12 @@ mod tests {
             let by_rows = place_by_rows(sat, face, &rects, &spans(sat.side(), &rects), u);
             match path {
                 Path::Rows => assert_eq!(by_rows, Some(Some(p)), "not by rows: {u:?}"),
+                Path::Cells => {
+                    let spans = spans(sat.side(), &rects);
+                    assert_eq!(Some(p), place_by_cells(sat, face, &rects, &spans, u));
+                    let q = by_rows.flatten().expect("the rows place it too");
+                    moved += usize::from(q.density != p.density || (q.x - p.x).abs() > 1e-9);
+                }
                 Path::Inversion => {
                     assert_eq!(Some(p), place_by_inversion(sat, face, &rects, energy, u))
                 }
@@ -452,6 +534,10 @@ mod tests {
             assert_eq!(p.density, sat.density(face, p.x, p.y), "{p:?}");
             hist[k * bins * bins + bin_of(&rects[k], p.x, p.y)] += 1;
         }
+        assert!(
+            moved <= n / 10_000,
+            "{moved} points in other cells than by rows"
+        );
         for (k, r) in rects.iter().enumerate() {
             let (w, h) = ((r.2 - r.0) / bins as f64, (r.3 - r.1) / bins as f64);
             for by in 0..bins {
@@ -483,15 +569,28 @@ mod tests {
     }
 
     /// Rectangles narrower than a cell, inside one column each (the row's
-    /// first cell is its last, covered from `fa` to `fb`), over 2–3 rows.
+    /// first cell is its last, covered from `fa` to `fb`), over 2–3 rows:
+    /// few enough cells to be enumerated, and the rows agree.
     #[test]
-    fn sub_cell_pentominoes_follow_the_density_by_rows() {
+    fn sub_cell_pentominoes_follow_the_density_by_cells() {
         let sat = sat(5); // cells of 1/32 = 0.03125
         let rects = [(0.3187, 0.4, 0.3237, 0.45), (0.3441, 0.4, 0.3550, 0.43)];
         for ((i0, i1), _) in spans(32, &rects) {
             assert_eq!(i1 - i0, 1, "{rects:?}");
         }
-        check_follows_density(&sat, 4, rects, Path::Rows);
+        assert!(cell_count(&spans(32, &rects)) <= FEW_CELLS);
+        check_follows_density(&sat, 4, rects, Path::Cells);
+    }
+
+    /// Two rectangles over 2×2 and 2×1 cells: enumerated, following the
+    /// density.
+    #[test]
+    fn few_cell_pentominoes_follow_the_density_by_cells() {
+        let sat = sat(5);
+        let rects = [(0.30, 0.40, 0.33, 0.43), (0.33, 0.40, 0.345, 0.415)];
+        let cells = cell_count(&spans(32, &rects));
+        assert!((4..=FEW_CELLS).contains(&cells), "{cells} cells");
+        check_follows_density(&sat, 6, rects, Path::Cells);
     }
 
     #[test]
