@@ -26,7 +26,7 @@ pub struct FaceSat {
     sums: Vec<f64>,
     total: f64,
     /// `1 / (PATCH_SIDE · 2^(MAX_LEVEL − depth))`: the reciprocal of a cell's
-    /// width in patch units, for [`FaceSat::cumulative_fixed`].
+    /// width in patch units, for [`FaceSat::split_fixed`].
     inv_cell_units: f64,
 }
 
@@ -43,7 +43,8 @@ impl FaceSat {
     /// Builds the tables from the energy of each nested cell at `depth`
     /// (`energy(index)` for index in 0..12·4^depth). Negative or non-finite
     /// energies count as 0. `depth` is at most HEALPix's 29 (and so below the
-    /// tiling's `MAX_LEVEL`, which [`FaceSat::cumulative_fixed`] relies on).
+    /// tiling's `MAX_LEVEL`, which the split of exact patch-unit coordinates
+    /// relies on).
     pub fn from_cell_energies(depth: u8, energy: impl Fn(u64) -> f64) -> Self {
         debug_assert!(depth <= MAX_LEVEL, "depth {depth}");
         let side = 1usize << depth;
@@ -122,7 +123,7 @@ impl FaceSat {
     /// `(fx, fy)` inside it, for [`FaceSat::cumulative`] and
     /// [`FaceSat::cumulative_split`]. Bilinear interpolation of the prefix
     /// sums is the exact integral of a density that is constant inside the
-    /// cell. Always inlined: called out of line, it cost bulk calls 175 of their
+    /// cell. Always inlined: called out of line, it cost bulk calls 172 of their
     /// 3,762 instructions per sample in call overhead.
     #[inline(always)]
     fn interpolate(&self, face: usize, (i, fx): (usize, f64), (j, fy): (usize, f64)) -> f64 {

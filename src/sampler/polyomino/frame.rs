@@ -119,7 +119,7 @@ impl PatchFrame {
     ///
     /// The frame's symmetry is linear about the patch centre, so the
     /// corners are the mapped origin plus multiples of the cell size, the
-    /// multiples fixed by `symmetry ∘ orientation` ([`RECT_STEPS`]): one
+    /// multiples fixed by `symmetry ∘ orientation` (`RECT_STEPS`): one
     /// point mapped about the centre instead of six (the corners and the
     /// basis), the same integers.
     #[inline]

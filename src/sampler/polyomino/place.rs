@@ -73,8 +73,9 @@ fn cell_count(spans: &Spans) -> usize {
 }
 
 /// Density placement in an accepted piece (`rects` on `frame`'s face, of
-/// energy `energy`): a row of its cells and a cell of that row when there
-/// are at most [`MAX_CELLS`]; else through `alias()`, the lattice cells'
+/// energy `energy`): one of its clipped table cells by mass when there are
+/// at most [`FEW_CELLS`], a row of its cells and a cell of that row when
+/// there are at most [`MAX_CELLS`]; else through `alias()`, the lattice cells'
 /// alias tables of the piece's level, when there are some (asked for only
 /// then, since they are built on first use); else by inverting the
 /// summed-area table's CDFs.
@@ -112,7 +113,8 @@ const MAX_ROWS: usize = 24;
 /// Places a point in the union of the two disjoint rectangles `rects` of
 /// `face` (overlapping the cells `spans`), with density proportional to the
 /// importance, from three uniform numbers in [0, 1): `u[0]` chooses where,
-/// `u[1]` and `u[2]` place the point there. A row and then a cell
+/// `u[1]` and `u[2]` place the point there. The cells one by one
+/// ([`place_by_cells`]) up to [`FEW_CELLS`], a row and then a cell
 /// ([`place_by_rows`]) up to [`MAX_CELLS`]; past it, or where that falls
 /// back, the CDF inversion, for which `energy` is the pentomino's energy as
 /// the caller knows it. `None` when the pentomino holds no energy.
@@ -145,7 +147,7 @@ const FEW_CELLS: usize = 8;
 /// [`place_in_cells`] for at most [`FEW_CELLS`] clipped cells: each cell's
 /// mass is its energy times its clipped area, and `u[0]` picks the first
 /// cell, in row order, whose running mass passes it, the same cell a scan
-/// by rows picks up to round-off at the boundaries. `Some(None)` when the
+/// by rows picks up to round-off at the boundaries. `None` when the
 /// pentomino holds no energy.
 fn place_by_cells(
     sat: &FaceSat,
@@ -154,6 +156,7 @@ fn place_by_cells(
     spans: &Spans,
     u: [f64; 3],
 ) -> Option<Placed> {
+    debug_assert!(cell_count(spans) <= FEW_CELLS, "{spans:?}");
     let side = sat.side();
     // side is a power of two, so k·inv is k/side exactly.
     let inv = 1.0 / side as f64;
@@ -520,7 +523,8 @@ mod tests {
                     let spans = spans(sat.side(), &rects);
                     assert_eq!(Some(p), place_by_cells(sat, face, &rects, &spans, u));
                     let q = by_rows.flatten().expect("the rows place it too");
-                    moved += usize::from(q.density != p.density || (q.x - p.x).abs() > 1e-9);
+                    let apart = (q.x - p.x).abs().max((q.y - p.y).abs()) > 1e-9;
+                    moved += usize::from(q.density != p.density || apart);
                 }
                 Path::Inversion => {
                     assert_eq!(Some(p), place_by_inversion(sat, face, &rects, energy, u))
@@ -582,8 +586,8 @@ mod tests {
         check_follows_density(&sat, 4, rects, Path::Cells);
     }
 
-    /// Two rectangles over 2×2 and 2×1 cells: enumerated, following the
-    /// density.
+    /// Two rectangles over 2×2 cells each, 8 cells in all (the most that are
+    /// enumerated): following the density.
     #[test]
     fn few_cell_pentominoes_follow_the_density_by_cells() {
         let sat = sat(5);
