@@ -190,14 +190,11 @@ impl RankTable {
     /// (the identity outside the table).
     #[inline]
     pub fn digit(&self, parent: StructuralIndex, ordinal: usize) -> u8 {
-        self.digits
-            .get(parent as usize)
-            .map_or(ordinal as u8 & 3, |d| d[ordinal & 3])
+        self.digits(parent)[ordinal & 3]
     }
 
     /// The code digits of all 4 children of a parent with index `parent`
-    /// (the identity outside the table): [`RankTable::digit`] for each
-    /// ordinal.
+    /// (the identity outside the table).
     #[inline]
     pub fn digits(&self, parent: StructuralIndex) -> [u8; 4] {
         self.digits

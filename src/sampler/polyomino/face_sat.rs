@@ -14,7 +14,7 @@
 use crate::tiling::{MAX_LEVEL, PATCH_SIDE, UNITS_PER_LEVEL0_CELL};
 
 /// A coordinate's table cell and the fraction of the cell below it.
-pub(super) type FixedSplit = (usize, f64);
+pub(super) type CellSplit = (usize, f64);
 
 /// Per-face summed-area tables of cell energies at one HEALPix depth.
 #[derive(Clone, Debug)]
@@ -110,23 +110,16 @@ impl FaceSat {
         self.interpolate(face, self.split_fixed(x), self.split_fixed(y))
     }
 
-    /// [`FaceSat::cumulative`] at a point given exactly in patch units, the
-    /// tiling's integer coordinates (`0..=PATCH_SIDE · 2^MAX_LEVEL` across the
-    /// face), already split by [`FaceSat::split_fixed`]: a deep piece's 6
-    /// corners share 3 x and 3 y values, so its energy splits each once.
-    #[inline]
-    pub(super) fn cumulative_split(&self, face: usize, x: FixedSplit, y: FixedSplit) -> f64 {
-        self.interpolate(face, x, y)
-    }
-
-    /// The prefix sums of `face` at cell `(i, j)` plus the fractions
-    /// `(fx, fy)` inside it, for [`FaceSat::cumulative`] and
-    /// [`FaceSat::cumulative_split`]. Bilinear interpolation of the prefix
+    /// The prefix sums of `face` at a point already split into its cells and
+    /// fractions (`(i, fx)`, `(j, fy)`): [`FaceSat::cumulative`] for f64
+    /// coordinates, and a deep piece's corners in exact patch units, split
+    /// by [`FaceSat::split_fixed`] (its 6 corners share 3 x and 3 y values,
+    /// so its energy splits each once). Bilinear interpolation of the prefix
     /// sums is the exact integral of a density that is constant inside the
-    /// cell. Always inlined: called out of line, it cost bulk calls 172 of their
-    /// 3,762 instructions per sample in call overhead.
+    /// cell. Always inlined: called out of line, it cost bulk calls 172 of
+    /// their 3,762 instructions per sample in call overhead.
     #[inline(always)]
-    fn interpolate(&self, face: usize, (i, fx): (usize, f64), (j, fy): (usize, f64)) -> f64 {
+    pub(super) fn interpolate(&self, face: usize, (i, fx): CellSplit, (j, fy): CellSplit) -> f64 {
         let t = self.table(face);
         let stride = self.side + 1;
         let s00 = t[j * stride + i];
@@ -146,7 +139,7 @@ impl FaceSat {
     /// division by the constant `PATCH_SIDE` (a multiplication), and the
     /// fraction is the exact remainder scaled once.
     #[inline]
-    pub(super) fn split_fixed(&self, x: i64) -> FixedSplit {
+    pub(super) fn split_fixed(&self, x: i64) -> CellSplit {
         let x = x.clamp(0, FACE_UNITS);
         let shift = u32::from(MAX_LEVEL - self.depth);
         let i = ((x >> shift) / LEVEL0_CELLS_PER_SIDE) as usize;
@@ -312,7 +305,7 @@ fn cell_units(depth: u8) -> i64 {
 
 /// Splits a face coordinate into a cell index and the fraction inside it.
 #[inline]
-fn split(x: f64, side: usize) -> (usize, f64) {
+fn split(x: f64, side: usize) -> CellSplit {
     let s = (x.clamp(0.0, 1.0)) * side as f64;
     let i = (s as usize).min(side);
     let f = if i == side { 0.0 } else { s - i as f64 };

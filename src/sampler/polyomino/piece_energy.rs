@@ -37,7 +37,7 @@ pub(super) fn union_energy(sat: &FaceSat, face: usize, fixed: &[FixedRect; 2]) -
     let qy = if cell[1] == py { cell[3] } else { cell[1] };
     let [sp, sb, sq] = [px, bx, qx].map(|x| sat.split_fixed(x));
     let [tp, tb, tq] = [py, by, qy].map(|y| sat.split_fixed(y));
-    let at = |x, y| sat.cumulative_split(face, x, y);
+    let at = |x, y| sat.interpolate(face, x, y);
     // Inclusion-exclusion: a corner's sign in its rectangle is + where its
     // x and y edges are both high or both low. The shared corner (p, p) has
     // opposite signs in the two, and the cell's signs are the block's

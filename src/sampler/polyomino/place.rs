@@ -160,23 +160,26 @@ fn place_by_cells(
     let side = sat.side();
     // side is a power of two, so k·inv is k/side exactly.
     let inv = 1.0 / side as f64;
-    // (rectangle, column, row, running mass, energy) of each clipped cell.
-    let mut cells = [(0usize, 0usize, 0usize, 0.0f64, 0.0f64); FEW_CELLS];
+    // (rectangle, column, row, energy) of each clipped cell, and the running
+    // masses.
+    let mut cells = [(0usize, 0usize, 0usize, 0.0f64); FEW_CELLS];
+    let mut running = [0.0f64; FEW_CELLS];
     let mut count = 0;
     let mut total = 0.0f64;
     for (k, (&r, &((i0, i1), (j0, j1)))) in rects.iter().zip(spans).enumerate() {
         for j in j0..j1 {
-            let height = (r.3.min((j + 1) as f64 * inv) - r.1.max(j as f64 * inv)).max(0.0);
+            let height = overlap(r.1, r.3, j, inv);
             let (lower, upper) = sat.row_pair(face, j);
             for i in i0..i1 {
-                let width = (r.2.min((i + 1) as f64 * inv) - r.0.max(i as f64 * inv)).max(0.0);
+                let width = overlap(r.0, r.2, i, inv);
                 let energy = row_cell_energy(lower, upper, i);
                 let mass = energy * width * height;
                 if positive(mass) {
                     total += mass;
                 }
-                if let Some(cell) = cells.get_mut(count) {
-                    *cell = (k, i, j, total, energy);
+                if count < FEW_CELLS {
+                    cells[count] = (k, i, j, energy);
+                    running[count] = total;
                     count += 1;
                 }
             }
@@ -185,17 +188,7 @@ fn place_by_cells(
     if !positive(total) {
         return None;
     }
-    let cells = &cells[..count];
-    let target = u[0] * total;
-    // Round-off past the end falls on the last cell that adds mass.
-    let &(k, i, j, _, energy) = cells.iter().find(|c| c.3 > target).or_else(|| {
-        cells
-            .iter()
-            .enumerate()
-            .rev()
-            .find(|&(n, c)| n == 0 || c.3 > cells[n - 1].3)
-            .map(|(_, c)| c)
-    })?;
+    let (k, i, j, energy) = cells[first_past(&running[..count], u[0] * total)];
     let (x0, y0, x1, y1) = clip_cell(rects[k], i, j, side);
     Some(Placed {
         x: x0 + u[1] * (x1 - x0),
@@ -243,7 +236,7 @@ fn place_by_rows(
         let fa = (r.0 * s - a as f64).clamp(0.0, 1.0);
         let fb = (r.2 * s - b as f64).clamp(0.0, 1.0);
         for j in j0..j1 {
-            let height = (r.3.min((j + 1) as f64 * inv) - r.1.max(j as f64 * inv)).max(0.0);
+            let height = overlap(r.1, r.3, j, inv);
             let (lower, upper) = sat.row_pair(face, j);
             // Cells a..b of the row, whole: the row's prefix sums at b and a.
             let whole = (upper[b] - lower[b]) - (upper[a] - lower[a]);
@@ -281,7 +274,7 @@ fn place_by_rows(
         // The row's clipped cells by mass (its height is common to them):
         // their total, then the first whose running mass passes the target.
         let cell_mass = |i: usize| {
-            let w = (r.2.min((i + 1) as f64 * inv) - r.0.max(i as f64 * inv)).max(0.0);
+            let w = overlap(r.0, r.2, i, inv);
             let mass = row_cell_energy(lower, upper, i) * w;
             if positive(mass) { mass } else { 0.0 }
         };
@@ -313,6 +306,13 @@ fn place_by_rows(
         }));
     }
     Some(None)
+}
+
+/// How much of the table cell `k` (of width `inv`) the interval `[lo, hi]`
+/// covers, along one axis.
+#[inline]
+fn overlap(lo: f64, hi: f64, k: usize, inv: f64) -> f64 {
+    (hi.min((k + 1) as f64 * inv) - lo.max(k as f64 * inv)).max(0.0)
 }
 
 /// The first entry of the running masses `running` past `target`; round-off
