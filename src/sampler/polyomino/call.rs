@@ -198,6 +198,14 @@ impl<'a> Call<'a> {
             // Systematic acceptance: root by root, each subtree walked before
             // the next root, as the depth-first order requires.
             Some(order) => {
+                // An order comes with systematic acceptance only. Its
+                // cursor is kept in a local over the scan and its walks
+                // (the call's shared one in memory cost a load and a store
+                // per piece), and handed back to the call at the end.
+                let Some(shared) = self.systematic.as_ref() else {
+                    return;
+                };
+                let mut cursor = shared.get();
                 let face_v = self.count(roots.face_energy);
                 // What the roots' own sum may differ from the face's by.
                 let slack = 256.0 * f64::EPSILON * face_v;
@@ -209,44 +217,49 @@ impl<'a> Call<'a> {
                 // only after a visit. (A skip missed this way only means
                 // visiting the rest's roots, which the skip stands in for.)
                 let mut visited = false;
-                for &k in order {
+                for (&k, cells) in order.order.iter().zip(&order.cells) {
                     // The rest of the face holds no point of s + ℤ: the
                     // cursor moves over it as visiting its (terminal) roots
                     // would.
-                    if std::mem::take(&mut visited)
-                        && self.with_cursor(|c| c.skip_within(face_v - laid, slack)) == Some(true)
-                    {
+                    if std::mem::take(&mut visited) && cursor.skip_within(face_v - laid, slack) {
                         break;
                     }
-                    let k = usize::from(k);
-                    let energy = roots.energy(k);
+                    let energy = roots.cells_energy(cells);
                     let v = self.count(energy);
                     laid += v;
                     // A terminal root that holds no point of s + ℤ: the
-                    // cursor moves on exactly as visiting it would.
-                    if positive(v) && v < 1.0 && self.with_cursor(|c| c.pass(v)) == Some(true) {
+                    // cursor moves on exactly as visiting it would (a root
+                    // of no energy moves it by 0, as its visit would not).
+                    if v < 1.0 && cursor.pass(v) {
                         continue;
                     }
                     visited = true;
-                    match root(k, energy) {
+                    match root(usize::from(k), energy) {
                         Some(pending) => {
                             stack.push(pending);
-                            self.walk(frame, stack, rng, emit);
+                            cursor = self
+                                .walk(frame, stack, Some(cursor), rng, emit)
+                                .unwrap_or(cursor);
                         }
                         // Below the horizon: a terminal root takes its
                         // share of the cursor (its points dropped), a
                         // subdivided one none, as in the walk.
                         None => {
                             if positive(v) && v < 1.0 {
-                                self.with_cursor(|c| c.accept(v));
+                                cursor.accept(v);
                             }
                         }
                     }
                 }
+                shared.set(cursor);
             }
             None => {
                 stack.extend((0..roots.pieces.len()).filter_map(|k| root(k, roots.energy(k))));
-                self.walk(frame, stack, rng, emit);
+                let cursor = self.systematic.as_ref().map(Cell::get);
+                let cursor = self.walk(frame, stack, cursor, rng, emit);
+                if let (Some(shared), Some(cursor)) = (&self.systematic, cursor) {
+                    shared.set(cursor);
+                }
             }
         }
     }
@@ -266,9 +279,10 @@ impl<'a> Call<'a> {
         &self,
         frame: PatchFrame,
         stack: &mut Vec<Pending>,
+        mut cursor: Option<Systematic>,
         rng: &mut dyn rand::Rng,
         emit: &mut dyn FnMut(Located),
-    ) {
+    ) -> Option<Systematic> {
         // Every piece comes with its energy: the roots' from their table,
         // the children's from their parent's subdivision.
         while let Some(pending) = stack.pop() {
@@ -294,8 +308,8 @@ impl<'a> Call<'a> {
             // horizon test before the count would break that.
             let count = if subdivide {
                 0
-            } else if let Some(count) = self.with_cursor(|c| c.accept(v)) {
-                count
+            } else if let Some(c) = cursor.as_mut() {
+                c.accept(v)
             } else {
                 self.threshold_count(&piece, root_offset, v)
             };
@@ -316,7 +330,7 @@ impl<'a> Call<'a> {
                 if let Ok(children) = piece.children() {
                     let energies = self.children_energies(frame, &children, energy);
                     let kept = if self.family_contexts {
-                        self.accepted_siblings(&children, &energies, root_offset)
+                        self.accepted_siblings(cursor, &children, &energies, root_offset)
                     } else {
                         0
                     };
@@ -342,6 +356,7 @@ impl<'a> Call<'a> {
                 }
             }
         }
+        cursor
     }
 
     /// The paper's count for a terminal piece of expected count `v`:
@@ -362,7 +377,8 @@ impl<'a> Call<'a> {
     /// Which of the 4 children (energies `energies`) of a piece being
     /// subdivided this call will accept, as a mask of ordinals: what their
     /// tabulated positions' [`family_context`] needs. The thresholds decide
-    /// each child alone. The systematic cursor is run ahead on a copy, over
+    /// each child alone. The systematic cursor (`cursor`, the walk's) is run
+    /// ahead on a copy, over
     /// the children in the order the stack will pop them (last first), a
     /// subdivided child taking its whole mass as its subtree will (up to the
     /// round-off between its mass and its leaves' sum). In a hemisphere a
@@ -372,11 +388,11 @@ impl<'a> Call<'a> {
     /// chooses which tabulated point is read.
     fn accepted_siblings(
         &self,
+        mut cursor: Option<Systematic>,
         children: &[Pentomino; 4],
         energies: &[f64; 4],
         root_offset: u64,
     ) -> u8 {
-        let mut cursor = self.systematic.as_ref().map(Cell::get);
         let mut kept = 0u8;
         for o in (0..4).rev() {
             if !positive(energies[o]) {
@@ -577,11 +593,12 @@ mod tests {
                                 root_offset(roots.ranks[k], sampler.face_rank[usize::from(face)]);
                             let children = root.children().unwrap();
                             let energies = call.children_energies(frame, &children, energy);
-                            let predicted = call.accepted_siblings(&children, &energies, offset);
-                            let terminal: Vec<bool> =
-                                energies.iter().map(|&e| call.count(e) < 1.0).collect();
                             // Walk this root alone, from the cursor as it stands.
                             let cursor = call.systematic.as_ref().map(Cell::get);
+                            let predicted =
+                                call.accepted_siblings(cursor, &children, &energies, offset);
+                            let terminal: Vec<bool> =
+                                energies.iter().map(|&e| call.count(e) < 1.0).collect();
                             let mut stack = vec![Pending {
                                 piece: root,
                                 horizon: Horizon::Above,
@@ -590,20 +607,27 @@ mod tests {
                                 context: ROOT,
                             }];
                             let mut walked = 0u8;
-                            call.walk(frame, &mut stack, &mut rng, &mut |p: Located| {
-                                for (o, c) in children.iter().enumerate() {
-                                    let inside = frame.rects(c).iter().any(|r| {
-                                        p.xy.x > r.0 && p.xy.x < r.2 && p.xy.y > r.1 && p.xy.y < r.3
-                                    });
-                                    if inside && terminal[o] {
-                                        walked |= 1 << o;
+                            // (The walk's cursor is dropped, so every root
+                            // starts alike.)
+                            let _ = call.walk(
+                                frame,
+                                &mut stack,
+                                cursor,
+                                &mut rng,
+                                &mut |p: Located| {
+                                    for (o, c) in children.iter().enumerate() {
+                                        let inside = frame.rects(c).iter().any(|r| {
+                                            p.xy.x > r.0
+                                                && p.xy.x < r.2
+                                                && p.xy.y > r.1
+                                                && p.xy.y < r.3
+                                        });
+                                        if inside && terminal[o] {
+                                            walked |= 1 << o;
+                                        }
                                     }
-                                }
-                            });
-                            // Restore the cursor, so every root starts alike.
-                            if let (Some(cell), Some(c)) = (call.systematic.as_ref(), cursor) {
-                                cell.set(c);
-                            }
+                                },
+                            );
                             assert_eq!(
                                 predicted, walked,
                                 "{acceptance:?} face {face} n {n} root {k}: energies {energies:?}"

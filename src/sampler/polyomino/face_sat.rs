@@ -25,6 +25,9 @@ pub struct FaceSat {
     /// energy of cells [0,i)×[0,j) of that face (ix along x, iy along y).
     sums: Vec<f64>,
     total: f64,
+    /// Each face's total, the last entry of its table, kept together: a
+    /// call reads all 12, and read from the tables they were 12 cache lines.
+    face_totals: [f64; 12],
     /// `1 / (PATCH_SIDE · 2^(MAX_LEVEL − depth))`: the reciprocal of a cell's
     /// width in patch units, for [`FaceSat::split_fixed`].
     inv_cell_units: f64,
@@ -64,12 +67,14 @@ impl FaceSat {
                 }
             }
         }
-        let total = (0..12).map(|f| sums[f * per_face + per_face - 1]).sum();
+        let face_totals: [f64; 12] = std::array::from_fn(|f| sums[f * per_face + per_face - 1]);
+        let total = face_totals.iter().sum();
         Self {
             depth,
             side,
             sums,
             total,
+            face_totals,
             inv_cell_units: 1.0 / cell_units(depth) as f64,
         }
     }
@@ -85,9 +90,9 @@ impl FaceSat {
     }
 
     /// The energy of a whole face.
+    #[inline]
     pub fn face_total(&self, face: usize) -> f64 {
-        let stride = self.side + 1;
-        self.sums[face * stride * stride + stride * stride - 1]
+        self.face_totals[face]
     }
 
     #[inline]

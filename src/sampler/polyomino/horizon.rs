@@ -147,6 +147,30 @@ pub(super) fn side_of_cells(sides: impl Iterator<Item = Side>) -> Side {
     }
 }
 
+/// [`lattice_cell_caps`] by face, `[face][cy · 10 + cx]`, each face's 100
+/// padded to 256 with caps that decide nothing (never read), so that a
+/// root's `u8` cell index needs no bounds check.
+pub(super) fn face_cell_caps() -> &'static [[Cap; 256]] {
+    static CAPS: OnceLock<Vec<[Cap; 256]>> = OnceLock::new();
+    CAPS.get_or_init(|| {
+        let caps = lattice_cell_caps();
+        let undecided = Cap {
+            centre: DVec3::Z,
+            sin_radius: 2.0,
+        };
+        (0..12)
+            .map(|face| {
+                std::array::from_fn(|cell| {
+                    caps.get(face * 100 + cell)
+                        .filter(|_| cell < 100)
+                        .copied()
+                        .unwrap_or(undecided)
+                })
+            })
+            .collect()
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -179,6 +203,27 @@ mod tests {
                     .unwrap();
                     let angle = cap.centre.cross(p).length().atan2(cap.centre.dot(p));
                     assert!(angle + 1e-7 <= rho, "cell {k}: {angle} against {rho}");
+                }
+            }
+        }
+    }
+
+    /// The per-face caps are the lattice caps, and their padding decides
+    /// nothing against any horizon.
+    #[test]
+    fn face_cell_caps_are_the_lattice_caps_padded_with_undecided_ones() {
+        let (all, by_face) = (lattice_cell_caps(), face_cell_caps());
+        assert_eq!(by_face.len(), 12);
+        let normals = [DVec3::X, DVec3::NEG_Y, DVec3::Z, DVec3::new(0.6, -0.0, 0.8)];
+        for (face, caps) in by_face.iter().enumerate() {
+            for (cell, cap) in caps.iter().enumerate() {
+                if cell < 100 {
+                    let want = all[face * 100 + cell];
+                    assert_eq!((cap.centre, cap.sin_radius), (want.centre, want.sin_radius));
+                } else {
+                    for n in normals {
+                        assert!(cap.side(n) == Side::Straddles, "face {face} cell {cell}");
+                    }
                 }
             }
         }

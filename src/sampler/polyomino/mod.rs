@@ -40,6 +40,7 @@
 mod acceptance;
 mod call;
 mod cell_alias;
+mod choice;
 pub mod face_sat;
 pub mod frame;
 pub mod hemisphere;
@@ -62,9 +63,11 @@ use face_sat::{FaceSat, positive};
 use frame::PatchFrame;
 use glam::{DVec2, DVec3, Vec3};
 use hemisphere::HemisphereEnergy;
-use horizon::lattice_cell_caps;
+use horizon::face_cell_caps;
 use lattice::LatticeSums;
-use roots::{FACE_PATH, Roots, face_ranks, framed_root_cells, hilbert_root_order, symmetric_cells};
+use roots::{
+    FACE_PATH, RootOrder, Roots, face_ranks, framed_root_cells, hilbert_root_order, symmetric_cells,
+};
 pub use roots::{root_offset, root_ranks};
 use std::f64::consts::FRAC_PI_3;
 use std::sync::{Arc, OnceLock};
@@ -163,14 +166,17 @@ pub struct PolyominoSampler {
     /// 800 bytes per patch, 819 kB in all, of which a call reads one
     /// 100-byte row per face, as it read the patch's unmapped cells before.
     root_cells: Vec<[[[u8; 5]; 20]; 8]>,
-    /// The energy of each level-0 lattice cell, `[face · 100 + cy · 10 + cx]`:
-    /// 9.6 kB, so a root's energy (5 of them) costs no cache miss.
-    lattice_cell_energy: Vec<f64>,
+    /// The energy of each level-0 lattice cell, `[face][cy · 10 + cx]`:
+    /// 9.6 kB read, so a root's energy (5 of them) costs no cache miss. Each
+    /// face's row is padded to 256 entries (zeros past 100, never read), so
+    /// that a root's `u8` cell index needs no bounds check: 5 compares and
+    /// branches per root, of about 80 roots an n = 4 call sums.
+    lattice_cell_energy: Vec<[f64; 256]>,
     /// Each face's sum of its 100 lattice cells' energies.
     lattice_face_energy: [f64; 12],
     /// Hilbert order of each patch's roots under each symmetry
     /// (`[patch·8 + symmetry]`), built on the first systematic call.
-    root_order: OnceLock<Vec<[u8; 20]>>,
+    root_order: OnceLock<Vec<RootOrder>>,
     /// The energy pyramid down to the hemisphere table's depth, kept for its
     /// lazy build.
     pyramid: Vec<Vec<f64>>,
@@ -205,18 +211,22 @@ impl PolyominoSampler {
             .map(|l| LatticeSums::new(&sat, l))
             .collect();
         let unit = UNITS_PER_LEVEL0_CELL;
-        let lattice_cell_energy = (0..12 * 100)
-            .map(|k| {
-                let (face, cell) = (k / 100, (k % 100) as i64);
-                let (cx, cy) = (cell % 10, cell / 10);
-                lattice[0].rect(
-                    face,
-                    &[cx * unit, cy * unit, (cx + 1) * unit, (cy + 1) * unit],
-                )
+        let lattice_cell_energy: Vec<[f64; 256]> = (0..12)
+            .map(|face| {
+                std::array::from_fn(|cell| {
+                    if cell >= 100 {
+                        return 0.0;
+                    }
+                    let (cx, cy) = ((cell % 10) as i64, (cell / 10) as i64);
+                    lattice[0].rect(
+                        face,
+                        &[cx * unit, cy * unit, (cx + 1) * unit, (cy + 1) * unit],
+                    )
+                })
             })
-            .collect::<Vec<f64>>();
+            .collect();
         let lattice_face_energy =
-            std::array::from_fn(|f| lattice_cell_energy[f * 100..(f + 1) * 100].iter().sum());
+            std::array::from_fn(|f| lattice_cell_energy[f][..100].iter().sum());
         Self {
             probe,
             lattice,
@@ -265,8 +275,8 @@ impl PolyominoSampler {
             pieces: &self.patches[patch].pieces,
             ranks: &self.root_rank[patch],
             cells: &self.root_cells[patch][usize::from(symmetry.index())],
-            cell_energy: &self.lattice_cell_energy[face * 100..][..100],
-            cell_caps: &lattice_cell_caps()[face * 100..][..100],
+            cell_energy: &self.lattice_cell_energy[face],
+            cell_caps: &face_cell_caps()[face],
             face_energy: self.lattice_face_energy[face],
             order,
         }
@@ -274,9 +284,13 @@ impl PolyominoSampler {
 
     /// The Hilbert order of every patch's roots under every symmetry,
     /// `[patch · 8 + symmetry]` (see [`EnvSampler::prepare`] for `parallel`).
-    fn build_root_order(&self, parallel: bool) -> Vec<[u8; 20]> {
+    fn build_root_order(&self, parallel: bool) -> Vec<RootOrder> {
         let order = |k: usize| {
-            hilbert_root_order(&self.patches[k / 8], Symmetry::from_index((k % 8) as u8))
+            let (patch, symmetry) = (k / 8, k % 8);
+            RootOrder::new(
+                hilbert_root_order(&self.patches[patch], Symmetry::from_index(symmetry as u8)),
+                &self.root_cells[patch][symmetry],
+            )
         };
         if parallel {
             use rayon::prelude::*;
@@ -346,7 +360,7 @@ impl PolyominoSampler {
         }
         let randomise = self.options.randomise;
         let shift = if randomise { rng.next_u64() } else { 0 };
-        let (patch, symmetry) = self.patch_choice(randomise, rng);
+        let (patch, symmetry) = choice::patch_choice(self.patches.len(), randomise, rng);
         let call = Call::new(self, n, normaliser, shift, None);
         call::with_stack(|stack| {
             call.sample_face(
@@ -358,24 +372,6 @@ impl PolyominoSampler {
             )
         });
         Ok(())
-    }
-
-    /// The seed patch and symmetry of one face in one call.
-    fn patch_choice(&self, randomise: bool, rng: &mut dyn rand::Rng) -> (usize, Symmetry) {
-        if randomise {
-            let r = rng.next_u64();
-            let count = self.patches.len() as u64;
-            // The shipped 1024 patches take a mask, the same index as the
-            // remainder without a division per face (12 per call).
-            let index = if count.is_power_of_two() {
-                (r >> 3) & (count - 1)
-            } else {
-                (r >> 3) % count
-            };
-            (index as usize, Symmetry::from_index((r & 7) as u8))
-        } else {
-            (0, Symmetry::IDENTITY)
-        }
     }
 }
 
@@ -419,8 +415,7 @@ impl EnvSampler for PolyominoSampler {
             Acceptance::Systematic => FACE_PATH,
             Acceptance::Threshold => std::array::from_fn(|f| f as u8),
         };
-        let choices: [(usize, Symmetry); 12] =
-            std::array::from_fn(|_| self.patch_choice(randomise, rng));
+        let choices = choice::patch_choices(self.patches.len(), randomise, rng);
         call::with_stack(|stack| {
             for (face, (patch, symmetry)) in faces.into_iter().zip(choices) {
                 let face_total = self.sat.face_total(face as usize);
@@ -466,7 +461,7 @@ impl EnvSampler for PolyominoSampler {
     /// first the lattice cells' horizon caps, serially (a few milliseconds,
     /// once per process), which every call reads.
     fn prepare(&self, hemispheres: bool) {
-        let _ = lattice_cell_caps();
+        let _ = face_cell_caps();
         if self.options.acceptance == Acceptance::Systematic && self.root_order.get().is_none() {
             let _ = self.root_order.set(self.build_root_order(true));
         }

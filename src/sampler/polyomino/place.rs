@@ -101,8 +101,26 @@ pub(super) fn place_in_pentomino<'a>(
         return place_by_alias(alias, sat, face, piece, &rects.fixed, rng);
     }
     let spans = known.unwrap_or_else(|| spans(sat.side(), &rects.face));
-    let u = [uniform(rng), uniform(rng), uniform(rng)];
+    let u = three_uniforms(rng);
     place_in_cells(sat, face, &rects.face, &spans, energy, u)
+}
+
+/// Three uniform numbers in [0, 1) from two draws: `u[0]`, which chooses
+/// among cells by mass, with 53 bits; `u[1]` and `u[2]`, which place the
+/// point inside the chosen cell (or along a rectangle's marginals), with 32
+/// bits each from one draw, a resolution of 2^-32 of a cell, far below an
+/// f32 direction's. (One draw fewer per point: 45 instructions of a
+/// point's few hundred at n = 4.)
+#[inline]
+fn three_uniforms(rng: &mut dyn rand::Rng) -> [f64; 3] {
+    const INV_2_32: f64 = 1.0 / 4_294_967_296.0;
+    let u0 = uniform(rng);
+    let r = rng.next_u64();
+    [
+        u0,
+        (r >> 32) as f64 * INV_2_32,
+        (r & 0xFFFF_FFFF) as f64 * INV_2_32,
+    ]
 }
 
 /// The most table rows [`place_by_rows`] keeps running masses for. A
@@ -392,7 +410,7 @@ fn place_by_alias(
             .find(|&(k, c)| k == 0 || c.2 > cells[k - 1].2)
             .map(|(_, c)| c)
     })?;
-    let u = [uniform(rng), uniform(rng), uniform(rng)];
+    let u = three_uniforms(rng);
     alias.sample(sat, face, cx, cy, u)
 }
 

@@ -26,14 +26,35 @@ pub(super) struct Roots<'a> {
     /// Each root's 5 lattice cells on the face (`cy · 10 + cx`), under the
     /// patch's symmetry.
     pub(super) cells: &'a [[u8; 5]; 20],
-    /// The face's 100 lattice cells' energies and bounding caps.
-    pub(super) cell_energy: &'a [f64],
-    pub(super) cell_caps: &'a [Cap],
+    /// The face's 100 lattice cells' energies (padded to 256, so that a
+    /// `u8` index is always in bounds) and bounding caps.
+    pub(super) cell_energy: &'a [f64; 256],
+    pub(super) cell_caps: &'a [Cap; 256],
     /// The sum of the face's cell energies, as the roots' energies add up.
     pub(super) face_energy: f64,
     /// The visiting order of the roots (systematic acceptance only; else
     /// the patch's own order).
-    pub(super) order: Option<&'a [u8; 20]>,
+    pub(super) order: Option<&'a RootOrder>,
+}
+
+/// The visiting order of one patch's roots under one symmetry (systematic
+/// acceptance), with the roots' face cells copied into that order, so that
+/// the root scan reads them in sequence rather than through the order.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct RootOrder {
+    pub(super) order: [u8; 20],
+    /// `cells[j]`: the face cells of root `order[j]`.
+    pub(super) cells: [[u8; 5]; 20],
+}
+
+impl RootOrder {
+    /// `order` over roots whose face cells are `cells` (in patch order).
+    pub(super) fn new(order: [u8; 20], cells: &[[u8; 5]; 20]) -> Self {
+        Self {
+            order,
+            cells: order.map(|k| cells[usize::from(k)]),
+        }
+    }
 }
 
 impl Roots<'_> {
@@ -46,7 +67,16 @@ impl Roots<'_> {
     /// The energy of root `k`: the sum of its 5 lattice cells'.
     #[inline]
     pub(super) fn energy(&self, k: usize) -> f64 {
-        self.face_cells(k).map(|c| self.cell_energy[c]).sum()
+        self.cells_energy(&self.cells[k])
+    }
+
+    /// The energy of a root whose face cells are `cells`.
+    #[inline]
+    pub(super) fn cells_energy(&self, cells: &[u8; 5]) -> f64 {
+        cells
+            .iter()
+            .map(|&c| self.cell_energy[usize::from(c)])
+            .sum()
     }
 
     /// Root `k` against a horizon (HEALPix-frame normal), from its cells'
