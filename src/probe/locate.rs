@@ -140,7 +140,7 @@ impl PixelGrid {
 /// `acos(x)` for x in [−1, 1] to about 2e-8 rad (Abramowitz and Stegun
 /// 4.4.46).
 #[inline]
-fn acos(x: f64) -> f64 {
+pub(crate) fn acos(x: f64) -> f64 {
     let t = x.abs();
     let p = 1.570_796_305_0
         + t * (-0.214_598_801_6
@@ -153,9 +153,9 @@ fn acos(x: f64) -> f64 {
 }
 
 /// `atan2(y, x)` in (−π, π] to about 1e-8 rad (Abramowitz and Stegun
-/// 4.4.49 on the octant-reduced ratio).
+/// 4.4.49 on the octant-reduced ratio); NaN at (0, 0).
 #[inline]
-fn atan2(y: f64, x: f64) -> f64 {
+pub(crate) fn atan2(y: f64, x: f64) -> f64 {
     let (ax, ay) = (x.abs(), y.abs());
     let (small, large) = if ay > ax { (ax, ay) } else { (ay, ax) };
     let t = small / large;

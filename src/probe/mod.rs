@@ -29,6 +29,9 @@ pub use convention::{direction_to_uv, healpix_to_world, uv_to_direction, world_t
 use convention::RotationY;
 use glam::{DVec3, Vec3};
 use locate::PixelGrid;
+/// Polynomial `acos` and `atan2` to about 1e-8 rad, for lookups on grids far
+/// coarser than that (the sampler's hemisphere-energy table).
+pub(crate) use locate::{acos as fast_acos, atan2 as fast_atan2};
 use std::path::{Path, PathBuf};
 
 /// Rec. 709 / sRGB luminance `Y = 0.2126 R + 0.7152 G + 0.0722 B`.

@@ -9,6 +9,7 @@
 //! integrate to close to 1 over the hemisphere.
 
 use super::face_sat::positive;
+use crate::probe::{fast_acos, fast_atan2};
 use glam::DVec3;
 
 /// Energy above the horizon on a latitude-longitude grid of normals in the
@@ -109,8 +110,14 @@ impl HemisphereEnergy {
             return 0.0;
         }
         let n = normal / len;
-        let theta = n.z.clamp(-1.0, 1.0).acos();
-        let mut phi = n.y.atan2(n.x);
+        // The polynomial angles (1e-8 rad, on a grid of 2.8°): libm's
+        // `acos` and `atan2` were 2 % of an n = 4 hemisphere call.
+        let theta = fast_acos(n.z.clamp(-1.0, 1.0));
+        let mut phi = if n.x == 0.0 && n.y == 0.0 {
+            0.0 // a pole: every column is the same normal
+        } else {
+            fast_atan2(n.y, n.x)
+        };
         if phi < 0.0 {
             phi += std::f64::consts::TAU;
         }
@@ -161,8 +168,12 @@ mod tests {
         );
         let fine = 9u8;
         let e = energy(fine);
+        // Both poles (where the polynomial atan2 is undefined), a normal in
+        // the x-z plane and arbitrary ones.
         for n in [
             DVec3::Z,
+            DVec3::NEG_Z,
+            DVec3::new(-0.6, 0.0, 0.8),
             DVec3::new(0.3, -0.2, 0.93).normalize(),
             DVec3::new(1.0, 1.0, 1.0).normalize(),
             DVec3::new(-0.7, 0.1, -0.2).normalize(),
