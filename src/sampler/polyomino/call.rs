@@ -198,10 +198,11 @@ impl<'a> Call<'a> {
             // Systematic acceptance: root by root, each subtree walked before
             // the next root, as the depth-first order requires.
             Some(order) => {
-                // An order comes with systematic acceptance only. Its
-                // cursor is kept in a local over the scan and its walks
-                // (the call's shared one in memory cost a load and a store
-                // per piece), and handed back to the call at the end.
+                // An order comes with systematic acceptance only, so the
+                // cursor is there. It is kept in a local over the scan and
+                // passed through its walks (the call's shared one in memory
+                // cost a load and a store per piece), and handed back to
+                // the call at the end.
                 let Some(shared) = self.systematic.as_ref() else {
                     return;
                 };
@@ -229,7 +230,7 @@ impl<'a> Call<'a> {
                     laid += v;
                     // A terminal root that holds no point of s + ℤ: the
                     // cursor moves on exactly as visiting it would (a root
-                    // of no energy moves it by 0, as its visit would not).
+                    // of no energy moves it by 0; the walk would skip it).
                     if v < 1.0 && cursor.pass(v) {
                         continue;
                     }
@@ -377,9 +378,9 @@ impl<'a> Call<'a> {
     /// Which of the 4 children (energies `energies`) of a piece being
     /// subdivided this call will accept, as a mask of ordinals: what their
     /// tabulated positions' [`family_context`] needs. The thresholds decide
-    /// each child alone. The systematic cursor (`cursor`, the walk's) is run
-    /// ahead on a copy, over
-    /// the children in the order the stack will pop them (last first), a
+    /// each child alone. The walk's systematic cursor (`cursor`) is run
+    /// ahead on this copy, over the children in the order the stack will
+    /// pop them (last first), a
     /// subdivided child taking its whole mass as its subtree will (up to the
     /// round-off between its mass and its leaves' sum). In a hemisphere a
     /// subdivided sibling culled below the horizon takes no mass, and a

@@ -164,7 +164,8 @@ pub struct PolyominoSampler {
     /// `root_cells[patch][symmetry][piece]`: the face's level-0 lattice
     /// cells of each root under each symmetry (see [`framed_root_cells`]):
     /// 800 bytes per patch, 819 kB in all, of which a call reads one
-    /// 100-byte row per face, as it read the patch's unmapped cells before.
+    /// 100-byte row per face (a systematic call only for the horizon tests
+    /// of the roots it visits; its scan reads the copy in `root_order`).
     root_cells: Vec<[[[u8; 5]; 20]; 8]>,
     /// The energy of each level-0 lattice cell, `[face][cy · 10 + cx]`:
     /// 9.6 kB read, so a root's energy (5 of them) costs no cache miss. Each
@@ -174,8 +175,9 @@ pub struct PolyominoSampler {
     lattice_cell_energy: Vec<[f64; 256]>,
     /// Each face's sum of its 100 lattice cells' energies.
     lattice_face_energy: [f64; 12],
-    /// Hilbert order of each patch's roots under each symmetry
-    /// (`[patch·8 + symmetry]`), built on the first systematic call.
+    /// Hilbert order of each patch's roots under each symmetry, with their
+    /// face cells copied into that order (`[patch·8 + symmetry]`, 120 bytes
+    /// each, 983 kB), built on the first systematic call (or by `prepare`).
     root_order: OnceLock<Vec<RootOrder>>,
     /// The energy pyramid down to the hemisphere table's depth, kept for its
     /// lazy build.
