@@ -379,10 +379,11 @@ fn place_by_alias(
     // tens of cycles). The coordinates are exact multiples of the cell size
     // (and non-negative), so the shift is the quotient exactly.
     let shift = piece.cell_shift();
-    // (cx, cy, running energy) of the piece's lattice cells.
-    let mut cells = [(0usize, 0usize, 0.0f64); 5];
+    // The piece's lattice cells and their running energies.
+    let mut cells = [(0usize, 0usize); 5];
+    let mut running = [0.0f64; 5];
     let mut count = 0;
-    let mut running = 0.0;
+    let mut total = 0.0;
     for r in fixed {
         debug_assert!(
             r.iter().all(|&c| c >= 0 && c % piece.cell_size() == 0),
@@ -391,25 +392,20 @@ fn place_by_alias(
         for cy in r[1] >> shift..r[3] >> shift {
             for cx in r[0] >> shift..r[2] >> shift {
                 let (cx, cy) = (cx as usize, cy as usize);
-                if let Some(cell) = cells.get_mut(count) {
-                    running += alias.energy(face, cx, cy);
-                    *cell = (cx, cy, running);
+                if count < cells.len() {
+                    total += alias.energy(face, cx, cy);
+                    cells[count] = (cx, cy);
+                    running[count] = total;
                     count += 1;
                 }
             }
         }
     }
-    let cells = &cells[..count];
-    let target = uniform(rng) * running;
-    // Round-off past the end falls on the last cell that holds energy.
-    let &(cx, cy, _) = cells.iter().find(|c| c.2 > target).or_else(|| {
-        cells
-            .iter()
-            .enumerate()
-            .rev()
-            .find(|&(k, c)| k == 0 || c.2 > cells[k - 1].2)
-            .map(|(_, c)| c)
-    })?;
+    let target = uniform(rng) * total;
+    if count == 0 {
+        return None;
+    }
+    let (cx, cy) = cells[first_past(&running[..count], target)];
     let u = three_uniforms(rng);
     alias.sample(sat, face, cx, cy, u)
 }
