@@ -255,7 +255,21 @@ impl<'a> Call<'a> {
                 shared.set(cursor);
             }
             None => {
-                stack.extend((0..roots.pieces.len()).filter_map(|k| root(k, roots.energy(k))));
+                // Under the thresholds a terminal root's fate is its own, so
+                // the ones the shifted thresholds reject are dropped here,
+                // before their horizon test and their trip through the
+                // stack (most of an n = 4 call's roots): the walk would
+                // skip them without drawing or emitting anything, so the
+                // points and their order are the same.
+                let thresholds = self.systematic.is_none();
+                stack.extend((0..roots.pieces.len()).filter_map(|k| {
+                    let energy = roots.energy(k);
+                    let offset = root_offset(roots.ranks[k], face_rank);
+                    if thresholds && !self.threshold_keeps(&roots.pieces[k], offset, energy) {
+                        return None;
+                    }
+                    root(k, energy)
+                }));
                 let cursor = self.systematic.as_ref().map(Cell::get);
                 let cursor = self.walk(frame, stack, cursor, rng, emit);
                 if let (Some(shared), Some(cursor)) = (&self.systematic, cursor) {
@@ -360,19 +374,42 @@ impl<'a> Call<'a> {
         cursor
     }
 
+    /// Whether the walk under the thresholds would do anything with a piece
+    /// of energy `energy`: subdivide it, or give it at least one point (the
+    /// roots' filter in `sample_face`; the same filter on the children of
+    /// subdivided pieces cost more than it saved in bulk calls, where most
+    /// of them are kept and their test is then made twice). The
+    /// same tests as the walk's, in the same arithmetic, so that a piece
+    /// dropped for it is one the walk would have skipped.
+    #[inline]
+    fn threshold_keeps(&self, piece: &Pentomino, root_offset: u64, energy: f64) -> bool {
+        if !positive(energy) {
+            return false;
+        }
+        let v = self.count(energy);
+        (v >= 1.0 && piece.level < crate::tiling::MAX_LEVEL)
+            || self.threshold_count(piece, root_offset, v) > 0
+    }
+
     /// The paper's count for a terminal piece of expected count `v`:
     /// `floor(v)` certain samples (only past the depth limit) plus one more
     /// when the shifted threshold falls below `frac(v)`.
     fn threshold_count(&self, piece: &Pentomino, root_offset: u64, v: f64) -> usize {
-        let certain = v.floor();
-        let frac = v - certain;
         // The root's rank is the least significant part of the threshold.
         let offset = root_offset
             .checked_shr(2 * u32::from(piece.level))
             .unwrap_or(0);
-        let shifted = (piece.threshold_digits() + offset).wrapping_add(self.shift);
-        let extra = (shifted as f64) < frac * 18_446_744_073_709_551_616.0;
-        certain as usize + usize::from(extra)
+        let shifted = (piece.threshold_digits() + offset).wrapping_add(self.shift) as f64;
+        const TWO_64: f64 = 18_446_744_073_709_551_616.0;
+        // Most pieces asked about: floor(v) = 0 and frac(v) = v exactly, so
+        // this is the general case's answer without its floor (a libm call
+        // on baseline x86-64) and float-to-integer conversion.
+        if v < 1.0 {
+            return usize::from(shifted < v * TWO_64);
+        }
+        let certain = v.floor();
+        let frac = v - certain;
+        certain as usize + usize::from(shifted < frac * TWO_64)
     }
 
     /// Which of the 4 children (energies `energies`) of a piece being
@@ -522,132 +559,4 @@ impl<'a> Call<'a> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::importance::ImportanceMap;
-    use crate::probe::{Probe, ProbeOptions};
-    use crate::sampler::polyomino::PolyominoOptions;
-    use crate::tiling::Symmetry;
-    use rand::SeedableRng;
-    use std::sync::Arc;
-
-    /// A probe whose luminance grows steeply across the image, so that a
-    /// family holds terminal and subdivided siblings side by side.
-    fn graded_sampler(acceptance: Acceptance) -> PolyominoSampler {
-        let (w, h) = (64, 32);
-        let pixels = (0..w * h)
-            .map(|i| {
-                let x = (i % w) as f32 / w as f32;
-                let y = (i / w) as f32 / h as f32;
-                let l = 0.2 + 30.0 * (x * x * x) + 3.0 * y;
-                [l, l, l]
-            })
-            .collect();
-        let probe = Probe::from_pixels(w, h, pixels, ProbeOptions::new()).unwrap();
-        let map = ImportanceMap::build(&probe);
-        PolyominoSampler::new(
-            Arc::new(probe),
-            &map,
-            PolyominoOptions {
-                placement: Placement::Tabulated,
-                randomise: true,
-                acceptance,
-            },
-        )
-    }
-
-    #[test]
-    fn predicted_siblings_are_the_ones_the_walk_accepts() {
-        // The family context of a tabulated point is decided when its parent
-        // is subdivided, before the walk reaches the children: it must name
-        // exactly the terminal children the walk then accepts, under both
-        // acceptance rules (over the sphere, where nothing is culled).
-        let mut state = 0x5EED_u64;
-        let mut next = move || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1);
-            state
-        };
-        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
-        let (mut families, mut mixed, mut kept_bits) = (0, 0, 0);
-        for acceptance in [Acceptance::Threshold, Acceptance::Systematic] {
-            let sampler = graded_sampler(acceptance);
-            for face in [0u8, 4, 9] {
-                let frame = PatchFrame {
-                    face,
-                    symmetry: Symmetry::from_index(face % 8),
-                };
-                let roots = sampler.roots(usize::from(face) * 5, frame.symmetry, face);
-                let total = sampler.sat.face_total(usize::from(face));
-                for n in [24usize, 50, 90, 200] {
-                    for _ in 0..8 {
-                        let call = Call::new(&sampler, n, total, next(), None);
-                        for k in 0..20 {
-                            let energy = roots.energy(k);
-                            let v = call.count(energy);
-                            if v < 1.0 {
-                                continue;
-                            }
-                            let root = roots.pieces[k];
-                            let offset =
-                                root_offset(roots.ranks[k], sampler.face_rank[usize::from(face)]);
-                            let children = root.children().unwrap();
-                            let energies = call.children_energies(frame, &children, energy);
-                            // Walk this root alone, from the cursor as it stands.
-                            let cursor = call.systematic.as_ref().map(Cell::get);
-                            let predicted =
-                                call.accepted_siblings(cursor, &children, &energies, offset);
-                            let terminal: Vec<bool> =
-                                energies.iter().map(|&e| call.count(e) < 1.0).collect();
-                            let mut stack = vec![Pending {
-                                piece: root,
-                                horizon: Horizon::Above,
-                                root_offset: offset,
-                                energy,
-                                context: ROOT,
-                            }];
-                            let mut walked = 0u8;
-                            // (The walk's cursor is dropped, so every root
-                            // starts alike.)
-                            let _ = call.walk(
-                                frame,
-                                &mut stack,
-                                cursor,
-                                &mut rng,
-                                &mut |p: Located| {
-                                    for (o, c) in children.iter().enumerate() {
-                                        let inside = frame.rects(c).iter().any(|r| {
-                                            p.xy.x > r.0
-                                                && p.xy.x < r.2
-                                                && p.xy.y > r.1
-                                                && p.xy.y < r.3
-                                        });
-                                        if inside && terminal[o] {
-                                            walked |= 1 << o;
-                                        }
-                                    }
-                                },
-                            );
-                            assert_eq!(
-                                predicted, walked,
-                                "{acceptance:?} face {face} n {n} root {k}: energies {energies:?}"
-                            );
-                            families += 1;
-                            mixed += usize::from(
-                                terminal.iter().any(|&t| !t) && terminal.iter().any(|&t| t),
-                            );
-                            kept_bits += predicted.count_ones();
-                        }
-                    }
-                }
-            }
-        }
-        // The cases were there: families with a subdivided sibling, and
-        // children kept.
-        assert!(
-            families > 500 && mixed > 50 && kept_bits > 500,
-            "{families} {mixed} {kept_bits}"
-        );
-    }
-}
+mod tests;

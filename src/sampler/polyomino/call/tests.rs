@@ -1,0 +1,249 @@
+//! Tests of one call's walk: the family contexts the subdivision predicts,
+//! and the thresholds' root filter.
+
+use super::*;
+use crate::importance::ImportanceMap;
+use crate::probe::{Probe, ProbeOptions};
+use crate::sampler::polyomino::PolyominoOptions;
+use crate::tiling::Symmetry;
+use rand::SeedableRng;
+use std::sync::Arc;
+
+/// A probe whose luminance grows steeply across the image, so that a
+/// family holds terminal and subdivided siblings side by side.
+fn graded_sampler(acceptance: Acceptance) -> PolyominoSampler {
+    let (w, h) = (64, 32);
+    let pixels = (0..w * h)
+        .map(|i| {
+            let x = (i % w) as f32 / w as f32;
+            let y = (i / w) as f32 / h as f32;
+            let l = 0.2 + 30.0 * (x * x * x) + 3.0 * y;
+            [l, l, l]
+        })
+        .collect();
+    let probe = Probe::from_pixels(w, h, pixels, ProbeOptions::new()).unwrap();
+    let map = ImportanceMap::build(&probe);
+    PolyominoSampler::new(
+        Arc::new(probe),
+        &map,
+        PolyominoOptions {
+            placement: Placement::Tabulated,
+            randomise: true,
+            acceptance,
+        },
+    )
+}
+
+#[test]
+fn predicted_siblings_are_the_ones_the_walk_accepts() {
+    // The family context of a tabulated point is decided when its parent
+    // is subdivided, before the walk reaches the children: it must name
+    // exactly the terminal children the walk then accepts, under both
+    // acceptance rules (over the sphere, where nothing is culled).
+    let mut state = 0x5EED_u64;
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1);
+        state
+    };
+    let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+    let (mut families, mut mixed, mut kept_bits) = (0, 0, 0);
+    for acceptance in [Acceptance::Threshold, Acceptance::Systematic] {
+        let sampler = graded_sampler(acceptance);
+        for face in [0u8, 4, 9] {
+            let frame = PatchFrame {
+                face,
+                symmetry: Symmetry::from_index(face % 8),
+            };
+            let roots = sampler.roots(usize::from(face) * 5, frame.symmetry, face);
+            let total = sampler.sat.face_total(usize::from(face));
+            for n in [24usize, 50, 90, 200] {
+                for _ in 0..8 {
+                    let call = Call::new(&sampler, n, total, next(), None);
+                    for k in 0..20 {
+                        let energy = roots.energy(k);
+                        let v = call.count(energy);
+                        if v < 1.0 {
+                            continue;
+                        }
+                        let root = roots.pieces[k];
+                        let offset =
+                            root_offset(roots.ranks[k], sampler.face_rank[usize::from(face)]);
+                        let children = root.children().unwrap();
+                        let energies = call.children_energies(frame, &children, energy);
+                        // Walk this root alone, from the cursor as it stands.
+                        let cursor = call.systematic.as_ref().map(Cell::get);
+                        let predicted =
+                            call.accepted_siblings(cursor, &children, &energies, offset);
+                        let terminal: Vec<bool> =
+                            energies.iter().map(|&e| call.count(e) < 1.0).collect();
+                        let mut stack = vec![Pending {
+                            piece: root,
+                            horizon: Horizon::Above,
+                            root_offset: offset,
+                            energy,
+                            context: ROOT,
+                        }];
+                        let mut walked = 0u8;
+                        // (The walk's cursor is dropped, so every root
+                        // starts alike.)
+                        let _ =
+                            call.walk(frame, &mut stack, cursor, &mut rng, &mut |p: Located| {
+                                for (o, c) in children.iter().enumerate() {
+                                    let inside = frame.rects(c).iter().any(|r| {
+                                        p.xy.x > r.0 && p.xy.x < r.2 && p.xy.y > r.1 && p.xy.y < r.3
+                                    });
+                                    if inside && terminal[o] {
+                                        walked |= 1 << o;
+                                    }
+                                }
+                            });
+                        assert_eq!(
+                            predicted, walked,
+                            "{acceptance:?} face {face} n {n} root {k}: energies {energies:?}"
+                        );
+                        families += 1;
+                        mixed += usize::from(
+                            terminal.iter().any(|&t| !t) && terminal.iter().any(|&t| t),
+                        );
+                        kept_bits += predicted.count_ones();
+                    }
+                }
+            }
+        }
+    }
+    // The cases were there: families with a subdivided sibling, and
+    // children kept.
+    assert!(
+        families > 500 && mixed > 50 && kept_bits > 500,
+        "{families} {mixed} {kept_bits}"
+    );
+}
+
+/// An RNG that counts its draws, to show that a piece the walk skips takes
+/// none.
+struct Counting<R>(R, usize);
+
+impl<R: rand::TryRng<Error = std::convert::Infallible>> rand::TryRng for Counting<R> {
+    type Error = std::convert::Infallible;
+    fn try_next_u32(&mut self) -> Result<u32, Self::Error> {
+        self.1 += 1;
+        self.0.try_next_u32()
+    }
+    fn try_next_u64(&mut self) -> Result<u64, Self::Error> {
+        self.1 += 1;
+        self.0.try_next_u64()
+    }
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Self::Error> {
+        self.1 += 1;
+        self.0.try_fill_bytes(dst)
+    }
+}
+
+#[test]
+fn threshold_count_without_floor_matches_the_general_formula() {
+    // The fast path for v < 1 must give the floor-based answer exactly,
+    // at the ends of [0, 1) too, for roots and deeper pieces.
+    let sampler = graded_sampler(Acceptance::Threshold);
+    let roots = sampler.roots(7, Symmetry::from_index(3), 2);
+    let root = roots.pieces[5];
+    let pieces = [
+        root,
+        root.children().unwrap()[2],
+        root.children().unwrap()[1].children().unwrap()[0],
+    ];
+    let total = sampler.sat.face_total(2);
+    let below_one = f64::from_bits(1.0f64.to_bits() - 1);
+    let mut state = 0x0DDBA11_u64;
+    let (mut ones, mut zeros) = (0, 0);
+    for round in 0..4000u64 {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1442695040888963407);
+        let call = Call::new(&sampler, 64, total, state, None);
+        let offset = state.rotate_left(17);
+        let v = match round % 8 {
+            0 => 0.0,
+            1 => f64::MIN_POSITIVE,
+            2 => below_one,
+            3 => 1.0,
+            4 => 2.75,
+            _ => (state >> 11) as f64 / (1u64 << 53) as f64,
+        };
+        for piece in &pieces {
+            let off = offset.checked_shr(2 * u32::from(piece.level)).unwrap_or(0);
+            let shifted = (piece.threshold_digits() + off).wrapping_add(call.shift);
+            let certain = v.floor();
+            let frac = v - certain;
+            let expected = certain as usize
+                + usize::from((shifted as f64) < frac * 18_446_744_073_709_551_616.0);
+            let got = call.threshold_count(piece, offset, v);
+            assert_eq!(
+                got, expected,
+                "v {v}, shift {}, level {}",
+                call.shift, piece.level
+            );
+            if v < 1.0 {
+                ones += usize::from(got == 1);
+                zeros += usize::from(got == 0);
+            }
+        }
+    }
+    assert!(ones > 1000 && zeros > 1000, "{ones} {zeros}");
+}
+
+#[test]
+fn roots_the_thresholds_filter_out_would_take_no_point_and_no_draw() {
+    // `sample_face` drops the roots `threshold_keeps` rejects before the
+    // walk. Walked alone, each such root must emit nothing and draw
+    // nothing (so the dropping changes no sample), and each kept terminal
+    // root must take a point.
+    let sampler = graded_sampler(Acceptance::Threshold);
+    let (mut dropped, mut kept) = (0, 0);
+    let mut state = 0xF11_7E5_u64;
+    for face in 0..12u8 {
+        let frame = PatchFrame {
+            face,
+            symmetry: Symmetry::from_index(face % 8),
+        };
+        let roots = sampler.roots(usize::from(face) * 3, frame.symmetry, face);
+        let total = sampler.sat.total();
+        for n in [4usize, 16, 64] {
+            for _ in 0..6 {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1442695040888963407);
+                let call = Call::new(&sampler, n, total, state, None);
+                for k in 0..20 {
+                    let energy = roots.energy(k);
+                    let offset = root_offset(roots.ranks[k], sampler.face_rank[usize::from(face)]);
+                    let keeps = call.threshold_keeps(&roots.pieces[k], offset, energy);
+                    let mut stack = vec![Pending {
+                        piece: roots.pieces[k],
+                        horizon: Horizon::Above,
+                        root_offset: offset,
+                        energy,
+                        context: ROOT,
+                    }];
+                    let mut rng = Counting(rand::rngs::StdRng::seed_from_u64(k as u64), 0);
+                    let mut emitted = 0;
+                    let _ = call.walk(frame, &mut stack, None, &mut rng, &mut |_| emitted += 1);
+                    if keeps {
+                        kept += 1;
+                        if call.count(energy) < 1.0 {
+                            assert!(emitted > 0, "face {face} root {k}: kept, no point");
+                        }
+                    } else {
+                        dropped += 1;
+                        assert_eq!((emitted, rng.1), (0, 0), "face {face} root {k}");
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        dropped > 1000 && kept > 300,
+        "{dropped} dropped, {kept} kept"
+    );
+}
