@@ -121,19 +121,54 @@ fn estimate(
     calls: usize,
     f: &(dyn Fn(&EnvSample) -> f64 + Sync),
 ) -> (f64, f64) {
-    let (sum, sum2) = (0..calls)
-        .into_par_iter()
-        .map(|c| {
-            let mut rng = Pcg64Mcg::seed_from_u64(0xB1A5 + c as u64);
-            let mut out = Vec::new();
-            s.sample(n, hemisphere, &mut rng, &mut out).unwrap();
-            let e: f64 = out.iter().map(|x| x.weight as f64 * f(x)).sum();
-            (e, e * e)
-        })
-        .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
-    let mean = sum / calls as f64;
-    let var = (sum2 / calls as f64 - mean * mean).max(0.0);
-    (mean, (var / calls as f64).sqrt())
+    Sums::default()
+        .add(s, n, hemisphere, calls, f)
+        .mean_and_error()
+}
+
+/// Running sums of `Σ w f` and its square over calls 0, 1, 2, … (call `c`
+/// seeded with `0xB1A5 + c`), so that more calls extend the same sequence.
+#[derive(Clone, Copy, Default)]
+struct Sums {
+    calls: usize,
+    sum: f64,
+    sum2: f64,
+}
+
+impl Sums {
+    /// The next `more` calls added.
+    fn add(
+        self,
+        s: &PolyominoSampler,
+        n: usize,
+        hemisphere: Option<Hemisphere>,
+        more: usize,
+        f: &(dyn Fn(&EnvSample) -> f64 + Sync),
+    ) -> Sums {
+        let (sum, sum2) = (self.calls..self.calls + more)
+            .into_par_iter()
+            .map(|c| {
+                let mut rng = Pcg64Mcg::seed_from_u64(0xB1A5 + c as u64);
+                let mut out = Vec::new();
+                s.sample(n, hemisphere, &mut rng, &mut out).unwrap();
+                let e: f64 = out.iter().map(|x| x.weight as f64 * f(x)).sum();
+                (e, e * e)
+            })
+            .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        Sums {
+            calls: self.calls + more,
+            sum: self.sum + sum,
+            sum2: self.sum2 + sum2,
+        }
+    }
+
+    /// The mean, and its standard error.
+    fn mean_and_error(&self) -> (f64, f64) {
+        let calls = self.calls as f64;
+        let mean = self.sum / calls;
+        let var = (self.sum2 / calls - mean * mean).max(0.0);
+        (mean, (var / calls).sqrt())
+    }
 }
 
 /// The brightest pixel's direction (the sun of sunset.exr).
@@ -154,43 +189,52 @@ fn brightest(probe: &Probe) -> Vec3 {
     )
 }
 
-/// Runs batches of calls until the standard error resolves 0.1% of `truth`
-/// (or a call budget is spent), then checks the bias is below 0.5%.
+/// Runs calls until the standard error resolves 0.1% of `truth`, then
+/// checks the bias is below 0.5%. After a first batch, the calls still
+/// needed follow from the spread per call measured so far (with a 15 %
+/// margin, and at most twice). The cosine lobe at n = 4 is the costliest:
+/// about 4.8 × its integral per call, so about 23 M calls (a minute on the
+/// 2-core machine), because luminance-driven samples reach the dim half
+/// of the sky rarely and with large weights.
 fn check_unbiased(
     s: &PolyominoSampler,
     label: &str,
     truth: f64,
     f: &(dyn Fn(&EnvSample) -> f64 + Sync),
 ) {
+    const BUDGET: usize = 40_000_000;
     for n in [4usize, 16, 256] {
-        let budget = if n == 256 { 80_000 } else { 640_000 };
-        let mut calls = 20_000usize;
-        let (mut mean, mut se) = estimate(s, n, None, calls, f);
-        while se > 1e-3 * truth && calls < budget {
-            calls *= 2;
-            (mean, se) = estimate(s, n, None, calls, f);
+        let mut sums = Sums::default().add(s, n, None, 20_000, f);
+        for _ in 0..2 {
+            let (_, se) = sums.mean_and_error();
+            if se <= 1e-3 * truth {
+                break;
+            }
+            let per_call = se * (sums.calls as f64).sqrt();
+            let needed = (1.15 * (per_call / (1e-3 * truth)).powi(2)).ceil() as usize;
+            let more = needed.min(BUDGET).saturating_sub(sums.calls).max(1);
+            sums = sums.add(s, n, None, more, f);
         }
+        let (mean, se) = sums.mean_and_error();
         let bias = (mean - truth) / truth;
-        let resolved = se <= 1e-3 * truth;
         println!(
-            "{label:34} n = {n:3}: bias {:+.4}% ± {:.4}% (standard error, {calls} calls){}",
+            "{label:34} n = {n:3}: bias {:+.4}% ± {:.4}% (standard error, {} calls)",
             100.0 * bias,
             100.0 * se / truth,
-            if resolved {
-                ""
-            } else {
-                "  UNRESOLVED: standard error above 0.1%"
-            }
+            sums.calls
         );
-        // Always: the mean agrees with the truth within 4 standard errors.
         assert!(
-            (mean - truth).abs() < 4.0 * se + 1e-4 * truth,
-            "{label}, n = {n}: mean {mean}, truth {truth}, se {se}"
+            se <= 1e-3 * truth,
+            "{label}, n = {n}: the standard error {:.4}% is above 0.1% after {} calls",
+            100.0 * se / truth,
+            sums.calls
         );
-        // Where the budget resolves 0.1%: the bias is below 0.5%.
-        if resolved {
-            assert!(bias.abs() < 0.005, "{label}, n = {n}: bias {bias}");
-        }
+        assert!(
+            bias.abs() < 0.005,
+            "{label}, n = {n}: bias {:+.4}% ± {:.4}%",
+            100.0 * bias,
+            100.0 * se / truth
+        );
     }
 }
 
