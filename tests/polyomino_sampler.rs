@@ -218,7 +218,7 @@ fn check_unbiased(
         let (mean, se) = sums.mean_and_error();
         let bias = (mean - truth) / truth;
         println!(
-            "{label:34} n = {n:3}: bias {:+.4}% ± {:.4}% (standard error, {} calls)",
+            "{label:46} n = {n:3}: bias {:+.4}% ± {:.4}% (standard error, {} calls)",
             100.0 * bias,
             100.0 * se / truth,
             sums.calls
@@ -242,27 +242,29 @@ fn luminance_of(e: &EnvSample) -> f64 {
     polyomino::probe::luminance(e.radiance) as f64
 }
 
-#[test]
-fn estimates_are_unbiased_for_a_cosine_lobe_the_probe_and_a_masked_probe() {
+/// The courtyard's clamped cosine, probe and half-masked probe, under
+/// `acceptance`.
+fn courtyard_integrands_are_unbiased(acceptance: Acceptance) {
     let probe = load("courtyard.exr");
-    let (s, _) = sampler(&probe, Placement::Density);
+    let (s, _) = sampler_with(&probe, Placement::Density, acceptance);
+    let label = |what: &str| format!("courtyard, {acceptance:?}: {what}");
     // A surface facing up: the irradiance integrand. ∫ max(0, ω·a) dω = π.
     let axis = DVec3::Y;
     check_unbiased(
         &s,
-        "courtyard: clamped cosine",
+        &label("clamped cosine"),
         std::f64::consts::PI,
         &move |e| e.direction.as_dvec3().dot(axis).max(0.0),
     );
     check_unbiased(
         &s,
-        "courtyard: probe",
+        &label("probe"),
         probe.integral_luminance(),
         &luminance_of,
     );
     // Half the sky blocked: world x > 0 is u ∈ (0, ½), whole pixel columns.
     let masked = probe.integral_luminance_weighted(|d| if d.x > 0.0 { 0.0 } else { 1.0 });
-    check_unbiased(&s, "courtyard: probe × half-sky mask", masked, &|e| {
+    check_unbiased(&s, &label("probe × half-sky mask"), masked, &|e| {
         if e.direction.x > 0.0 {
             0.0
         } else {
@@ -271,25 +273,47 @@ fn estimates_are_unbiased_for_a_cosine_lobe_the_probe_and_a_masked_probe() {
     });
 }
 
-#[test]
-fn estimates_are_unbiased_for_a_phong_lobe_at_the_sun_and_the_sunset_probe() {
+/// The sunset's Phong lobe at the sun and its probe, under `acceptance`.
+fn sunset_integrands_are_unbiased(acceptance: Acceptance) {
     let probe = load("sunset.exr");
-    let (s, _) = sampler(&probe, Placement::Density);
+    let (s, _) = sampler_with(&probe, Placement::Density, acceptance);
+    let label = |what: &str| format!("sunset, {acceptance:?}: {what}");
     let sun = brightest(&probe).as_dvec3();
     let k = 50.0;
     // ∫ max(0, ω·s)^k dω = 2π/(k+1).
     check_unbiased(
         &s,
-        "sunset: Phong lobe at the sun",
+        &label("Phong lobe at the sun"),
         std::f64::consts::TAU / (k + 1.0),
         &move |e| e.direction.as_dvec3().dot(sun).max(0.0).powf(k),
     );
     check_unbiased(
         &s,
-        "sunset: probe",
+        &label("probe"),
         probe.integral_luminance(),
         &luminance_of,
     );
+}
+
+#[test]
+fn estimates_are_unbiased_for_a_cosine_lobe_the_probe_and_a_masked_probe() {
+    courtyard_integrands_are_unbiased(Acceptance::Threshold);
+}
+
+#[test]
+fn estimates_are_unbiased_for_a_phong_lobe_at_the_sun_and_the_sunset_probe() {
+    sunset_integrands_are_unbiased(Acceptance::Threshold);
+}
+
+/// The same integrands under systematic acceptance, the renderer's sampler.
+#[test]
+fn systematic_estimates_are_unbiased_for_the_courtyard_integrands() {
+    courtyard_integrands_are_unbiased(Acceptance::Systematic);
+}
+
+#[test]
+fn systematic_estimates_are_unbiased_for_the_sunset_integrands() {
+    sunset_integrands_are_unbiased(Acceptance::Systematic);
 }
 
 #[test]
