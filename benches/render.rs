@@ -1,7 +1,9 @@
 //! Path-tracer throughput on the mesh scene (`scenes/knot.toml`, 57,600
 //! triangles plus the floor): one small render per iteration, reported by
-//! criterion as rays per second (primary + shadow + bounce, counted by the
-//! integrator). The project's goal is ≥ 10 M rays/s on the 2-core CI machine.
+//! criterion as rays per second, counted as the goal counts them: primary
+//! plus shadow rays (the integrator's counts). Its bounce rays, about 16 %
+//! of all rays here, are traced but not counted; until session 15 they
+//! were. The project's goal is ≥ 10 M rays/s on the 2-core CI machine.
 //!
 //! Four workloads: the scene's constant-radiance twin with the exact cosine
 //! sampler (isolates the BVH and integrator), the scene's own probe behind
@@ -77,7 +79,7 @@ fn bench_render(c: &mut Criterion) {
             ..settings
         };
         let (_, stats) = render(&scene, env.as_ref(), &settings, &hidden).expect("render succeeds");
-        group.throughput(Throughput::Elements(stats.total_rays()));
+        group.throughput(Throughput::Elements(stats.primary_rays + stats.shadow_rays));
         group.bench_function(label, |b| {
             b.iter(|| render(&scene, env.as_ref(), &settings, &hidden).expect("render succeeds"))
         });
