@@ -6,7 +6,7 @@
 
 use glam::{DVec3, Vec3};
 use polyomino::importance::ImportanceMap;
-use polyomino::probe::{Probe, ProbeOptions};
+use polyomino::probe::Probe;
 use polyomino::sampler::polyomino::{Acceptance, Placement, PolyominoOptions, PolyominoSampler};
 use polyomino::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use rand::SeedableRng;
@@ -14,34 +14,8 @@ use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 use std::sync::Arc;
 
-const PROBES: [&str; 3] = ["courtyard.exr", "sunset.exr", "studio.exr"];
-
-fn load(name: &str) -> Arc<Probe> {
-    let path = format!("{}/scenes/probes/{name}", env!("CARGO_MANIFEST_DIR"));
-    Arc::new(Probe::load(&path, ProbeOptions::new()).expect("shipped probe loads"))
-}
-
-fn sampler(probe: &Arc<Probe>, placement: Placement) -> (PolyominoSampler, ImportanceMap) {
-    sampler_with(probe, placement, Acceptance::Threshold)
-}
-
-fn sampler_with(
-    probe: &Arc<Probe>,
-    placement: Placement,
-    acceptance: Acceptance,
-) -> (PolyominoSampler, ImportanceMap) {
-    let map = ImportanceMap::build(probe);
-    let s = PolyominoSampler::new(
-        probe.clone(),
-        &map,
-        PolyominoOptions {
-            placement,
-            randomise: true,
-            acceptance,
-        },
-    );
-    (s, map)
-}
+mod common;
+use common::*;
 
 /// Upper-tail probability of χ² with `k` degrees of freedom, by the
 /// Wilson–Hilferty cube-root normal approximation (accurate for k ≳ 30).
@@ -111,209 +85,6 @@ fn histogram_over_depth3_cells_passes_chi_square_for_every_probe() {
         println!("{name} ({acceptance:?}): chi2 = {chi2:.1} over {dof} cells, p = {p:.3}");
         assert!(p > 0.01, "{name}: chi2 = {chi2:.1}, dof = {dof}, p = {p}");
     }
-}
-
-/// Mean and standard error of `Σ w f` over randomised calls.
-fn estimate(
-    s: &PolyominoSampler,
-    n: usize,
-    hemisphere: Option<Hemisphere>,
-    calls: usize,
-    f: &(dyn Fn(&EnvSample) -> f64 + Sync),
-) -> (f64, f64) {
-    Sums::default()
-        .add(s, n, hemisphere, calls, f)
-        .mean_and_error()
-}
-
-/// Running sums of `Σ w f` and its square over calls 0, 1, 2, … (call `c`
-/// seeded with `0xB1A5 + c`), so that more calls extend the same sequence.
-#[derive(Clone, Copy, Default)]
-struct Sums {
-    calls: usize,
-    sum: f64,
-    sum2: f64,
-}
-
-impl Sums {
-    /// The next `more` calls added.
-    fn add(
-        self,
-        s: &PolyominoSampler,
-        n: usize,
-        hemisphere: Option<Hemisphere>,
-        more: usize,
-        f: &(dyn Fn(&EnvSample) -> f64 + Sync),
-    ) -> Sums {
-        let (sum, sum2) = (self.calls..self.calls + more)
-            .into_par_iter()
-            .map(|c| {
-                let mut rng = Pcg64Mcg::seed_from_u64(0xB1A5 + c as u64);
-                let mut out = Vec::new();
-                s.sample(n, hemisphere, &mut rng, &mut out).unwrap();
-                let e: f64 = out.iter().map(|x| x.weight as f64 * f(x)).sum();
-                (e, e * e)
-            })
-            .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
-        Sums {
-            calls: self.calls + more,
-            sum: self.sum + sum,
-            sum2: self.sum2 + sum2,
-        }
-    }
-
-    /// The mean, and its standard error.
-    fn mean_and_error(&self) -> (f64, f64) {
-        let calls = self.calls as f64;
-        let mean = self.sum / calls;
-        let var = (self.sum2 / calls - mean * mean).max(0.0);
-        (mean, (var / calls).sqrt())
-    }
-}
-
-/// The brightest pixel's direction (the sun of sunset.exr).
-fn brightest(probe: &Probe) -> Vec3 {
-    let (mut best, mut at) = (0.0f32, (0, 0));
-    for j in 0..probe.height() {
-        for i in 0..probe.width() {
-            let l = probe.pixel_luminance(i, j);
-            if l > best {
-                best = l;
-                at = (i, j);
-            }
-        }
-    }
-    probe.uv_to_direction(
-        (at.0 as f32 + 0.5) / probe.width() as f32,
-        (at.1 as f32 + 0.5) / probe.height() as f32,
-    )
-}
-
-/// Runs calls until the standard error resolves 0.1% of `truth`, then
-/// checks the bias is below 0.5%. After a first batch, the calls still
-/// needed follow from the spread per call measured so far (with a 15 %
-/// margin, and at most twice). The cosine lobe at n = 4 is the costliest:
-/// about 4.8 × its integral per call, so about 23 M calls (a minute on the
-/// 2-core machine), because luminance-driven samples reach the dim half
-/// of the sky rarely and with large weights.
-fn check_unbiased(
-    s: &PolyominoSampler,
-    label: &str,
-    truth: f64,
-    f: &(dyn Fn(&EnvSample) -> f64 + Sync),
-) {
-    const BUDGET: usize = 40_000_000;
-    for n in [4usize, 16, 256] {
-        let mut sums = Sums::default().add(s, n, None, 20_000, f);
-        for _ in 0..2 {
-            let (_, se) = sums.mean_and_error();
-            if se <= 1e-3 * truth {
-                break;
-            }
-            let per_call = se * (sums.calls as f64).sqrt();
-            let needed = (1.15 * (per_call / (1e-3 * truth)).powi(2)).ceil() as usize;
-            let more = needed.min(BUDGET).saturating_sub(sums.calls).max(1);
-            sums = sums.add(s, n, None, more, f);
-        }
-        let (mean, se) = sums.mean_and_error();
-        let bias = (mean - truth) / truth;
-        println!(
-            "{label:46} n = {n:3}: bias {:+.4}% ± {:.4}% (standard error, {} calls)",
-            100.0 * bias,
-            100.0 * se / truth,
-            sums.calls
-        );
-        assert!(
-            se <= 1e-3 * truth,
-            "{label}, n = {n}: the standard error {:.4}% is above 0.1% after {} calls",
-            100.0 * se / truth,
-            sums.calls
-        );
-        assert!(
-            bias.abs() < 0.005,
-            "{label}, n = {n}: bias {:+.4}% ± {:.4}%",
-            100.0 * bias,
-            100.0 * se / truth
-        );
-    }
-}
-
-fn luminance_of(e: &EnvSample) -> f64 {
-    polyomino::probe::luminance(e.radiance) as f64
-}
-
-/// The courtyard's clamped cosine, probe and half-masked probe, under
-/// `acceptance`.
-fn courtyard_integrands_are_unbiased(acceptance: Acceptance) {
-    let probe = load("courtyard.exr");
-    let (s, _) = sampler_with(&probe, Placement::Density, acceptance);
-    let label = |what: &str| format!("courtyard, {acceptance:?}: {what}");
-    // A surface facing up: the irradiance integrand. ∫ max(0, ω·a) dω = π.
-    let axis = DVec3::Y;
-    check_unbiased(
-        &s,
-        &label("clamped cosine"),
-        std::f64::consts::PI,
-        &move |e| e.direction.as_dvec3().dot(axis).max(0.0),
-    );
-    check_unbiased(
-        &s,
-        &label("probe"),
-        probe.integral_luminance(),
-        &luminance_of,
-    );
-    // Half the sky blocked: world x > 0 is u ∈ (0, ½), whole pixel columns.
-    let masked = probe.integral_luminance_weighted(|d| if d.x > 0.0 { 0.0 } else { 1.0 });
-    check_unbiased(&s, &label("probe × half-sky mask"), masked, &|e| {
-        if e.direction.x > 0.0 {
-            0.0
-        } else {
-            luminance_of(e)
-        }
-    });
-}
-
-/// The sunset's Phong lobe at the sun and its probe, under `acceptance`.
-fn sunset_integrands_are_unbiased(acceptance: Acceptance) {
-    let probe = load("sunset.exr");
-    let (s, _) = sampler_with(&probe, Placement::Density, acceptance);
-    let label = |what: &str| format!("sunset, {acceptance:?}: {what}");
-    let sun = brightest(&probe).as_dvec3();
-    let k = 50.0;
-    // ∫ max(0, ω·s)^k dω = 2π/(k+1).
-    check_unbiased(
-        &s,
-        &label("Phong lobe at the sun"),
-        std::f64::consts::TAU / (k + 1.0),
-        &move |e| e.direction.as_dvec3().dot(sun).max(0.0).powf(k),
-    );
-    check_unbiased(
-        &s,
-        &label("probe"),
-        probe.integral_luminance(),
-        &luminance_of,
-    );
-}
-
-#[test]
-fn estimates_are_unbiased_for_a_cosine_lobe_the_probe_and_a_masked_probe() {
-    courtyard_integrands_are_unbiased(Acceptance::Threshold);
-}
-
-#[test]
-fn estimates_are_unbiased_for_a_phong_lobe_at_the_sun_and_the_sunset_probe() {
-    sunset_integrands_are_unbiased(Acceptance::Threshold);
-}
-
-/// The same integrands under systematic acceptance, the renderer's sampler.
-#[test]
-fn systematic_estimates_are_unbiased_for_the_courtyard_integrands() {
-    courtyard_integrands_are_unbiased(Acceptance::Systematic);
-}
-
-#[test]
-fn systematic_estimates_are_unbiased_for_the_sunset_integrands() {
-    sunset_integrands_are_unbiased(Acceptance::Systematic);
 }
 
 #[test]
@@ -686,25 +457,6 @@ fn systematic_acceptance_returns_exactly_n_on_the_sphere_and_stays_unbiased() {
             assert!(bias.abs() < 0.005, "{normal}: bias {bias}");
         }
     }
-    // Every piece is still accepted with probability v: unbiased for the
-    // same integrands as the thresholds.
-    check_unbiased(
-        &systematic,
-        "courtyard, systematic: probe",
-        probe.integral_luminance(),
-        &luminance_of,
-    );
-    let masked = probe.integral_luminance_weighted(|d| if d.x > 0.0 { 0.0 } else { 1.0 });
-    check_unbiased(
-        &systematic,
-        "courtyard, systematic: probe × half-sky mask",
-        masked,
-        &|e| {
-            if e.direction.x > 0.0 {
-                0.0
-            } else {
-                luminance_of(e)
-            }
-        },
-    );
+    // That every piece is still accepted with probability v, unbiased for
+    // the same integrands as the thresholds, is `tests/polyomino_bias.rs`.
 }
