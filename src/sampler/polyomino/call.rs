@@ -375,12 +375,12 @@ impl<'a> Call<'a> {
     }
 
     /// Whether the walk under the thresholds would do anything with a piece
-    /// of energy `energy`: subdivide it, or give it at least one point (the
-    /// roots' filter in `sample_face`; the same filter on the children of
-    /// subdivided pieces cost more than it saved in bulk calls, where most
-    /// of them are kept and their test is then made twice). The
-    /// same tests as the walk's, in the same arithmetic, so that a piece
-    /// dropped for it is one the walk would have skipped.
+    /// of energy `energy`: subdivide it, or give it at least one point. It
+    /// makes the walk's own tests in the walk's arithmetic, so a piece it
+    /// drops is one the walk would have skipped. `sample_face` filters the
+    /// roots with it. Filtering the children of subdivided pieces too cost
+    /// more than it saved in bulk calls, where most children are kept and
+    /// would be tested twice.
     #[inline]
     fn threshold_keeps(&self, piece: &Pentomino, root_offset: u64, energy: f64) -> bool {
         if !positive(energy) {
