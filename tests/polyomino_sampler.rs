@@ -1,8 +1,8 @@
 //! Correctness of the polyomino environment sampler on the shipped probes:
 //! χ² agreement of the sample histogram with n·P(cell), exact expected
-//! counts, unbiased estimates of several integrands, a pdf that integrates to
-//! 1 (over the sphere and over a hemisphere), and sane samples at the edges of
-//! the input range.
+//! counts, unbiased estimates of several integrands, and sane samples at the
+//! edges of the input range. (The pdf's integrals are in `hemisphere_pdf.rs`,
+//! the bias tables in `polyomino_bias.rs`.)
 
 use glam::{DVec3, Vec3};
 use polyomino::importance::ImportanceMap;
@@ -103,101 +103,6 @@ fn expected_count_is_n() {
             (m - n as f64).abs() < 4.0 * se + 1e-9,
             "n = {n}: mean {m} ± {se}"
         );
-    }
-}
-
-/// Σ pdf·Ω over the cells of `depth`, optionally above a horizon. A cell
-/// whose centre lies on the horizon (a whole ring of them for the ±Y
-/// normals, on the equator) is half above it: it counts half, with the pdf
-/// just above its centre (the pdf on the horizon itself is 0).
-fn pdf_integral(s: &PolyominoSampler, depth: u8, h: Option<Hemisphere>) -> f64 {
-    let omega = healpix::cell_solid_angle(depth);
-    (0..healpix::n_cells(depth))
-        .into_par_iter()
-        .map(|i| {
-            let c = polyomino::probe::healpix_to_world(healpix::center(depth, i).unwrap());
-            match h {
-                Some(h) if h.normal().dot(c).abs() < 1e-6 => {
-                    let above = (c + 1e-4 * h.normal()).normalize();
-                    0.5 * s.pdf(above, Some(h)) as f64 * omega
-                }
-                _ => s.pdf(c, h) as f64 * omega,
-            }
-        })
-        .sum()
-}
-
-/// Normals at the hemisphere-energy table's nodes (the world axes) and
-/// between them.
-const TEST_NORMALS: [[f32; 3]; 6] = [
-    [0.0, 1.0, 0.0],
-    [0.0, -1.0, 0.0],
-    [1.0, 0.0, 0.0],
-    [1.0, 1.0, 1.0],
-    [0.0, -1.0, 0.01],
-    [0.2, 0.3, -0.9],
-];
-
-/// The one case known to miss the 2 % bound (see below and README's
-/// Status): the studio probe's hemisphere of (0, −1, 0.01).
-const KNOWN_GAP: (&str, [f32; 3]) = ("studio.exr", [0.0, -1.0, 0.01]);
-
-/// ∫ pdf over the sphere, and over the hemisphere of each of `TEST_NORMALS`,
-/// by brute force at the map's depth.
-fn pdf_integrals(name: &str) -> (f64, Vec<([f32; 3], f64)>) {
-    let probe = load(name);
-    let (s, _) = sampler(&probe, Placement::Density);
-    let depth = s.tables().depth();
-    let whole = pdf_integral(&s, depth, None);
-    println!("{name}: ∫ pdf over the sphere = {whole:.6}");
-    let halves = TEST_NORMALS
-        .iter()
-        .map(|&normal| {
-            let h = Hemisphere::new(Vec3::from(normal)).unwrap();
-            let half = pdf_integral(&s, depth, Some(h));
-            println!("{name}: ∫ pdf over the hemisphere of {normal:?} = {half:.4}");
-            (normal, half)
-        })
-        .collect();
-    (whole, halves)
-}
-
-#[test]
-fn pdf_integrates_to_one_over_sphere_and_hemisphere() {
-    // The 2 % bound is what the hemisphere-energy table's bilinear
-    // interpolation between its nodes, 2.8° apart, reaches on the shipped
-    // probes, but for one case: (0, −1, 0.01) on the studio probe, 0.57°
-    // from the node (0, −1, 0), integrates to 0.975 here (0.980–0.981 at
-    // depths 9–11), while the node itself integrates to 0.9995. The energy
-    // above the horizon changes by about 2 % within those 0.57°, and the
-    // interpolation follows a fifth of it. That case is held to 3 % here
-    // and to the target in the ignored test below.
-    for name in PROBES {
-        let (whole, halves) = pdf_integrals(name);
-        assert!((whole - 1.0).abs() < 1e-4, "{name}: {whole}");
-        for (normal, half) in halves {
-            let bound = if (name, normal) == KNOWN_GAP {
-                0.03
-            } else {
-                0.02
-            };
-            assert!((half - 1.0).abs() < bound, "{name}, {normal:?}: {half}");
-        }
-    }
-}
-
-/// The target the known gap above misses (run with `--ignored`): every
-/// hemisphere pdf within 0.5 % of 1. Fails today on the studio probe's
-/// (0, −1, 0.01), at 0.975, and on the courtyard's (0.2, 0.3, −0.9), at
-/// 0.994.
-#[test]
-#[ignore = "known gap: the hemisphere-energy table's interpolation (README, Status)"]
-fn hemisphere_pdf_integrates_to_one_within_half_a_percent_between_grid_nodes() {
-    for name in PROBES {
-        let (_, halves) = pdf_integrals(name);
-        for (normal, half) in halves {
-            assert!((half - 1.0).abs() < 0.005, "{name}, {normal:?}: {half}");
-        }
     }
 }
 

@@ -334,10 +334,21 @@ pub fn emit_points(
         if hemisphere.is_some_and(|h| !h.contains(dir)) || pdf.is_nan() || pdf <= 0.0 {
             continue;
         }
+        let (pdf, weight) = (
+            (pdf / plan.probability) as f32,
+            (1.0 / (plan.draws as f64 * pdf)) as f32,
+        );
+        // That rounding can also land in a pixel so much dimmer (a probe of
+        // 1e-30..1e30) that its pdf underflows f32 to 0 and the weight
+        // overflows to ∞: a direction the warp draws with probability about
+        // 1e-60, which no f32 weight can carry. It is dropped.
+        if !(pdf > 0.0 && weight.is_finite()) {
+            continue;
+        }
         out.push(crate::sampler::EnvSample {
             direction: dir,
-            pdf: (pdf / plan.probability) as f32,
-            weight: (1.0 / (plan.draws as f64 * pdf)) as f32,
+            pdf,
+            weight,
             radiance: probe.eval(dir),
         });
     }

@@ -76,12 +76,11 @@ use std::sync::{Arc, OnceLock};
 /// (2^d+1)² f64: 25 MB at depth 9).
 pub const MAX_TABLE_DEPTH: u8 = 9;
 
-/// The finest depth of the pyramid the hemisphere-energy table descends.
-/// Depth 7 (cells of 0.46°) is finer than the table's grid of normals
-/// (2.8°): the pdf integrals over the test hemispheres agree with depth 8's
-/// to 0.1 %, and the table builds in 0.14 s instead of 0.35 s on 2 threads
-/// (in `prepare`; a lazy, serial build takes about 0.5 s), a cost every
-/// render pays once.
+/// The depth of the hemisphere energy's grid and hot cells
+/// ([`hemisphere`]). Depth 7 (cells of 0.46°) is finer than the grid of
+/// normals (2.8°), and its pyramid builds the grid in about 0.3 s on 2
+/// threads (in `prepare`), a cost every hemisphere-restricted render pays
+/// once; depth 8 took 2.5× as long for the same pdf integrals to 0.1 %.
 const HEMISPHERE_CELL_DEPTH: u8 = 7;
 
 /// The deepest tiling level whose lattice sums are tabulated (12 tables of
@@ -159,8 +158,12 @@ pub struct PolyominoSampler {
     root_rank: Vec<[u8; 20]>,
     /// The rank of each base face (see [`face_ranks`]).
     face_rank: [u8; 12],
-    /// Built on the first hemisphere-restricted call only.
-    hemisphere: OnceLock<HemisphereEnergy>,
+    /// The energy above a horizon: its hot spots split off at
+    /// construction, its grid built on the first hemisphere-restricted call.
+    hemisphere: HemisphereEnergy,
+    /// `sat.total()` over `hemisphere.total()`: what scales the latter to
+    /// the former (they differ for a map with no energy, sampled uniformly).
+    hemisphere_scale: f64,
     /// `root_cells[patch][symmetry][piece]`: the face's level-0 lattice
     /// cells of each root under each symmetry (see [`framed_root_cells`]):
     /// 800 bytes per patch, 819 kB in all, of which a call reads one
@@ -179,9 +182,6 @@ pub struct PolyominoSampler {
     /// face cells copied into that order (`[patch·8 + symmetry]`, 120 bytes
     /// each, 983 kB), built on the first systematic call (or by `prepare`).
     root_order: OnceLock<Vec<RootOrder>>,
-    /// The energy pyramid down to the hemisphere table's depth, kept for its
-    /// lazy build.
-    pyramid: Vec<Vec<f64>>,
     /// Alias tables per lattice cell of levels 0..=[`ALIAS_LEVEL`], each
     /// level built on the first placement in a pentomino of that level.
     cell_alias: [OnceLock<LatticeCellAlias>; ALIAS_LEVEL as usize + 1],
@@ -199,16 +199,29 @@ impl PolyominoSampler {
             let level = map.level(depth);
             FaceSat::from_cell_energies(depth, |i| level[i as usize])
         };
-        let pyramid = (0..=HEMISPHERE_CELL_DEPTH.min(map.depth()))
-            .map(|d| {
-                if uniform {
-                    // Energy ∝ solid angle, so that the levels stay consistent.
-                    vec![healpix::cell_solid_angle(d); healpix::n_cells(d) as usize]
-                } else {
-                    map.level(d).to_vec()
-                }
-            })
-            .collect();
+        let hemisphere = {
+            let coarse_depth = HEMISPHERE_CELL_DEPTH.min(depth);
+            if uniform {
+                // Energy ∝ solid angle, which has no hot spots.
+                let level = vec![
+                    healpix::cell_solid_angle(coarse_depth);
+                    healpix::n_cells(coarse_depth) as usize
+                ];
+                HemisphereEnergy::new(&level, coarse_depth, &[], depth)
+            } else {
+                HemisphereEnergy::new(
+                    map.level(coarse_depth),
+                    coarse_depth,
+                    map.level(depth),
+                    depth,
+                )
+            }
+        };
+        let hemisphere_scale = if hemisphere.total() > 0.0 {
+            sat.total() / hemisphere.total()
+        } else {
+            0.0
+        };
         let lattice: Vec<LatticeSums> = (0..=LATTICE_LEVEL)
             .map(|l| LatticeSums::new(&sat, l))
             .collect();
@@ -237,7 +250,8 @@ impl PolyominoSampler {
             patches: seed_patches(),
             root_rank: seed_patches().iter().map(root_ranks).collect(),
             face_rank: face_ranks(),
-            hemisphere: OnceLock::new(),
+            hemisphere,
+            hemisphere_scale,
             root_cells: {
                 let map = symmetric_cells();
                 seed_patches()
@@ -248,7 +262,6 @@ impl PolyominoSampler {
             lattice_cell_energy,
             lattice_face_energy,
             root_order: OnceLock::new(),
-            pyramid,
             cell_alias: Default::default(),
         }
     }
@@ -305,27 +318,12 @@ impl PolyominoSampler {
         }
     }
 
-    fn hemisphere_table(&self) -> &HemisphereEnergy {
-        self.hemisphere
-            .get_or_init(|| HemisphereEnergy::build(&self.pyramid, false))
-    }
-
     /// The normalising energy of a call: the whole sphere's, or the
     /// tabulated energy above the horizon.
     fn normaliser(&self, hemisphere: Option<Hemisphere>) -> f64 {
         match hemisphere {
             None => self.sat.total(),
-            Some(h) => {
-                let e = self.hemisphere_table().above(world_to_healpix(h.normal()));
-                // Scale the table (built on a coarser grid, maybe uniform) to
-                // the summed-area tables' own total.
-                let pyramid_total: f64 = self.pyramid[0].iter().sum();
-                if pyramid_total > 0.0 {
-                    e * self.sat.total() / pyramid_total
-                } else {
-                    0.0
-                }
-            }
+            Some(h) => self.hemisphere.above(world_to_healpix(h.normal())) * self.hemisphere_scale,
         }
     }
 
@@ -470,10 +468,8 @@ impl EnvSampler for PolyominoSampler {
         if self.cell_alias[0].get().is_none() {
             let _ = self.cell_alias[0].set(LatticeCellAlias::new(&self.sat, 0, true));
         }
-        if hemispheres && self.hemisphere.get().is_none() {
-            let _ = self
-                .hemisphere
-                .set(HemisphereEnergy::build(&self.pyramid, true));
+        if hemispheres {
+            self.hemisphere.prepare(true);
         }
     }
 }

@@ -1,0 +1,200 @@
+//! The energy above the horizon of a shading normal, so that a
+//! hemisphere-restricted call can set its expected sample count to n and its
+//! pdf integrates to 1 over the hemisphere, without a pass over the whole
+//! map: the map's hot cells are summed exactly ([`hot`]), the rest is
+//! tabulated on a grid of normals and interpolated ([`grid`]).
+//!
+//! Exactness is not needed here for unbiasedness: the polyomino estimator's
+//! weights are derived from the same constant that scales the acceptance
+//! probabilities, so any positive constant gives an unbiased estimator. It
+//! is needed for the expected count to be n and for the pdf to be a
+//! density, which MIS in another renderer may rely on.
+
+pub mod descent;
+pub mod grid;
+pub mod hot;
+
+use descent::HorizonDescent;
+use glam::DVec3;
+use grid::NormalGrid;
+use hot::HotSpots;
+use std::cell::Cell;
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Each [`HemisphereEnergy`]'s identity, for the memo below.
+static NEXT_ID: AtomicU64 = AtomicU64::new(1);
+
+/// Entries of each thread's memo.
+const MEMO_SIZE: usize = 64;
+
+thread_local! {
+    /// Recent answers on this thread, direct-mapped by the normal's bits:
+    /// (energy's id, normal's bits, energy). A renderer asks twice at each
+    /// vertex (for its environment samples and for the pdf of its BSDF
+    /// sample), and every vertex of a flat face asks for the same normal: a
+    /// floor's horizon runs through the studio's lamps, where the hot spots
+    /// cost a few thousand instructions a time.
+    static MEMO: [Cell<(u64, [u64; 3], f64)>; MEMO_SIZE] =
+        const { [const { Cell::new((0, [0; 3], 0.0)) }; MEMO_SIZE] };
+}
+
+/// The memo's slot for a normal's bits.
+fn memo_slot(key: [u64; 3]) -> usize {
+    let h = (key[0] ^ key[1].rotate_left(21) ^ key[2].rotate_left(42))
+        .wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    (h >> 58) as usize % MEMO_SIZE
+}
+
+/// The energy above the horizon of any normal: the hot spots, and the
+/// cold part's grid, built on first use.
+#[derive(Debug)]
+pub struct HemisphereEnergy {
+    /// Unique among the live ones (copies share it: the same answers).
+    id: u64,
+    hot: HotSpots,
+    /// The cold part's pyramid, kept for the grid's lazy build.
+    cold: Vec<Vec<f64>>,
+    grid: OnceLock<NormalGrid>,
+}
+
+/// A nested pyramid whose finest level is `finest`: each parent is the sum
+/// of its 4 children.
+pub fn pyramid(finest: Vec<f64>) -> Vec<Vec<f64>> {
+    let mut levels = vec![finest];
+    while levels[0].len() > 12 {
+        let parent = levels[0].chunks(4).map(|c| c.iter().sum()).collect();
+        levels.insert(0, parent);
+    }
+    levels
+}
+
+impl HemisphereEnergy {
+    /// Splits the map into hot spots and a cold part (a few milliseconds;
+    /// the grid is built on first use, or by [`Self::prepare`]). `coarse`
+    /// is the map at the grid's depth, `fine` the same map at the sampler's
+    /// depth, both in nested order (see [`HotSpots::split`]).
+    pub fn new(coarse: &[f64], coarse_depth: u8, fine: &[f64], fine_depth: u8) -> Self {
+        let (hot, cold) = HotSpots::split(coarse, coarse_depth, fine, fine_depth);
+        Self {
+            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
+            hot,
+            cold: pyramid(cold),
+            grid: OnceLock::new(),
+        }
+    }
+
+    /// Builds the grid now, spread over rayon's threads when `parallel`
+    /// (see [`NormalGrid::build`]), unless it is built already.
+    pub fn prepare(&self, parallel: bool) {
+        if self.grid.get().is_none() {
+            let _ = self.grid.set(NormalGrid::build(
+                &HorizonDescent::new(&self.cold),
+                parallel,
+            ));
+        }
+    }
+
+    fn grid(&self) -> &NormalGrid {
+        self.grid
+            .get_or_init(|| NormalGrid::build(&HorizonDescent::new(&self.cold), false))
+    }
+
+    /// The energy above the horizon of `normal` (HEALPix frame, need not be
+    /// unit); 0 for a zero or non-finite normal.
+    pub fn above(&self, normal: DVec3) -> f64 {
+        let len = normal.length();
+        if !(len.is_finite() && len > 0.0) {
+            return 0.0;
+        }
+        let key = normal.to_array().map(f64::to_bits);
+        let slot = memo_slot(key);
+        let (id, last_key, last) = MEMO.with(|m| m[slot].get());
+        if id == self.id && last_key == key {
+            return last;
+        }
+        let n = normal / len;
+        let energy = self.grid().above(n) + self.hot.above(n);
+        MEMO.with(|m| m[slot].set((self.id, key, energy)));
+        energy
+    }
+
+    /// The whole map's energy (the sum of both parts).
+    pub fn total(&self) -> f64 {
+        self.cold[0].iter().sum::<f64>() + self.hot.above_all()
+    }
+
+    /// How many cells of the grid's depth are hot.
+    pub fn hot_cells(&self) -> usize {
+        self.hot.hot_cells()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// A sky brighter towards +z with a sun of a third of the energy in one
+    /// cell of depth 8 and a softbox of 40× the sky, near the equator.
+    fn fine_map() -> Vec<f64> {
+        let depth = 8;
+        let mut fine: Vec<f64> = (0..healpix::n_cells(depth))
+            .map(|i| 1.5 + healpix::center(depth, i).unwrap().z)
+            .collect();
+        let sky: f64 = fine.iter().sum();
+        let sun = healpix::hash(depth, DVec3::new(0.3, 0.9, 0.05).normalize()).unwrap();
+        fine[sun as usize] += 0.5 * sky;
+        let softbox = healpix::hash(depth, DVec3::new(-0.8, 0.1, -0.1).normalize()).unwrap();
+        let first = (softbox & !63) as usize;
+        for e in &mut fine[first..first + 64] {
+            *e *= 40.0;
+        }
+        fine
+    }
+
+    #[test]
+    fn energy_above_matches_the_descent_of_the_whole_map() {
+        let fine = fine_map();
+        let coarse: Vec<f64> = fine.chunks(16).map(|c| c.iter().sum()).collect();
+        let energy = HemisphereEnergy::new(&coarse, 6, &fine, 8);
+        energy.prepare(true);
+        // The truth: each depth-8 cell evenly lit (as the sampler's density
+        // is), by 16 cells of depth 10 counted by their centres.
+        let levels = pyramid(fine.iter().flat_map(|&e| [e / 16.0; 16]).collect());
+        let exact = HorizonDescent::new(&levels);
+        // The grid alone, over the whole map, as before the hot spots.
+        let grid_alone = NormalGrid::build(&HorizonDescent::new(&pyramid(coarse)), true);
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+        let (mut worst, mut worst_grid_alone) = (0.0f64, 0.0f64);
+        for _ in 0..1000 {
+            let z: f64 = rng.random_range(-1.0..1.0);
+            let p: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            let r = (1.0 - z * z).sqrt();
+            let n = DVec3::new(r * p.cos(), r * p.sin(), z);
+            let truth = exact.above(n);
+            worst = worst.max((energy.above(n) / truth - 1.0).abs());
+            worst_grid_alone = worst_grid_alone.max((grid_alone.above(n) / truth - 1.0).abs());
+        }
+        println!("worst relative error {worst:.2e}, grid alone {worst_grid_alone:.2e}");
+        // The sun's share above is modelled by a linear ramp across its
+        // cell (see `hot`), which is where the worst case is.
+        assert!(worst < 1e-2, "{worst}");
+        assert!(worst_grid_alone > 0.05, "{worst_grid_alone}");
+        let total: f64 = levels[0].iter().sum();
+        assert!((energy.total() - total).abs() < 1e-12 * total);
+    }
+
+    #[test]
+    fn a_zero_or_non_finite_normal_has_no_energy_above() {
+        let fine = fine_map();
+        let coarse: Vec<f64> = fine.chunks(4).map(|c| c.iter().sum()).collect();
+        let energy = HemisphereEnergy::new(&coarse, 7, &fine, 8);
+        for n in [DVec3::ZERO, DVec3::NAN, DVec3::new(f64::INFINITY, 0.0, 0.0)] {
+            assert_eq!(energy.above(n), 0.0);
+        }
+        // Not unit: the same as its direction.
+        let n = DVec3::new(0.3, -2.0, 0.5);
+        assert_eq!(energy.above(n), energy.above(n.normalize()));
+    }
+}

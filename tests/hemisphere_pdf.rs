@@ -1,0 +1,164 @@
+//! The polyomino sampler's pdf on the shipped probes: it integrates to 1
+//! over the sphere and over the hemisphere of any normal, which is what the
+//! energy above a horizon ([`polyomino::sampler::polyomino::hemisphere`])
+//! normalises it by; checked by brute force over the map's cells.
+
+use glam::{DVec3, Vec3};
+use polyomino::probe::world_to_healpix;
+use polyomino::sampler::polyomino::Placement;
+use polyomino::sampler::polyomino::PolyominoSampler;
+use polyomino::sampler::{EnvSampler, Hemisphere};
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use rayon::prelude::*;
+
+mod common;
+use common::*;
+
+/// Σ pdf·Ω over the cells of `depth`, optionally above a horizon. A cell
+/// whose centre lies on the horizon (a whole ring of them for the ±Y
+/// normals, on the equator) is half above it: it counts half, with the pdf
+/// just above its centre (the pdf on the horizon itself is 0).
+fn pdf_integral(s: &PolyominoSampler, depth: u8, h: Option<Hemisphere>) -> f64 {
+    let omega = healpix::cell_solid_angle(depth);
+    (0..healpix::n_cells(depth))
+        .into_par_iter()
+        .map(|i| {
+            let c = polyomino::probe::healpix_to_world(healpix::center(depth, i).unwrap());
+            match h {
+                Some(h) if h.normal().dot(c).abs() < 1e-6 => {
+                    let above = (c + 1e-4 * h.normal()).normalize();
+                    0.5 * s.pdf(above, Some(h)) as f64 * omega
+                }
+                _ => s.pdf(c, h) as f64 * omega,
+            }
+        })
+        .sum()
+}
+
+/// Normals at the hemisphere-energy table's nodes (the world axes) and
+/// between them.
+const TEST_NORMALS: [[f32; 3]; 6] = [
+    [0.0, 1.0, 0.0],
+    [0.0, -1.0, 0.0],
+    [1.0, 0.0, 0.0],
+    [1.0, 1.0, 1.0],
+    [0.0, -1.0, 0.01],
+    [0.2, 0.3, -0.9],
+];
+
+/// ∫ pdf over the sphere, and over the hemisphere of each of `TEST_NORMALS`,
+/// by brute force: over the sphere at the map's depth (the pdf is constant
+/// on its cells), over a hemisphere two levels finer, where the horizon
+/// cuts the map's cells: at the map's own depth, counting each cut cell by
+/// its centre misjudged the studio's (0, −1, 0.01) by 0.7 % (0.9905,
+/// against 0.9960, 0.9970 and 0.9973 at one, two and three levels finer).
+fn pdf_integrals(name: &str) -> (f64, Vec<([f32; 3], f64)>) {
+    let probe = load(name);
+    let (s, _) = sampler(&probe, Placement::Density);
+    let depth = s.tables().depth();
+    let whole = pdf_integral(&s, depth, None);
+    println!("{name}: ∫ pdf over the sphere = {whole:.6}");
+    let halves = TEST_NORMALS
+        .iter()
+        .map(|&normal| {
+            let h = Hemisphere::new(Vec3::from(normal)).unwrap();
+            let half = pdf_integral(&s, depth + 2, Some(h));
+            println!("{name}: ∫ pdf over the hemisphere of {normal:?} = {half:.4}");
+            (normal, half)
+        })
+        .collect();
+    (whole, halves)
+}
+
+#[test]
+fn pdf_integrates_to_one_over_sphere_and_hemisphere() {
+    // (0, −1, 0.01) on the studio probe, 0.57° from the grid's node
+    // (0, −1, 0), integrated to 0.975 when the whole map was interpolated
+    // on the grid of normals: a softbox on its horizon.
+    for name in PROBES {
+        let (whole, halves) = pdf_integrals(name);
+        assert!((whole - 1.0).abs() < 1e-4, "{name}: {whole}");
+        for (normal, half) in halves {
+            assert!((half - 1.0).abs() < 0.005, "{name}, {normal:?}: {half}");
+        }
+    }
+}
+
+/// A cell's weight above a horizon, by its centre: ½ on it up to round-off.
+fn centre_weight(dot: f64) -> f64 {
+    if dot > 1e-12 {
+        1.0
+    } else if dot >= -1e-12 {
+        0.5
+    } else {
+        0.0
+    }
+}
+
+/// The normaliser of a hemisphere-restricted call, as a fraction of the
+/// whole map's energy, read from the pdf: at a direction both pdfs cover,
+/// pdf(ω) / pdf(ω | H) = E(H) / E.
+fn energy_fraction_above(s: &PolyominoSampler, normal: Vec3) -> Option<f64> {
+    let h = Hemisphere::new(normal).ok()?;
+    let n = normal.normalize();
+    let (whole, half) = (s.pdf(n, None) as f64, s.pdf(n, Some(h)) as f64);
+    (whole > 0.0 && half > 0.0).then(|| whole / half)
+}
+
+#[test]
+fn hemisphere_normaliser_matches_brute_force_over_random_normals() {
+    // The energy above the horizon of 256 random normals on each probe,
+    // against the sum over the map's cells, each evenly lit as the
+    // sampler's density is: 4 cells a level finer each, counted by their
+    // centres (3.1 M at depth 9). When the whole map was interpolated on the
+    // grid of normals, 11 % of the studio's normals were off by more than
+    // 0.5 %, and one by 13 %.
+    for name in PROBES {
+        let probe = load(name);
+        let (s, map) = sampler(&probe, Placement::Density);
+        let depth = s.tables().depth();
+        let cells: Vec<(DVec3, f64)> = map
+            .level(depth)
+            .iter()
+            .enumerate()
+            .flat_map(|(i, &e)| {
+                (4 * i as u64..4 * i as u64 + 4)
+                    .map(move |f| (healpix::center(depth + 1, f).unwrap(), 0.25 * e))
+            })
+            .collect();
+        let total: f64 = cells.iter().map(|c| c.1).sum();
+        let mut rng = Pcg64Mcg::seed_from_u64(11);
+        let normals: Vec<Vec3> = (0..256)
+            .map(|_| {
+                let z: f32 = rng.random_range(-1.0..1.0);
+                let p: f32 = rng.random_range(0.0..std::f32::consts::TAU);
+                let r = (1.0 - z * z).sqrt();
+                Vec3::new(r * p.cos(), z, r * p.sin())
+            })
+            .collect();
+        let errors: Vec<f64> = normals
+            .par_iter()
+            .map(|&normal| {
+                let n = world_to_healpix(normal.normalize());
+                let truth: f64 = cells
+                    .iter()
+                    .map(|&(c, e)| centre_weight(n.dot(c)) * e)
+                    .sum::<f64>()
+                    / total;
+                let got = energy_fraction_above(&s, normal).expect("the probes are lit everywhere");
+                got / truth - 1.0
+            })
+            .collect();
+        let worst = errors.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+        let mean = errors.iter().map(|e| e.abs()).sum::<f64>() / errors.len() as f64;
+        println!(
+            "{name}: relative error of the energy above a horizon over {} normals: mean {:.4} %, worst {:.4} %",
+            errors.len(),
+            100.0 * mean,
+            100.0 * worst
+        );
+        assert!(worst < 0.01, "{name}: worst {worst}");
+        assert!(mean < 1e-3, "{name}: mean {mean}");
+    }
+}
