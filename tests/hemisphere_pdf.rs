@@ -112,7 +112,7 @@ fn hemisphere_normaliser_matches_brute_force_over_random_normals() {
     // against the sum over the map's cells, each evenly lit as the
     // sampler's density is: 4 cells a level finer each, counted by their
     // centres (3.1 M at depth 9). When the whole map was interpolated on the
-    // grid of normals, 11 % of the studio's normals were off by more than
+    // grid of normals, 14 % of the studio's normals were off by more than
     // 0.5 %, and one by 13 %.
     for name in PROBES {
         let probe = load(name);
