@@ -81,8 +81,8 @@ pub const HOT_RATIO: f64 = 16.0;
 /// a map that is mostly black around a wide bright region.
 pub const MAX_HOT_CELLS: usize = 4096;
 
-/// A node of the tree: the cap that holds the centres of all the leaves
-/// below it.
+/// A node of the tree: a cap that holds the ramps of all the leaves below
+/// it (their centroids, widened by their half-widths).
 #[derive(Clone, Copy, Debug)]
 struct Node {
     centre: DVec3,
@@ -91,7 +91,8 @@ struct Node {
     /// horizon clears it.
     sin_radius: f64,
     energy: f64,
-    /// Children: `nodes[children]`, or `leaves[children]` when `leafy`.
+    /// Children: `nodes[children]`, or the packed leaves `lanes[children]`
+    /// when `leafy`.
     children: (u32, u32),
     leafy: bool,
 }
