@@ -7,6 +7,7 @@ use glam::{DVec3, Vec3};
 use polyomino::probe::world_to_healpix;
 use polyomino::sampler::polyomino::Placement;
 use polyomino::sampler::polyomino::PolyominoSampler;
+use polyomino::sampler::polyomino::hemisphere::descent::centre_weight;
 use polyomino::sampler::{EnvSampler, Hemisphere};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -82,17 +83,6 @@ fn pdf_integrates_to_one_over_sphere_and_hemisphere() {
         for (normal, half) in halves {
             assert!((half - 1.0).abs() < 0.005, "{name}, {normal:?}: {half}");
         }
-    }
-}
-
-/// A cell's weight above a horizon, by its centre: ½ on it up to round-off.
-fn centre_weight(dot: f64) -> f64 {
-    if dot > 1e-12 {
-        1.0
-    } else if dot >= -1e-12 {
-        0.5
-    } else {
-        0.0
     }
 }
 

@@ -21,7 +21,7 @@ pub struct HorizonDescent<'a> {
 
 /// The weight of a finest-level cell whose centre is at `dot` above a
 /// horizon: 1 above, 0 below, ½ on it up to round-off.
-pub(super) fn centre_weight(dot: f64) -> f64 {
+pub fn centre_weight(dot: f64) -> f64 {
     if dot > 1e-12 {
         1.0
     } else if dot >= -1e-12 {

@@ -88,16 +88,16 @@ impl HemisphereEnergy {
     /// (see [`NormalGrid::build`]), unless it is built already.
     pub fn prepare(&self, parallel: bool) {
         if self.grid.get().is_none() {
-            let _ = self.grid.set(NormalGrid::build(
-                &HorizonDescent::new(&self.cold),
-                parallel,
-            ));
+            let _ = self.grid.set(self.build_grid(parallel));
         }
     }
 
     fn grid(&self) -> &NormalGrid {
-        self.grid
-            .get_or_init(|| NormalGrid::build(&HorizonDescent::new(&self.cold), false))
+        self.grid.get_or_init(|| self.build_grid(false))
+    }
+
+    fn build_grid(&self, parallel: bool) -> NormalGrid {
+        NormalGrid::build(&HorizonDescent::new(&self.cold), parallel)
     }
 
     /// The energy above the horizon of `normal` (HEALPix frame, need not be
