@@ -13,6 +13,7 @@
 
 pub mod analysis;
 pub mod importance;
+mod prefetch;
 pub mod probe;
 pub mod render;
 pub mod sampler;

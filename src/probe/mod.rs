@@ -367,6 +367,16 @@ impl Probe {
         j * self.width + i
     }
 
+    /// Starts loading pixel `index` (see [`Probe::pixel_index`]) into the
+    /// cache, for a caller that reads it with [`Probe::pixel_at`] later: a
+    /// hint, which changes nothing else.
+    #[inline]
+    pub fn prefetch_pixel(&self, index: usize) {
+        if let Some(pixel) = self.rgb.get(index) {
+            crate::prefetch::prefetch(pixel);
+        }
+    }
+
     /// The radiance of the pixel with index `index` (see
     /// [`Probe::pixel_index`]); black past the last pixel.
     #[inline]

@@ -178,8 +178,8 @@ impl<'a> Call<'a> {
         // (roots and deeper pieces) in n = 4 hemisphere calls on the
         // courtyard probe, every one said "straddles". And every emitted
         // point is checked against the horizon anyway.
-        let root = |k: usize, energy: f64| {
-            let horizon = match self.normal.map(|normal| roots.side(k, normal)) {
+        let root = |k: usize, cells: &[u8; 5], energy: f64| {
+            let horizon = match self.normal.map(|normal| roots.side(cells, normal)) {
                 None => Horizon::Above,
                 Some(Side::Above) if density_placement => Horizon::Above,
                 Some(Side::Straddles) if density_placement => Horizon::Straddles,
@@ -235,7 +235,7 @@ impl<'a> Call<'a> {
                         continue;
                     }
                     visited = true;
-                    match root(usize::from(k), energy) {
+                    match root(usize::from(k), cells, energy) {
                         Some(pending) => {
                             stack.push(pending);
                             cursor = self
@@ -268,7 +268,7 @@ impl<'a> Call<'a> {
                     if thresholds && !self.threshold_keeps(&roots.pieces[k], offset, energy) {
                         return None;
                     }
-                    root(k, energy)
+                    root(k, &roots.cells[k], energy)
                 }));
                 let cursor = self.systematic.as_ref().map(Cell::get);
                 let cursor = self.walk(frame, stack, cursor, rng, emit);

@@ -53,6 +53,7 @@ mod roots;
 mod table_columns_tests;
 
 use crate::importance::ImportanceMap;
+use crate::prefetch::prefetch;
 use crate::probe::{Probe, world_to_healpix};
 use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use crate::tiling::{SeedPatch, Symmetry, UNITS_PER_LEVEL0_CELL, seed_patches};
@@ -297,6 +298,33 @@ impl PolyominoSampler {
         }
     }
 
+    /// Starts loading the root tables of the faces a systematic call is
+    /// expected to visit: its [`RootOrder`], pieces and ranks, each one of
+    /// thousands (a patch and a symmetry chosen at random per face), which
+    /// on demand are misses to main memory, waited on face after face. Which faces
+    /// are visited is predicted by running the face skip of `sample` ahead
+    /// on a copy of the cursor, a visited face taking its whole mass (in a
+    /// hemisphere, culled subtrees take less, so the guess may be off; it
+    /// is only a hint). The first face of the call still waits.
+    fn prefetch_roots(&self, call: &Call<'_>, faces: &[u8; 12], choices: &[(usize, Symmetry); 12]) {
+        let (Some(all), Some(mut cursor)) = (self.root_order.get(), call.with_cursor(|c| *c))
+        else {
+            return;
+        };
+        for (&face, &(patch, symmetry)) in faces.iter().zip(choices) {
+            let v = call.count(self.sat.face_total(usize::from(face)));
+            if !positive(v) || cursor.skip(v) {
+                continue;
+            }
+            cursor.accept(v);
+            if let Some(order) = all.get(patch * 8 + usize::from(symmetry.index())) {
+                prefetch(order);
+                prefetch(&self.patches[patch].pieces);
+                prefetch(&self.root_rank[patch]);
+            }
+        }
+    }
+
     /// The Hilbert order of every patch's roots under every symmetry,
     /// `[patch · 8 + symmetry]` (see [`EnvSampler::prepare`] for `parallel`).
     fn build_root_order(&self, parallel: bool) -> Vec<RootOrder> {
@@ -416,6 +444,7 @@ impl EnvSampler for PolyominoSampler {
             Acceptance::Threshold => std::array::from_fn(|f| f as u8),
         };
         let choices = choice::patch_choices(self.patches.len(), randomise, rng);
+        self.prefetch_roots(&call, &faces, &choices);
         call::with_stack(|stack| {
             for (face, (patch, symmetry)) in faces.into_iter().zip(choices) {
                 let face_total = self.sat.face_total(face as usize);

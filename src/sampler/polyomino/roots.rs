@@ -58,12 +58,6 @@ impl RootOrder {
 }
 
 impl Roots<'_> {
-    /// The face cells of root `k`.
-    #[inline]
-    fn face_cells(&self, k: usize) -> impl Iterator<Item = usize> + '_ {
-        self.cells[k].iter().map(|&c| usize::from(c))
-    }
-
     /// The energy of root `k`: the sum of its 5 lattice cells'.
     #[inline]
     pub(super) fn energy(&self, k: usize) -> f64 {
@@ -79,11 +73,18 @@ impl Roots<'_> {
             .sum()
     }
 
-    /// Root `k` against a horizon (HEALPix-frame normal), from its cells'
-    /// caps.
+    /// A root whose face cells are `cells` against a horizon (HEALPix-frame
+    /// normal), from its cells' caps. The systematic scan passes the copy of
+    /// the cells in its [`RootOrder`], which it has just read, rather than
+    /// [`Roots::cells`]: a table of its own, picked at random per call, so
+    /// a cache miss of its own.
     #[inline]
-    pub(super) fn side(&self, k: usize, normal: DVec3) -> Side {
-        side_of_cells(self.face_cells(k).map(|c| self.cell_caps[c].side(normal)))
+    pub(super) fn side(&self, cells: &[u8; 5], normal: DVec3) -> Side {
+        side_of_cells(
+            cells
+                .iter()
+                .map(|&c| self.cell_caps[usize::from(c)].side(normal)),
+        )
     }
 }
 

@@ -85,7 +85,9 @@ impl RadianceBatch {
     /// `direction`), reading the batch in when it is full.
     #[inline]
     fn push(&mut self, probe: &Probe, direction: Vec3, out: &mut [EnvSample]) {
-        self.pixels[self.len] = probe.pixel_index(direction);
+        let pixel = probe.pixel_index(direction);
+        probe.prefetch_pixel(pixel);
+        self.pixels[self.len] = pixel;
         self.len += 1;
         if self.len == RADIANCE_BATCH {
             self.flush(probe, out);
