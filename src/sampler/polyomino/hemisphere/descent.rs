@@ -56,6 +56,15 @@ impl<'a> HorizonDescent<'a> {
         }
     }
 
+    /// The energy of the whole map, as the descent counts it (the positive
+    /// base cells'): the energies above two opposite horizons add up to it,
+    /// up to round-off.
+    pub fn total(&self) -> f64 {
+        self.levels
+            .first()
+            .map_or(0.0, |base| base.iter().filter(|&&e| positive(e)).sum())
+    }
+
     /// The energy above the horizon of the unit normal `n` (HEALPix frame).
     pub fn above(&self, n: DVec3) -> f64 {
         let finest = self.levels.len().saturating_sub(1);

@@ -21,6 +21,11 @@ pub struct NormalGrid {
 const ROWS: usize = 65;
 const COLS: usize = 128;
 
+/// Below this fraction of the map's energy, a node is not derived from its
+/// antipode's energy (see [`NormalGrid::build`]): the difference would be
+/// mostly the round-off of the sums, about 1e-15 of the total.
+const DERIVED_FLOOR: f64 = 1e-9;
+
 fn grid_normal(row: usize, col: usize) -> DVec3 {
     let theta = row as f64 * std::f64::consts::PI / (ROWS - 1) as f64;
     let phi = col as f64 * std::f64::consts::TAU / COLS as f64;
@@ -51,14 +56,42 @@ impl NormalGrid {
     /// steal a task that re-enters the same lock and waits for itself (the
     /// regression test is in `tests/stress_sampler.rs`). The result is the
     /// same either way.
+    ///
+    /// Half the nodes are descended. The node at (64 − row, col + 64) is the
+    /// antipode of (row, col), and the energies above two opposite horizons
+    /// add up to the whole map's (the descent's half weight on the horizon
+    /// is symmetric too), so the second half is the total minus its
+    /// antipode's energy. That difference is left to round-off only where
+    /// it is tiny beside the total (an antipode with nearly everything
+    /// above it); there, below [`DERIVED_FLOOR`] of the total, the node is
+    /// descended after all, so that a horizon with nothing above it still
+    /// reads exactly 0.
     pub fn build(descent: &HorizonDescent<'_>, parallel: bool) -> Self {
         let energy_above = |k: usize| descent.above(grid_normal(k / COLS, k % COLS));
-        let energy = if parallel {
+        // The nodes descended: the rows above the equator and the first half
+        // of the equator's, in node order (row-major), so the first `half`.
+        let half = (ROWS / 2) * COLS + COLS / 2;
+        let mut energy: Vec<f64> = if parallel {
             use rayon::prelude::*;
-            (0..ROWS * COLS).into_par_iter().map(energy_above).collect()
+            (0..half).into_par_iter().map(energy_above).collect()
         } else {
-            (0..ROWS * COLS).map(energy_above).collect()
+            (0..half).map(energy_above).collect()
         };
+        let total = descent.total();
+        let derived = |k: usize, energy: &[f64]| {
+            let (row, col) = (k / COLS, k % COLS);
+            let antipode = (ROWS - 1 - row) * COLS + (col + COLS / 2) % COLS;
+            let rest = total - energy[antipode];
+            if rest >= DERIVED_FLOOR * total {
+                rest
+            } else {
+                energy_above(k)
+            }
+        };
+        for k in half..ROWS * COLS {
+            let e = derived(k, &energy);
+            energy.push(e);
+        }
         Self { energy }
     }
 
@@ -192,6 +225,44 @@ mod tests {
                 "{n}: {bilinear} vs {truth}"
             );
         }
+    }
+
+    /// The nodes derived from their antipodes equal a descent of their own
+    /// up to round-off of the total; and where nothing is above a node's
+    /// horizon (a map black below the equator, seen by normals pointing
+    /// down), the node is exactly 0, not round-off.
+    #[test]
+    fn nodes_derived_from_their_antipodes_match_their_own_descent() {
+        let lopsided = pyramid((0..healpix::n_cells(6)).map(energy(6)).collect());
+        let upper_only = pyramid(
+            (0..healpix::n_cells(6))
+                .map(|i| {
+                    let z = healpix::center(6, i).unwrap().z;
+                    // Uneven values, whose partial sums round.
+                    let v = (i.wrapping_mul(2_654_435_761) % 1000) as f64 / 7.0 + 0.3;
+                    if z > 0.0 { v } else { 0.0 }
+                })
+                .collect(),
+        );
+        for levels in [&lopsided, &upper_only] {
+            let descent = HorizonDescent::new(levels);
+            let grid = NormalGrid::build(&descent, false);
+            let total = descent.total();
+            let mut worst = 0.0f64;
+            for k in 0..ROWS * COLS {
+                let own = descent.above(grid_normal(k / COLS, k % COLS));
+                worst = worst.max((grid.energy[k] - own).abs());
+                if own == 0.0 {
+                    assert_eq!(grid.energy[k], 0.0, "node {k}");
+                }
+            }
+            assert!(worst <= 1e-12 * total, "{worst} of {total}");
+        }
+        // The upper-only map seen from the south pole: nothing above.
+        let descent = HorizonDescent::new(&upper_only);
+        let grid = NormalGrid::build(&descent, false);
+        assert!((0..COLS).all(|c| grid.energy[(ROWS - 1) * COLS + c] == 0.0));
+        assert_eq!(grid.above(DVec3::NEG_Z), 0.0);
     }
 
     #[test]
