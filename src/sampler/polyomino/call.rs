@@ -5,11 +5,11 @@
 //! point into an [`crate::sampler::EnvSample`] is in `emit`.
 
 use super::acceptance::{Acceptance, Systematic};
-use super::face_sat::positive;
+use super::face_sat::{Placed, positive};
 use super::frame::{PatchFrame, PieceRects, pentomino_face_area};
 use super::horizon::{Side, bounds, side_of};
 use super::piece_energy::{REMAINDER_FLOOR, children_energies, union_energy};
-use super::place::place_in_pentomino;
+use super::place::{Placing, place_in_pentomino};
 use super::roots::{Roots, root_offset};
 use super::{HYBRID_UNIFORMITY, Placement, PolyominoSampler};
 use crate::probe::world_to_healpix;
@@ -21,7 +21,7 @@ use std::cell::Cell;
 use std::f64::consts::FRAC_PI_3;
 
 mod emit;
-pub(super) use emit::RadianceBatch;
+pub(super) use emit::{Locating, PointBatch, RadianceBatch};
 
 /// An accepted pentomino's point on its face, with its estimator weight
 /// (steradians per sample) and the importance density there (energy per
@@ -156,7 +156,7 @@ impl<'a> Call<'a> {
         roots: Roots<'_>,
         stack: &mut Vec<Pending>,
         rng: &mut dyn rand::Rng,
-        emit: &mut dyn FnMut(Located),
+        emit: &mut dyn FnMut(Locating<'a>),
     ) {
         let face = frame.face as usize;
         stack.clear();
@@ -296,7 +296,7 @@ impl<'a> Call<'a> {
         stack: &mut Vec<Pending>,
         mut cursor: Option<Systematic>,
         rng: &mut dyn rand::Rng,
-        emit: &mut dyn FnMut(Located),
+        emit: &mut dyn FnMut(Locating<'a>),
     ) -> Option<Systematic> {
         // Every piece comes with its energy: the roots' from their table,
         // the children's from their parent's subdivision.
@@ -464,7 +464,7 @@ impl<'a> Call<'a> {
         context: u8,
         straddles: bool,
         rng: &mut dyn rand::Rng,
-    ) -> Option<Located> {
+    ) -> Option<Locating<'a>> {
         let sat = &self.sampler.sat;
         let tabulated = !straddles
             && match self.sampler.options.placement {
@@ -473,17 +473,29 @@ impl<'a> Call<'a> {
                 Placement::Hybrid => self.nearly_uniform(frame, piece, energy),
             };
         if tabulated {
-            return Some(self.locate_tabulated(frame, piece, v, context));
+            return Some(Locating::Located(
+                self.locate_tabulated(frame, piece, v, context),
+            ));
         }
-        let alias = || self.sampler.cell_alias(piece.level);
-        let p = place_in_pentomino(sat, frame, piece, rects, energy, alias, rng)?;
-        // pdf per sr = density / (π/3 · E); weight = 1 / (n · pdf).
+        let sampler: &'a PolyominoSampler = self.sampler;
+        let alias = || sampler.cell_alias(piece.level);
+        Some(
+            match place_in_pentomino(sat, frame, piece, rects, energy, alias, rng)? {
+                Placing::Placed(p) => Locating::Located(self.density_located(p)),
+                pending => Locating::Pending(pending),
+            },
+        )
+    }
+
+    /// A point placed by density, with its weight: pdf per sr =
+    /// density / (π/3 · E), weight = 1 / (n · pdf).
+    pub(super) fn density_located(&self, p: Placed) -> Located {
         let pdf = p.density / (FRAC_PI_3 * self.normaliser);
-        Some(Located {
+        Located {
             xy: DVec2::new(p.x, p.y),
             weight: 1.0 / (self.n * pdf),
             density: p.density,
-        })
+        }
     }
 
     /// The tabulated position of an accepted pentomino (expected count `v`,

@@ -19,6 +19,7 @@
 //! pentomino of it, or ahead of time by `EnvSampler::prepare` for level 0.
 
 use super::face_sat::{FaceSat, Placed, cell_span, clip_cell, positive};
+use crate::prefetch::prefetch;
 use crate::tiling::PATCH_SIDE;
 
 /// The clipped HEALPix cells of one lattice cell: a block of entries. Every
@@ -202,7 +203,9 @@ impl LatticeCellAlias {
     /// A point in lattice cell (cx, cy) of `face` with density proportional
     /// to the importance, from uniform numbers in [0, 1): `u[0]` chooses the
     /// HEALPix cell, `u[1]` and `u[2]` place the point in it. `None` when the
-    /// lattice cell holds no energy.
+    /// lattice cell holds no energy. (The sampler takes the three steps
+    /// apart, over many points at once; see `PointBatch`.)
+    #[cfg(test)]
     pub fn sample(
         &self,
         sat: &FaceSat,
@@ -211,6 +214,17 @@ impl LatticeCellAlias {
         cy: usize,
         u: [f64; 3],
     ) -> Option<Placed> {
+        let draw = self.draw(face, cx, cy, u)?;
+        let cell = self.cell_of(&draw);
+        Some(self.finish(sat, &draw, cell))
+    }
+
+    /// [`LatticeCellAlias::sample`] up to its read of the alias table, which
+    /// is started here ([`prefetch`]) and made by
+    /// [`LatticeCellAlias::cell_of`]: a caller placing several points
+    /// draws them all first, so that their reads, each a likely miss to
+    /// main memory (the tables are tens of megabytes), overlap.
+    pub(super) fn draw(&self, face: usize, cx: usize, cy: usize, u: [f64; 3]) -> Option<AliasDraw> {
         let (block, energy) = self.cell(face, cx, cy)?;
         if !positive(energy) {
             return None;
@@ -219,20 +233,76 @@ impl LatticeCellAlias {
         let column = u[0] * m as f64;
         let k = (column as usize).min(m - 1);
         let bits = ((column - k as f64) * 4_294_967_296.0) as u64;
-        let entry = self.entries[face * self.per_face + block.offset + k];
-        let chosen = if bits < u64::from(entry.threshold) {
-            k
+        let entry = face * self.per_face + block.offset + k;
+        prefetch(self.entries.get(entry)?);
+        Some(AliasDraw {
+            face: u8::try_from(face).ok()?,
+            cx: u16::try_from(cx).ok()?,
+            cy: u16::try_from(cy).ok()?,
+            entry: u32::try_from(entry).ok()?,
+            k: k as u32,
+            // The fraction times 2^32, below 2^32 (as the threshold is at
+            // most u32::MAX, a saturated 2^32 would compare the same).
+            bits: bits.min(u64::from(u32::MAX)) as u32,
+            u: [u[1], u[2]],
+        })
+    }
+
+    /// The HEALPix cell `(i, j)` a draw chose: its column's, or its alias.
+    pub(super) fn cell_of(&self, draw: &AliasDraw) -> (usize, usize) {
+        let entry = self.entries[draw.entry as usize];
+        let chosen = if draw.bits < entry.threshold {
+            draw.k as usize
         } else {
             entry.alias as usize
         };
-        let (i, j) = (block.i0 + chosen % block.ni, block.j0 + chosen / block.ni);
-        let (x0, y0, x1, y1) = clip_cell(lattice_bounds(self.lattice, cx, cy), i, j, self.side);
+        let block = &self.blocks[usize::from(draw.cy) * self.lattice + usize::from(draw.cx)];
+        (block.i0 + chosen % block.ni, block.j0 + chosen / block.ni)
+    }
+
+    /// The point of a draw in its chosen HEALPix cell `(i, j)`, uniform
+    /// there (clipped to the lattice cell), with that cell's density.
+    pub(super) fn finish(&self, sat: &FaceSat, draw: &AliasDraw, (i, j): (usize, usize)) -> Placed {
+        let (x0, y0, x1, y1) = clip_cell(
+            lattice_bounds(self.lattice, usize::from(draw.cx), usize::from(draw.cy)),
+            i,
+            j,
+            self.side,
+        );
         let s = self.side as f64;
-        Some(Placed {
-            x: x0 + u[1] * (x1 - x0),
-            y: y0 + u[2] * (y1 - y0),
-            density: sat.cell_energy(face, i, j) * s * s,
-        })
+        Placed {
+            x: x0 + draw.u[0] * (x1 - x0),
+            y: y0 + draw.u[1] * (y1 - y0),
+            density: sat.cell_energy(usize::from(draw.face), i, j) * s * s,
+        }
+    }
+}
+
+/// A point of [`LatticeCellAlias::sample`] drawn but not yet placed: its
+/// lattice cell, its alias-table column and the fraction that decides
+/// between the column's cell and its alias, and the two numbers that
+/// place it inside the chosen cell.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct AliasDraw {
+    /// Small fields (a lattice has at most 80 cells per side at level 3,
+    /// a level's tables at most 2^32 entries), so that a batch of draws
+    /// stays small.
+    face: u8,
+    cx: u16,
+    cy: u16,
+    /// Index of the column's entry in [`LatticeCellAlias::entries`].
+    entry: u32,
+    /// The column, local to its block.
+    k: u32,
+    /// The fraction within the column, 32-bit fixed point.
+    bits: u32,
+    u: [f64; 2],
+}
+
+impl AliasDraw {
+    /// The face the point is on.
+    pub(super) fn face(&self) -> usize {
+        usize::from(self.face)
     }
 }
 

@@ -208,6 +208,19 @@ impl FaceSat {
         row_cell_energy(lower, upper, ix)
     }
 
+    /// Starts loading what [`FaceSat::cell_energy`] of cell (ix, iy) reads
+    /// (a hint, see [`crate::prefetch`]).
+    #[inline]
+    pub(super) fn prefetch_cell(&self, face: usize, ix: usize, iy: usize) {
+        let stride = self.side + 1;
+        let lower = (face * stride + iy) * stride + ix;
+        for start in [lower, lower + stride] {
+            if let Some(pair) = self.sums.get(start..start + 2) {
+                crate::prefetch::prefetch_slice(pair);
+            }
+        }
+    }
+
     /// Places a point in \[x0,x1\]×\[y0,y1\] with density proportional to the
     /// importance, from two uniform numbers in [0,1). `None` when the rectangle
     /// holds no energy.

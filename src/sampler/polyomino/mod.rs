@@ -58,7 +58,7 @@ use crate::probe::{Probe, world_to_healpix};
 use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use crate::tiling::{SeedPatch, Symmetry, UNITS_PER_LEVEL0_CELL, seed_patches};
 pub use acceptance::Acceptance;
-use call::{Call, RadianceBatch};
+use call::{Call, PointBatch, RadianceBatch};
 use cell_alias::LatticeCellAlias;
 use face_sat::{FaceSat, positive};
 use frame::PatchFrame;
@@ -396,7 +396,7 @@ impl PolyominoSampler {
                 self.roots(patch, symmetry, face),
                 stack,
                 rng,
-                &mut |located| out.push(located.xy),
+                &mut |locating| out.push(call.located_now(&self.sat, locating).xy),
             )
         });
         Ok(())
@@ -439,6 +439,7 @@ impl EnvSampler for PolyominoSampler {
         let call = Call::new(self, n, normaliser, shift, hemisphere);
         out.reserve(n + n / 4 + 4);
         let mut radiance = RadianceBatch::new();
+        let mut points = PointBatch::new();
         let faces: [u8; 12] = match self.options.acceptance {
             Acceptance::Systematic => FACE_PATH,
             Acceptance::Threshold => std::array::from_fn(|f| f as u8),
@@ -461,10 +462,11 @@ impl EnvSampler for PolyominoSampler {
                     self.roots(patch, symmetry, face),
                     stack,
                     rng,
-                    &mut |located| call.emit(face, located, out, &mut radiance),
+                    &mut |locating| points.push(&call, face, locating, out, &mut radiance),
                 );
             }
         });
+        points.flush(&call, out, &mut radiance);
         radiance.flush(&self.probe, out);
         Ok(())
     }

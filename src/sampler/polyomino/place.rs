@@ -16,7 +16,7 @@
 //! fallback for a piece that none covers, which no table depth up to 9
 //! produces. All four give the same distribution.
 
-use super::cell_alias::LatticeCellAlias;
+use super::cell_alias::{AliasDraw, LatticeCellAlias};
 use super::face_sat::{FaceSat, Placed, cell_span, clip_cell, positive, row_cell_energy};
 use super::frame::{FixedRect, PatchFrame, PieceRects, Rect};
 use crate::sampler::warp::uniform_f64 as uniform;
@@ -88,7 +88,7 @@ pub(super) fn place_in_pentomino<'a>(
     energy: f64,
     alias: impl FnOnce() -> Option<&'a LatticeCellAlias>,
     rng: &mut dyn rand::Rng,
-) -> Option<Placed> {
+) -> Option<Placing<'a>> {
     let face = usize::from(frame.face);
     // The coarse levels always overlap more than MAX_CELLS cells, so their
     // spans are not worked out just to say so.
@@ -98,11 +98,53 @@ pub(super) fn place_in_pentomino<'a>(
     if known.is_none_or(|s| cell_count(&s) > MAX_CELLS)
         && let Some(alias) = alias()
     {
-        return place_by_alias(alias, sat, face, piece, &rects.fixed, rng);
+        return place_by_alias(alias, face, piece, &rects.fixed, rng)
+            .map(|draw| Placing::Alias { table: alias, draw });
     }
     let spans = known.unwrap_or_else(|| spans(sat.side(), &rects.face));
     let u = three_uniforms(rng);
-    place_in_cells(sat, face, &rects.face, &spans, energy, u)
+    place_in_cells(sat, face, &rects.face, &spans, energy, u).map(Placing::Placed)
+}
+
+/// What [`place_in_pentomino`] gives: a placed point, or one drawn from a
+/// lattice cell's alias table whose table read is under way (see
+/// [`LatticeCellAlias::draw`]), to be placed by [`Placing::place`].
+#[derive(Clone, Copy, Debug)]
+pub(super) enum Placing<'a> {
+    Placed(Placed),
+    Alias {
+        table: &'a LatticeCellAlias,
+        draw: AliasDraw,
+    },
+}
+
+impl Placing<'_> {
+    /// The HEALPix cell an alias draw chose, read from its table, its
+    /// density's summed-area rows then started loading; `None` for a point
+    /// already placed. A caller placing several points asks this of all of
+    /// them before [`Placing::place`], so that both reads overlap.
+    pub(super) fn chosen_cell(&self, sat: &FaceSat) -> Option<(usize, usize)> {
+        match self {
+            Placing::Placed(_) => None,
+            Placing::Alias { table, draw } => {
+                let (i, j) = table.cell_of(draw);
+                sat.prefetch_cell(draw.face(), i, j);
+                Some((i, j))
+            }
+        }
+    }
+
+    /// The point, given what [`Placing::chosen_cell`] said (or `None`, and
+    /// the cell is read here).
+    pub(super) fn place(&self, sat: &FaceSat, chosen: Option<(usize, usize)>) -> Placed {
+        match self {
+            Placing::Placed(placed) => *placed,
+            Placing::Alias { table, draw } => {
+                let cell = chosen.unwrap_or_else(|| table.cell_of(draw));
+                table.finish(sat, draw, cell)
+            }
+        }
+    }
 }
 
 /// Three uniform numbers in [0, 1) from two draws: `u[0]`, which chooses
@@ -364,16 +406,15 @@ fn place_by_inversion(
 }
 
 /// Density placement in a coarse piece (its rectangles `fixed` on `face`):
-/// one of its 5 lattice cells by energy, then that cell's alias table
-/// (`alias`, of the piece's level).
+/// one of its 5 lattice cells by energy, then a draw from that cell's alias
+/// table (`alias`, of the piece's level), to be placed by the caller.
 fn place_by_alias(
     alias: &LatticeCellAlias,
-    sat: &FaceSat,
     face: usize,
     piece: &Pentomino,
     fixed: &[FixedRect; 2],
     rng: &mut dyn rand::Rng,
-) -> Option<Placed> {
+) -> Option<AliasDraw> {
     // A lattice cell's index is a face coordinate over the cell size, as a
     // shift rather than a division (8 distinct quotients per point, each
     // tens of cycles). The coordinates are exact multiples of the cell size
@@ -407,7 +448,7 @@ fn place_by_alias(
     }
     let (cx, cy) = cells[first_past(&running[..count], target)];
     let u = three_uniforms(rng);
-    alias.sample(sat, face, cx, cy, u)
+    alias.draw(face, cx, cy, u)
 }
 
 #[cfg(test)]
@@ -731,7 +772,13 @@ mod tests {
             let mut placed = vec![place_u(sat, usize::from(face), &rects, energy, u)];
             if let Some(alias) = aliases.get(usize::from(level)) {
                 let fixed = frame.fixed_rects(&piece);
-                placed.push(place_by_alias(alias, sat, usize::from(face), &piece, &fixed, &mut rng));
+                // Placed as the sampler's batch does it, the chosen cell
+                // read ahead; and read by `place` itself, the same point.
+                let placing = place_by_alias(alias, usize::from(face), &piece, &fixed, &mut rng)
+                    .map(|draw| Placing::Alias { table: alias, draw });
+                let ahead = placing.map(|p| p.place(sat, p.chosen_cell(sat)));
+                prop_assert_eq!(ahead, placing.map(|p| p.place(sat, None)));
+                placed.push(ahead);
             }
             for p in placed {
                 // A piece with no energy places nothing; one with energy

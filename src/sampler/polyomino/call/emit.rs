@@ -1,13 +1,111 @@
-//! The end of a sample's way through a call: a located face point becomes
-//! a direction in the world frame with its pdf and weight, or is dropped
-//! below the horizon; its radiance is read later, in batches, so that the
-//! probe's cache misses of many samples overlap.
+//! The end of a sample's way through a call: an accepted pentomino's point,
+//! located or still to be placed from an alias table, waits in a batch
+//! ([`PointBatch`]) so that the table reads of many points overlap; then it
+//! becomes a direction in the world frame with its pdf and weight, or is
+//! dropped below the horizon; its radiance is read later, in batches too,
+//! so that the probe's cache misses of many samples overlap.
 
+use super::super::face_sat::FaceSat;
+use super::super::place::Placing;
 use super::{Call, Located};
 use crate::probe::{Probe, healpix_to_world};
 use crate::sampler::EnvSample;
 use glam::Vec3;
 use std::f64::consts::FRAC_PI_3;
+
+/// An accepted pentomino's point as the walk hands it on: located, or drawn
+/// from a lattice cell's alias table with the table read under way.
+#[derive(Clone, Copy, Debug)]
+pub(in crate::sampler::polyomino) enum Locating<'a> {
+    Located(Located),
+    Pending(Placing<'a>),
+}
+
+impl Call<'_> {
+    /// The point of `locating` at once, its table reads made one after the
+    /// other (for a caller with no batch).
+    pub(in crate::sampler::polyomino) fn located_now(
+        &self,
+        sat: &FaceSat,
+        locating: Locating<'_>,
+    ) -> Located {
+        match locating {
+            Locating::Located(located) => located,
+            Locating::Pending(placing) => self.density_located(placing.place(sat, None)),
+        }
+    }
+}
+
+/// How many points wait in a [`PointBatch`] at most.
+const POINT_BATCH: usize = 16;
+
+/// The points of a call in the order the walk accepted them, emitted in
+/// that order when the batch is full or the call ends. The pending ones
+/// have started their alias-table read when drawn; the flush reads their
+/// chosen cells first, starting each cell's summed-area rows (its density),
+/// and only then places them: so each of those reads, a miss to main
+/// memory for most points of a call at small `n` (the tables are tens of
+/// megabytes), overlaps the others and the rest of the walk, instead of
+/// being waited on point after point. The points, their order and the
+/// random numbers they take are the same as placing each at once.
+pub(in crate::sampler::polyomino) struct PointBatch<'a> {
+    points: [Option<(u8, Locating<'a>)>; POINT_BATCH],
+    len: usize,
+}
+
+impl<'a> PointBatch<'a> {
+    pub(in crate::sampler::polyomino) fn new() -> Self {
+        Self {
+            points: [None; POINT_BATCH],
+            len: 0,
+        }
+    }
+
+    /// Adds the next point (on `face`), emitting the batch when it is full.
+    #[inline]
+    pub(in crate::sampler::polyomino) fn push(
+        &mut self,
+        call: &Call<'_>,
+        face: u8,
+        locating: Locating<'a>,
+        out: &mut Vec<EnvSample>,
+        radiance: &mut RadianceBatch,
+    ) {
+        self.points[self.len] = Some((face, locating));
+        self.len += 1;
+        if self.len == POINT_BATCH {
+            self.flush(call, out, radiance);
+        }
+    }
+
+    /// Places and emits the points waiting, in order.
+    pub(in crate::sampler::polyomino) fn flush(
+        &mut self,
+        call: &Call<'_>,
+        out: &mut Vec<EnvSample>,
+        radiance: &mut RadianceBatch,
+    ) {
+        let sat = &call.sampler.sat;
+        let points = &self.points[..self.len];
+        let mut chosen = [None; POINT_BATCH];
+        for (cell, point) in chosen.iter_mut().zip(points) {
+            if let Some((_, Locating::Pending(placing))) = point {
+                *cell = placing.chosen_cell(sat);
+            }
+        }
+        for (&cell, point) in chosen.iter().zip(points) {
+            let Some((face, locating)) = *point else {
+                continue;
+            };
+            let located = match locating {
+                Locating::Located(located) => located,
+                Locating::Pending(placing) => call.density_located(placing.place(sat, cell)),
+            };
+            call.emit(face, located, out, radiance);
+        }
+        self.len = 0;
+    }
+}
 
 impl Call<'_> {
     /// Turns a located face point into a sample on the sphere, or drops it

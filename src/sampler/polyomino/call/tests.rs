@@ -89,7 +89,8 @@ fn predicted_siblings_are_the_ones_the_walk_accepts() {
                         // (The walk's cursor is dropped, so every root
                         // starts alike.)
                         let _ =
-                            call.walk(frame, &mut stack, cursor, &mut rng, &mut |p: Located| {
+                            call.walk(frame, &mut stack, cursor, &mut rng, &mut |p: Locating| {
+                                let p = call.located_now(&sampler.sat, p);
                                 for (o, c) in children.iter().enumerate() {
                                     let inside = frame.rects(c).iter().any(|r| {
                                         p.xy.x > r.0 && p.xy.x < r.2 && p.xy.y > r.1 && p.xy.y < r.3
