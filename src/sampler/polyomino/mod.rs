@@ -301,11 +301,15 @@ impl PolyominoSampler {
     /// Starts loading the root tables of the faces a systematic call is
     /// expected to visit: its [`RootOrder`], pieces and ranks, each one of
     /// thousands (a patch and a symmetry chosen at random per face), which
-    /// on demand are misses to main memory, waited on face after face. Which faces
-    /// are visited is predicted by running the face skip of `sample` ahead
-    /// on a copy of the cursor, a visited face taking its whole mass (in a
-    /// hemisphere, culled subtrees take less, so the guess may be off; it
-    /// is only a hint). The first face of the call still waits.
+    /// on demand are misses to main memory, waited on face after face.
+    /// Which faces are visited is predicted by running the face skip of
+    /// `sample` ahead on a copy of the cursor, a visited face taking its
+    /// whole mass (in a hemisphere, culled subtrees take less, so the guess
+    /// may be off; it is only a hint). The first face of the call still
+    /// waits. Under the thresholds, which visit every face, the same
+    /// prefetches (all 12 faces' pieces, ranks and cells) cost 2,100
+    /// instructions per n = 4 call (+5.5 %) and saved about 2 % of its
+    /// time in a fast phase of the machine, so they are not made.
     fn prefetch_roots(&self, call: &Call<'_>, faces: &[u8; 12], choices: &[(usize, Symmetry); 12]) {
         let (Some(all), Some(mut cursor)) = (self.root_order.get(), call.with_cursor(|c| *c))
         else {
