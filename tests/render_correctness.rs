@@ -395,8 +395,8 @@ fn agree_for(scene: &Scene, env: &dyn EnvSampler, env_hemisphere: bool) {
     }
 }
 
-/// The same seed gives a bit-identical image on 1 and on 2 threads (full
-/// path tracing, Russian roulette included).
+/// The same seed gives a bit-identical image, and EXR file, on 1 and on 2
+/// threads (full path tracing, Russian roulette included).
 #[test]
 fn image_is_identical_for_any_thread_count() {
     let scene = scene_from(MIS_SCENE);
@@ -423,6 +423,14 @@ fn image_is_identical_for_any_thread_count() {
             .collect::<Vec<_>>()
     };
     assert_eq!(bits(&one), bits(&two));
+    // And so are the EXR files, byte for byte.
+    let dir = tempfile::tempdir().unwrap();
+    let exr = |img: &Image, name: &str| {
+        let path = dir.path().join(name);
+        img.write_exr(&path).unwrap();
+        std::fs::read(path).unwrap()
+    };
+    assert!(exr(&one, "one.exr") == exr(&two, "two.exr"), "EXR bytes differ");
     // And a different seed gives a different image (the seed is used).
     let other = render_with(
         &scene,

@@ -45,18 +45,33 @@ impl Image {
         self.pixels[y as usize * self.width as usize + x as usize]
     }
 
-    /// Writes a linear RGB f32 OpenEXR, atomically.
+    /// Writes a linear RGB f32 OpenEXR, atomically: RLE-compressed 64×64
+    /// tiles (the exr crate's default encoding) in increasing line order.
+    /// The tiles are compressed in parallel; with the default's unspecified
+    /// order they were written as they finished, so the same pixels gave
+    /// different bytes from one run to the next. In increasing order the
+    /// file is the same bytes for the same image.
     pub fn write_exr(&self, path: &Path) -> Result<(), FilmError> {
+        use exr::prelude::{
+            Encoding, Image as ExrImage, LineOrder, SpecificChannels, Vec2, WritableImage,
+        };
         write_atomically(path, |tmp| {
             let w = self.width as usize;
-            exr::prelude::write_rgb_file(tmp, w, self.height as usize, |x, y| {
+            let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
                 let p = self.pixels[y * w + x];
                 (p.x, p.y, p.z)
-            })
-            .map_err(|e| FilmError::Encode {
-                path: path.to_path_buf(),
-                reason: e.to_string(),
-            })
+            });
+            let encoding = Encoding {
+                line_order: LineOrder::Increasing,
+                ..Encoding::FAST_LOSSLESS
+            };
+            ExrImage::from_encoded_channels((w, self.height as usize), encoding, channels)
+                .write()
+                .to_file(tmp)
+                .map_err(|e| FilmError::Encode {
+                    path: path.to_path_buf(),
+                    reason: e.to_string(),
+                })
         })
     }
 
@@ -250,6 +265,35 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names.len(), 2, "{names:?}");
+    }
+
+    /// The same image gives the same EXR bytes on every write: the tiles
+    /// are compressed in parallel, and written in any order they finish
+    /// unless the line order is fixed, which moved the offset table and
+    /// the tiles from one run to the next with the same pixels.
+    #[test]
+    fn exr_bytes_are_the_same_on_every_write() {
+        let dir = tempfile::tempdir().unwrap();
+        let (w, h) = (640u32, 640u32);
+        let mut img = Image::new(w, h);
+        for (k, p) in img.pixels.iter_mut().enumerate() {
+            // Content that compresses unevenly from tile to tile.
+            let (x, y) = ((k as u32 % w) as f32, (k as u32 / w) as f32);
+            let noisy = ((k as u32).wrapping_mul(2_654_435_761) >> 8) as f32 / 16_777_216.0;
+            *p = if ((x * y).sqrt() as u32).is_multiple_of(3) {
+                Vec3::splat(noisy)
+            } else {
+                Vec3::new(x, y, 1.0)
+            };
+        }
+        let first_path = dir.path().join("first.exr");
+        img.write_exr(&first_path).unwrap();
+        let first = std::fs::read(&first_path).unwrap();
+        for k in 0..12 {
+            let path = dir.path().join(format!("{k}.exr"));
+            img.write_exr(&path).unwrap();
+            assert!(std::fs::read(&path).unwrap() == first, "write {k} differs");
+        }
     }
 
     #[test]
