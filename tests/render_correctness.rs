@@ -430,7 +430,10 @@ fn image_is_identical_for_any_thread_count() {
         img.write_exr(&path).unwrap();
         std::fs::read(path).unwrap()
     };
-    assert!(exr(&one, "one.exr") == exr(&two, "two.exr"), "EXR bytes differ");
+    assert!(
+        exr(&one, "one.exr") == exr(&two, "two.exr"),
+        "EXR bytes differ"
+    );
     // And a different seed gives a different image (the seed is used).
     let other = render_with(
         &scene,
