@@ -178,7 +178,7 @@ impl<'a> Call<'a> {
         // (roots and deeper pieces) in n = 4 hemisphere calls on the
         // courtyard probe, every one said "straddles". And every emitted
         // point is checked against the horizon anyway.
-        let root = |k: usize, cells: &[u8; 5], energy: f64| {
+        let root = |piece: Pentomino, rank: u8, cells: &[u8; 5], energy: f64| {
             let horizon = match self.normal.map(|normal| roots.side(cells, normal)) {
                 None => Horizon::Above,
                 Some(Side::Above) if density_placement => Horizon::Above,
@@ -187,9 +187,9 @@ impl<'a> Call<'a> {
                 Some(Side::Above | Side::Straddles) => Horizon::Untested,
             };
             Some(Pending {
-                piece: roots.pieces[k],
+                piece,
                 horizon,
-                root_offset: root_offset(roots.ranks[k], face_rank),
+                root_offset: root_offset(rank, face_rank),
                 energy,
                 context: ROOT,
             })
@@ -218,7 +218,7 @@ impl<'a> Call<'a> {
                 // only after a visit. (A skip missed this way only means
                 // visiting the rest's roots, which the skip stands in for.)
                 let mut visited = false;
-                for (&k, cells) in order.order.iter().zip(&order.cells) {
+                for (j, cells) in order.cells.iter().enumerate() {
                     // The rest of the face holds no point of s + ℤ: the
                     // cursor moves over it as visiting its (terminal) roots
                     // would.
@@ -235,7 +235,7 @@ impl<'a> Call<'a> {
                         continue;
                     }
                     visited = true;
-                    match root(usize::from(k), cells, energy) {
+                    match root(order.root(j), order.ranks[j], cells, energy) {
                         Some(pending) => {
                             stack.push(pending);
                             cursor = self
@@ -268,7 +268,7 @@ impl<'a> Call<'a> {
                     if thresholds && !self.threshold_keeps(&roots.pieces[k], offset, energy) {
                         return None;
                     }
-                    root(k, &roots.cells[k], energy)
+                    root(roots.pieces[k], roots.ranks[k], &roots.cells[k], energy)
                 }));
                 let cursor = self.systematic.as_ref().map(Cell::get);
                 let cursor = self.walk(frame, stack, cursor, rng, emit);

@@ -182,7 +182,7 @@ pub struct PolyominoSampler {
     /// Hilbert order of each patch's roots under each symmetry, with their
     /// face cells copied into that order (`[patch·8 + symmetry]`, 120 bytes
     /// each, 983 kB), built on the first systematic call (or by `prepare`).
-    root_order: OnceLock<Vec<RootOrder>>,
+    root_order: OnceLock<Vec<Option<RootOrder>>>,
     /// Alias tables per lattice cell of levels 0..=[`ALIAS_LEVEL`], each
     /// level built on the first placement in a pentomino of that level.
     cell_alias: [OnceLock<LatticeCellAlias>; ALIAS_LEVEL as usize + 1],
@@ -282,10 +282,12 @@ impl PolyominoSampler {
     /// The level-0 pieces of `patch` under `symmetry` on `face`, with their
     /// ranks, and what their energies and horizon tests are read from.
     fn roots(&self, patch: usize, symmetry: Symmetry, face: u8) -> Roots<'_> {
-        let order = (self.options.acceptance == Acceptance::Systematic).then(|| {
-            let all = self.root_order.get_or_init(|| self.build_root_order(false));
-            &all[patch * 8 + usize::from(symmetry.index())]
-        });
+        let order = (self.options.acceptance == Acceptance::Systematic)
+            .then(|| {
+                let all = self.root_order.get_or_init(|| self.build_root_order(false));
+                all.get(patch * 8 + usize::from(symmetry.index()))?.as_ref()
+            })
+            .flatten();
         let face = usize::from(face);
         Roots {
             pieces: &self.patches[patch].pieces,
@@ -299,17 +301,17 @@ impl PolyominoSampler {
     }
 
     /// Starts loading the root tables of the faces a systematic call is
-    /// expected to visit: its [`RootOrder`], pieces and ranks, each one of
-    /// thousands (a patch and a symmetry chosen at random per face), which
-    /// on demand are misses to main memory, waited on face after face.
+    /// expected to visit: its [`RootOrder`], one of thousands (a patch and a
+    /// symmetry chosen at random per face), which on demand is a miss to
+    /// main memory per face, waited on face after face.
     /// Which faces are visited is predicted by running the face skip of
     /// `sample` ahead on a copy of the cursor, a visited face taking its
     /// whole mass (in a hemisphere, culled subtrees take less, so the guess
     /// may be off; it is only a hint). The first face of the call still
-    /// waits. Under the thresholds, which visit every face, the same
-    /// prefetches (all 12 faces' pieces, ranks and cells) cost 2,100
-    /// instructions per n = 4 call (+5.5 %) and saved about 2 % of its
-    /// time in a fast phase of the machine, so they are not made.
+    /// waits. Under the thresholds, which visit every face, prefetching all
+    /// 12 faces' pieces, ranks and cells cost 2,100 instructions per n = 4
+    /// call (+5.5 %) and saved about 2 % of its time in a fast phase of the
+    /// machine, so it is not done.
     fn prefetch_roots(&self, call: &Call<'_>, faces: &[u8; 12], choices: &[(usize, Symmetry); 12]) {
         let (Some(all), Some(mut cursor)) = (self.root_order.get(), call.with_cursor(|c| *c))
         else {
@@ -321,22 +323,24 @@ impl PolyominoSampler {
                 continue;
             }
             cursor.accept(v);
-            if let Some(order) = all.get(patch * 8 + usize::from(symmetry.index())) {
+            if let Some(Some(order)) = all.get(patch * 8 + usize::from(symmetry.index())) {
                 prefetch(order);
-                prefetch(&self.patches[patch].pieces);
-                prefetch(&self.root_rank[patch]);
             }
         }
     }
 
     /// The Hilbert order of every patch's roots under every symmetry,
     /// `[patch · 8 + symmetry]` (see [`EnvSampler::prepare`] for `parallel`).
-    fn build_root_order(&self, parallel: bool) -> Vec<RootOrder> {
+    /// A patch whose roots do not pack has no order (none does; see
+    /// [`RootOrder::new`]), and its calls walk its roots in patch order.
+    fn build_root_order(&self, parallel: bool) -> Vec<Option<RootOrder>> {
         let order = |k: usize| {
             let (patch, symmetry) = (k / 8, k % 8);
             RootOrder::new(
                 hilbert_root_order(&self.patches[patch], Symmetry::from_index(symmetry as u8)),
+                &self.patches[patch],
                 &self.root_cells[patch][symmetry],
+                &self.root_rank[patch],
             )
         };
         if parallel {

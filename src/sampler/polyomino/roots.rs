@@ -9,7 +9,7 @@
 use super::frame;
 use super::horizon::{Cap, Side, side_of_cells};
 use crate::tiling::{PATCH_SIDE, Pentomino, SeedPatch, Symmetry, UNITS_PER_LEVEL0_CELL};
-use glam::{DVec3, IVec2};
+use glam::{DVec3, I64Vec2, IVec2};
 
 /// Level-0 lattice cells per patch (and face) side.
 const SIDE: usize = PATCH_SIDE as usize;
@@ -38,22 +38,95 @@ pub(super) struct Roots<'a> {
 }
 
 /// The visiting order of one patch's roots under one symmetry (systematic
-/// acceptance), with the roots' face cells copied into that order, so that
-/// the root scan reads them in sequence rather than through the order.
+/// acceptance), with the roots' face cells, pieces and ranks copied into
+/// that order, so that the root scan reads them in sequence rather than
+/// through the order, and a call finds everything a face's roots need in
+/// 280 bytes (5 cache lines, which it prefetches) rather than in three
+/// tables, the pieces' alone 800 bytes.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct RootOrder {
-    pub(super) order: [u8; 20],
-    /// `cells[j]`: the face cells of root `order[j]`.
+    /// `cells[j]`: the face cells of the root visited `j`-th, `order[j]`.
     pub(super) cells: [[u8; 5]; 20],
+    /// `roots[j]`: root `order[j]` itself, packed.
+    roots: [PackedRoot; 20],
+    /// `ranks[j]`: the rank of root `order[j]` within its patch.
+    pub(super) ranks: [u8; 20],
+}
+
+/// A level-0 pentomino in 8 bytes: its code is 0 and its origin a point of
+/// the level-0 lattice, a few cells from the patch.
+#[derive(Clone, Copy, Debug)]
+struct PackedRoot {
+    scheme: u8,
+    orientation: u8,
+    /// The origin in level-0 cells.
+    origin: [i8; 2],
+    structural_index: u32,
+}
+
+impl PackedRoot {
+    /// `piece` packed, if it is a level-0 piece whose origin is a lattice
+    /// point within an `i8` of cells (every seed patch's are).
+    fn new(piece: &Pentomino) -> Option<Self> {
+        let cell = |u: i64| {
+            (u % UNITS_PER_LEVEL0_CELL == 0)
+                .then(|| i8::try_from(u / UNITS_PER_LEVEL0_CELL).ok())
+                .flatten()
+        };
+        (piece.level == 0 && piece.code == 0).then_some(())?;
+        Some(Self {
+            scheme: piece.scheme,
+            orientation: piece.orientation.index(),
+            origin: [cell(piece.origin.x)?, cell(piece.origin.y)?],
+            structural_index: piece.structural_index,
+        })
+    }
+
+    fn unpack(&self) -> Pentomino {
+        Pentomino {
+            level: 0,
+            scheme: self.scheme,
+            orientation: Symmetry::from_index(self.orientation),
+            origin: I64Vec2::new(
+                i64::from(self.origin[0]) * UNITS_PER_LEVEL0_CELL,
+                i64::from(self.origin[1]) * UNITS_PER_LEVEL0_CELL,
+            ),
+            code: 0,
+            structural_index: self.structural_index,
+        }
+    }
 }
 
 impl RootOrder {
-    /// `order` over roots whose face cells are `cells` (in patch order).
-    pub(super) fn new(order: [u8; 20], cells: &[[u8; 5]; 20]) -> Self {
-        Self {
-            order,
-            cells: order.map(|k| cells[usize::from(k)]),
+    /// `order` over `patch`'s roots, whose face cells are `cells` and
+    /// ranks `ranks` (in patch order). `None` if a root does not pack (no
+    /// seed patch has one).
+    pub(super) fn new(
+        order: [u8; 20],
+        patch: &SeedPatch,
+        cells: &[[u8; 5]; 20],
+        ranks: &[u8; 20],
+    ) -> Option<Self> {
+        let mut roots = [PackedRoot {
+            scheme: 0,
+            orientation: 0,
+            origin: [0; 2],
+            structural_index: 0,
+        }; 20];
+        for (root, &k) in roots.iter_mut().zip(&order) {
+            *root = PackedRoot::new(patch.pieces.get(usize::from(k))?)?;
         }
+        Some(Self {
+            cells: order.map(|k| cells[usize::from(k)]),
+            roots,
+            ranks: order.map(|k| ranks[usize::from(k)]),
+        })
+    }
+
+    /// The root visited `j`-th.
+    #[inline]
+    pub(super) fn root(&self, j: usize) -> Pentomino {
+        self.roots[j].unpack()
     }
 }
 
@@ -278,6 +351,35 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Every seed patch's roots pack, and the order's copies (piece, cells,
+    /// rank) are the patch's own in visiting order, under every symmetry;
+    /// a piece that is not a level-0 lattice piece does not pack.
+    #[test]
+    fn root_orders_hold_the_patches_roots_in_visiting_order() {
+        let map = symmetric_cells();
+        for (p, patch) in crate::tiling::seed_patches().iter().enumerate() {
+            let framed = framed_root_cells(patch, &map);
+            let ranks = root_ranks(patch);
+            for s in 0..8u8 {
+                let order = hilbert_root_order(patch, Symmetry::from_index(s));
+                let root_order =
+                    RootOrder::new(order, patch, &framed[usize::from(s)], &ranks).unwrap();
+                for (j, &k) in order.iter().enumerate() {
+                    let k = usize::from(k);
+                    assert_eq!(root_order.root(j), patch.pieces[k], "patch {p}, root {k}");
+                    assert_eq!(root_order.cells[j], framed[usize::from(s)][k]);
+                    assert_eq!(root_order.ranks[j], ranks[k]);
+                }
+            }
+        }
+        let mut deeper = crate::tiling::seed_patches()[0].pieces[0];
+        deeper.level = 1;
+        assert!(PackedRoot::new(&deeper).is_none());
+        let mut off_lattice = crate::tiling::seed_patches()[0].pieces[0];
+        off_lattice.origin.x += 1;
+        assert!(PackedRoot::new(&off_lattice).is_none());
     }
 
     #[test]
