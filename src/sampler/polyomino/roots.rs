@@ -41,7 +41,7 @@ pub(super) struct Roots<'a> {
 /// acceptance), with the roots' face cells, pieces and ranks copied into
 /// that order, so that the root scan reads them in sequence rather than
 /// through the order, and a call finds everything a face's roots need in
-/// 280 bytes (5 cache lines, which it prefetches) rather than in three
+/// 280 bytes (5 or 6 cache lines, which it prefetches) rather than in three
 /// tables, the pieces' alone 800 bytes.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct RootOrder {
