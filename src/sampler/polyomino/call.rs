@@ -482,7 +482,7 @@ impl<'a> Call<'a> {
         Some(
             match place_in_pentomino(sat, frame, piece, rects, energy, alias, rng)? {
                 Placing::Placed(p) => Locating::Located(self.density_located(p)),
-                pending => Locating::Pending(pending),
+                Placing::Alias(pending) => Locating::Pending(pending),
             },
         )
     }

@@ -209,7 +209,10 @@ impl FaceSat {
     }
 
     /// Starts loading what [`FaceSat::cell_energy`] of cell (ix, iy) reads
-    /// (a hint, see [`crate::prefetch`]).
+    /// (a hint, see [`crate::prefetch`]). The offsets are those of
+    /// [`FaceSat::row_pair`] within `table(face)`, worked out directly:
+    /// through `row_pair`'s slices an n = 4 call took about 1,200 more
+    /// instructions.
     #[inline]
     pub(super) fn prefetch_cell(&self, face: usize, ix: usize, iy: usize) {
         let stride = self.side + 1;

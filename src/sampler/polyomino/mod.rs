@@ -404,7 +404,7 @@ impl PolyominoSampler {
                 self.roots(patch, symmetry, face),
                 stack,
                 rng,
-                &mut |locating| out.push(call.located_now(&self.sat, locating).xy),
+                &mut |locating| out.push(call.located_now(locating).xy),
             )
         });
         Ok(())

@@ -99,7 +99,7 @@ pub(super) fn place_in_pentomino<'a>(
         && let Some(alias) = alias()
     {
         return place_by_alias(alias, face, piece, &rects.fixed, rng)
-            .map(|draw| Placing::Alias { table: alias, draw });
+            .map(|draw| Placing::Alias(PendingAlias { table: alias, draw }));
     }
     let spans = known.unwrap_or_else(|| spans(sat.side(), &rects.face));
     let u = three_uniforms(rng);
@@ -107,43 +107,40 @@ pub(super) fn place_in_pentomino<'a>(
 }
 
 /// What [`place_in_pentomino`] gives: a placed point, or one drawn from a
-/// lattice cell's alias table whose table read is under way (see
-/// [`LatticeCellAlias::draw`]), to be placed by [`Placing::place`].
+/// lattice cell's alias table whose table read is under way.
 #[derive(Clone, Copy, Debug)]
 pub(super) enum Placing<'a> {
     Placed(Placed),
-    Alias {
-        table: &'a LatticeCellAlias,
-        draw: AliasDraw,
-    },
+    Alias(PendingAlias<'a>),
 }
 
-impl Placing<'_> {
-    /// The HEALPix cell an alias draw chose, read from its table, its
-    /// density's summed-area rows then started loading; `None` for a point
-    /// already placed. A caller placing several points asks this of all of
-    /// them before [`Placing::place`], so that both reads overlap.
-    pub(super) fn chosen_cell(&self, sat: &FaceSat) -> Option<(usize, usize)> {
-        match self {
-            Placing::Placed(_) => None,
-            Placing::Alias { table, draw } => {
-                let (i, j) = table.cell_of(draw);
-                sat.prefetch_cell(draw.face(), i, j);
-                Some((i, j))
-            }
-        }
+/// A point drawn from a lattice cell's alias table (see
+/// [`LatticeCellAlias::draw`]), to be placed by [`PendingAlias::place`].
+#[derive(Clone, Copy, Debug)]
+pub(super) struct PendingAlias<'a> {
+    table: &'a LatticeCellAlias,
+    draw: AliasDraw,
+}
+
+impl PendingAlias<'_> {
+    /// The HEALPix cell the draw chose, read from its table, its density's
+    /// summed-area rows then started loading. A caller placing several
+    /// points asks this of all of them before [`PendingAlias::place`], so
+    /// that both reads overlap.
+    pub(super) fn chosen_cell(&self, sat: &FaceSat) -> (usize, usize) {
+        let (i, j) = self.table.cell_of(&self.draw);
+        sat.prefetch_cell(self.draw.face(), i, j);
+        (i, j)
     }
 
-    /// The point, given what [`Placing::chosen_cell`] said (or `None`, and
-    /// the cell is read here).
-    pub(super) fn place(&self, sat: &FaceSat, chosen: Option<(usize, usize)>) -> Placed {
-        match self {
-            Placing::Placed(placed) => *placed,
-            Placing::Alias { table, draw } => {
-                let cell = chosen.unwrap_or_else(|| table.cell_of(draw));
-                table.finish(sat, draw, cell)
-            }
-        }
+    /// The point in the cell [`PendingAlias::chosen_cell`] said.
+    pub(super) fn place(&self, sat: &FaceSat, cell: (usize, usize)) -> Placed {
+        self.table.finish(sat, &self.draw, cell)
+    }
+
+    /// The point, its table reads made one after the other.
+    pub(super) fn place_now(&self, sat: &FaceSat) -> Placed {
+        self.place(sat, self.table.cell_of(&self.draw))
     }
 }
 

@@ -55,7 +55,7 @@ pub(super) struct RootOrder {
 
 /// A level-0 pentomino in 8 bytes: its code is 0 and its origin a point of
 /// the level-0 lattice, a few cells from the patch.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 struct PackedRoot {
     scheme: u8,
     orientation: u8,
@@ -68,12 +68,13 @@ impl PackedRoot {
     /// `piece` packed, if it is a level-0 piece whose origin is a lattice
     /// point within an `i8` of cells (every seed patch's are).
     fn new(piece: &Pentomino) -> Option<Self> {
-        let cell = |u: i64| {
-            (u % UNITS_PER_LEVEL0_CELL == 0)
-                .then(|| i8::try_from(u / UNITS_PER_LEVEL0_CELL).ok())
-                .flatten()
+        let cell = |u: i64| match u % UNITS_PER_LEVEL0_CELL {
+            0 => i8::try_from(u / UNITS_PER_LEVEL0_CELL).ok(),
+            _ => None,
         };
-        (piece.level == 0 && piece.code == 0).then_some(())?;
+        if piece.level != 0 || piece.code != 0 {
+            return None;
+        }
         Some(Self {
             scheme: piece.scheme,
             orientation: piece.orientation.index(),
@@ -107,12 +108,7 @@ impl RootOrder {
         cells: &[[u8; 5]; 20],
         ranks: &[u8; 20],
     ) -> Option<Self> {
-        let mut roots = [PackedRoot {
-            scheme: 0,
-            orientation: 0,
-            origin: [0; 2],
-            structural_index: 0,
-        }; 20];
+        let mut roots = [PackedRoot::default(); 20];
         for (root, &k) in roots.iter_mut().zip(&order) {
             *root = PackedRoot::new(patch.pieces.get(usize::from(k))?)?;
         }

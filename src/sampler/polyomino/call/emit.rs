@@ -5,8 +5,7 @@
 //! dropped below the horizon; its radiance is read later, in batches too,
 //! so that the probe's cache misses of many samples overlap.
 
-use super::super::face_sat::FaceSat;
-use super::super::place::Placing;
+use super::super::place::PendingAlias;
 use super::{Call, Located};
 use crate::probe::{Probe, healpix_to_world};
 use crate::sampler::EnvSample;
@@ -18,22 +17,7 @@ use std::f64::consts::FRAC_PI_3;
 #[derive(Clone, Copy, Debug)]
 pub(in crate::sampler::polyomino) enum Locating<'a> {
     Located(Located),
-    Pending(Placing<'a>),
-}
-
-impl Call<'_> {
-    /// The point of `locating` at once, its table reads made one after the
-    /// other (for a caller with no batch).
-    pub(in crate::sampler::polyomino) fn located_now(
-        &self,
-        sat: &FaceSat,
-        locating: Locating<'_>,
-    ) -> Located {
-        match locating {
-            Locating::Located(located) => located,
-            Locating::Pending(placing) => self.density_located(placing.place(sat, None)),
-        }
-    }
+    Pending(PendingAlias<'a>),
 }
 
 /// How many points wait in a [`PointBatch`] at most.
@@ -87,10 +71,10 @@ impl<'a> PointBatch<'a> {
     ) {
         let sat = &call.sampler.sat;
         let points = &self.points[..self.len];
-        let mut chosen = [None; POINT_BATCH];
+        let mut chosen = [(0, 0); POINT_BATCH];
         for (cell, point) in chosen.iter_mut().zip(points) {
-            if let Some((_, Locating::Pending(placing))) = point {
-                *cell = placing.chosen_cell(sat);
+            if let Some((_, Locating::Pending(pending))) = point {
+                *cell = pending.chosen_cell(sat);
             }
         }
         for (&cell, point) in chosen.iter().zip(points) {
@@ -99,7 +83,7 @@ impl<'a> PointBatch<'a> {
             };
             let located = match locating {
                 Locating::Located(located) => located,
-                Locating::Pending(placing) => call.density_located(placing.place(sat, cell)),
+                Locating::Pending(pending) => call.density_located(pending.place(sat, cell)),
             };
             call.emit(face, located, out, radiance);
         }
@@ -108,6 +92,17 @@ impl<'a> PointBatch<'a> {
 }
 
 impl Call<'_> {
+    /// The point of `locating` at once, its table reads made one after the
+    /// other (for a caller with no batch).
+    pub(in crate::sampler::polyomino) fn located_now(&self, locating: Locating<'_>) -> Located {
+        match locating {
+            Locating::Located(located) => located,
+            Locating::Pending(pending) => {
+                self.density_located(pending.place_now(&self.sampler.sat))
+            }
+        }
+    }
+
     /// Turns a located face point into a sample on the sphere, or drops it
     /// below the horizon. Its radiance is read later, by `radiance`.
     pub(in crate::sampler::polyomino) fn emit(

@@ -90,7 +90,7 @@ fn predicted_siblings_are_the_ones_the_walk_accepts() {
                         // starts alike.)
                         let _ =
                             call.walk(frame, &mut stack, cursor, &mut rng, &mut |p: Locating| {
-                                let p = call.located_now(&sampler.sat, p);
+                                let p = call.located_now(p);
                                 for (o, c) in children.iter().enumerate() {
                                     let inside = frame.rects(c).iter().any(|r| {
                                         p.xy.x > r.0 && p.xy.x < r.2 && p.xy.y > r.1 && p.xy.y < r.3

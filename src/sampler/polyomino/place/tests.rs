@@ -320,11 +320,11 @@ proptest! {
         if let Some(alias) = aliases.get(usize::from(level)) {
             let fixed = frame.fixed_rects(&piece);
             // Placed as the sampler's batch does it, the chosen cell
-            // read ahead; and read by `place` itself, the same point.
+            // read ahead; and read by `place_now`, the same point.
             let placing = place_by_alias(alias, usize::from(face), &piece, &fixed, &mut rng)
-                .map(|draw| Placing::Alias { table: alias, draw });
+                .map(|draw| PendingAlias { table: alias, draw });
             let ahead = placing.map(|p| p.place(sat, p.chosen_cell(sat)));
-            prop_assert_eq!(ahead, placing.map(|p| p.place(sat, None)));
+            prop_assert_eq!(ahead, placing.map(|p| p.place_now(sat)));
             placed.push(ahead);
         }
         for p in placed {
