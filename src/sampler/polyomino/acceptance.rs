@@ -107,9 +107,75 @@ impl Systematic {
     }
 }
 
+/// Under the thresholds, the ranks (bit `r` for rank `r` of 20) of a face's
+/// roots that the shifted thresholds may keep, when no root there can hold
+/// `v_bound` samples or more; `None` when `v_bound ≥ 1` (a root may then be
+/// subdivided, which no threshold decides).
+///
+/// A terminal root of count `v` and threshold offset `o` is kept when
+/// `(o + shift) as f64 < v·2^64` (`Call::threshold_count`; a root's code
+/// digits are 0). With `v ≤ v_bound`, a root whose shifted offset `x` is at
+/// least `limit` fails that test, whatever its `v`: `limit` is
+/// `floor(v_bound·2^64) + 1`, at least `v_bound·2^64`, and rounding to f64
+/// is monotone, so `x as f64 ≥ limit as f64 ≥ v_bound·2^64 ≥ v·2^64`. The
+/// threshold offsets depend on the rank and the face's rank alone, so the
+/// ranks kept are known before the face's patch is read, and a face with
+/// none is passed over (at n = 4, most of the 12).
+pub fn threshold_root_ranks(v_bound: f64, shift: u64, offset: impl Fn(u8) -> u64) -> Option<u32> {
+    const TWO_64: f64 = 18_446_744_073_709_551_616.0;
+    // `None` for a NaN bound too.
+    if v_bound.partial_cmp(&1.0) != Some(std::cmp::Ordering::Less) {
+        return None;
+    }
+    // v_bound·2^64 < 2^64 here, so the truncation is exact and the +1 stays
+    // in range (a negative bound truncates to 0: no rank is kept).
+    let limit = (v_bound * TWO_64) as u64 + 1;
+    Some((0..20u8).fold(0, |mask, rank| {
+        mask | u32::from(offset(rank).wrapping_add(shift) < limit) << rank
+    }))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn threshold_root_ranks_holds_every_rank_a_bounded_root_can_take() {
+        // Every rank whose shifted offset passes the thresholds' test for
+        // some v ≤ v_bound is in the mask: v_bound itself is the largest.
+        const TWO_64: f64 = 18_446_744_073_709_551_616.0;
+        let offset = |rank: u8| crate::sampler::polyomino::root_offset(rank, 7);
+        let mut state = 0x1234_5678_u64;
+        let (mut some, mut none) = (0, 0);
+        for i in 0..20_000 {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let shift = if i % 7 == 0 { 0 } else { state };
+            let v_bound = match i % 4 {
+                0 => (state >> 11) as f64 / (1u64 << 53) as f64,
+                1 => (state >> 40) as f64 / (1u64 << 30) as f64, // ≈ 1e-9..0.016
+                2 => 1.0 - f64::EPSILON / 2.0 * (i % 3) as f64,
+                _ => 0.0,
+            };
+            let Some(mask) = threshold_root_ranks(v_bound, shift, offset) else {
+                assert!(v_bound >= 1.0);
+                continue;
+            };
+            for rank in 0..20u8 {
+                let shifted = offset(rank).wrapping_add(shift) as f64;
+                if shifted < v_bound * TWO_64 {
+                    assert!(mask & 1 << rank != 0, "rank {rank}, {v_bound}, {shift}");
+                }
+            }
+            some += usize::from(mask != 0);
+            none += usize::from(mask == 0);
+        }
+        assert!(some > 1000 && none > 1000, "{some} {none}");
+        assert_eq!(threshold_root_ranks(1.0, 5, offset), None);
+        assert_eq!(threshold_root_ranks(f64::NAN, 5, offset), None);
+        assert_eq!(threshold_root_ranks(-1.0, 5, offset), Some(0));
+    }
 
     #[test]
     fn a_skipped_region_holds_no_sample_and_advances_the_position() {

@@ -4,7 +4,7 @@
 //! of each accepted pentomino's point and its weight; the turning of a face
 //! point into an [`crate::sampler::EnvSample`] is in `emit`.
 
-use super::acceptance::{Acceptance, Systematic};
+use super::acceptance::{Acceptance, Systematic, threshold_root_ranks};
 use super::face_sat::{Placed, positive};
 use super::frame::{PatchFrame, PieceRects, pentomino_face_area};
 use super::horizon::{Side, bounds, side_of};
@@ -149,11 +149,31 @@ impl<'a> Call<'a> {
         energy * self.per_energy
     }
 
-    /// ADAPTIVESAMP over one face.
+    /// Under the thresholds, the ranks of the roots of `face` they may keep
+    /// ([`threshold_root_ranks`], from the face's bound on a root's energy);
+    /// `None` under systematic acceptance, or where a root may be
+    /// subdivided.
+    pub(super) fn threshold_root_ranks(&self, face: u8) -> Option<u32> {
+        if self.systematic.is_some() {
+            return None;
+        }
+        let face = usize::from(face);
+        let face_rank = self.sampler.face_rank[face];
+        threshold_root_ranks(
+            self.count(self.sampler.root_energy_bound[face]),
+            self.shift,
+            |rank| root_offset(rank, face_rank),
+        )
+    }
+
+    /// ADAPTIVESAMP over one face. `ranks`, under the thresholds: the ranks
+    /// of the roots they may keep ([`Call::threshold_root_ranks`]); the
+    /// others are not looked at.
     pub(super) fn sample_face(
         &self,
         frame: PatchFrame,
         roots: Roots<'_>,
+        ranks: Option<u32>,
         stack: &mut Vec<Pending>,
         rng: &mut dyn rand::Rng,
         emit: &mut dyn FnMut(Locating<'a>),
@@ -262,14 +282,30 @@ impl<'a> Call<'a> {
                 // skip them without drawing or emitting anything, so the
                 // points and their order are the same.
                 let thresholds = self.systematic.is_none();
-                stack.extend((0..roots.pieces.len()).filter_map(|k| {
+                // The roots looked at, bit k for root k: those of the ranks
+                // the thresholds may keep, else all 20; taken in the patch's
+                // order either way.
+                let mut looked_at = match ranks {
+                    None => (1u32 << roots.pieces.len()) - 1,
+                    Some(mask) => (0..20)
+                        .filter(|r| mask & 1 << r != 0)
+                        .fold(0, |m, r| m | 1 << roots.by_rank[r]),
+                };
+                while looked_at != 0 {
+                    let k = looked_at.trailing_zeros() as usize;
+                    looked_at &= looked_at - 1;
                     let energy = roots.energy(k);
                     let offset = root_offset(roots.ranks[k], face_rank);
                     if thresholds && !self.threshold_keeps(&roots.pieces[k], offset, energy) {
-                        return None;
+                        continue;
                     }
-                    root(roots.pieces[k], roots.ranks[k], &roots.cells[k], energy)
-                }));
+                    stack.extend(root(
+                        roots.pieces[k],
+                        roots.ranks[k],
+                        &roots.cells[k],
+                        energy,
+                    ));
+                }
                 let cursor = self.systematic.as_ref().map(Cell::get);
                 let cursor = self.walk(frame, stack, cursor, rng, emit);
                 if let (Some(shared), Some(cursor)) = (&self.systematic, cursor) {

@@ -157,6 +157,9 @@ pub struct PolyominoSampler {
     /// `root_rank[patch][piece]`: the rank of each level-0 piece within its
     /// patch (see [`root_ranks`]).
     root_rank: Vec<[u8; 20]>,
+    /// `root_by_rank[patch][r]`: the root of rank `r`, the inverse of
+    /// `root_rank[patch]` (ranks are a permutation of 0..20).
+    root_by_rank: Vec<[u8; 20]>,
     /// The rank of each base face (see [`face_ranks`]).
     face_rank: [u8; 12],
     /// The energy above a horizon: its hot spots split off at
@@ -179,6 +182,9 @@ pub struct PolyominoSampler {
     lattice_cell_energy: Vec<[f64; 256]>,
     /// Each face's sum of its 100 lattice cells' energies.
     lattice_face_energy: [f64; 12],
+    /// Each face's bound on any root's energy ([`root_energy_bound`]), by
+    /// which the thresholds pass over the roots they cannot keep.
+    root_energy_bound: [f64; 12],
     /// Hilbert order of each patch's roots under each symmetry, with their
     /// face cells copied into that order (`[patch·8 + symmetry]`, 120 bytes
     /// each, 983 kB), built on the first systematic call (or by `prepare`).
@@ -243,13 +249,27 @@ impl PolyominoSampler {
             .collect();
         let lattice_face_energy =
             std::array::from_fn(|f| lattice_cell_energy[f][..100].iter().sum());
+        let root_rank: Vec<[u8; 20]> = seed_patches().iter().map(root_ranks).collect();
+        let root_by_rank = root_rank
+            .iter()
+            .map(|ranks| {
+                let mut by_rank = [0u8; 20];
+                for (k, &r) in ranks.iter().enumerate() {
+                    by_rank[usize::from(r) % 20] = k as u8;
+                }
+                by_rank
+            })
+            .collect();
+        let root_energy_bound =
+            std::array::from_fn(|f| roots::root_energy_bound(&lattice_cell_energy[f]));
         Self {
             probe,
             lattice,
             sat,
             options,
             patches: seed_patches(),
-            root_rank: seed_patches().iter().map(root_ranks).collect(),
+            root_rank,
+            root_by_rank,
             face_rank: face_ranks(),
             hemisphere,
             hemisphere_scale,
@@ -262,6 +282,7 @@ impl PolyominoSampler {
             },
             lattice_cell_energy,
             lattice_face_energy,
+            root_energy_bound,
             root_order: OnceLock::new(),
             cell_alias: Default::default(),
         }
@@ -292,6 +313,7 @@ impl PolyominoSampler {
         Roots {
             pieces: &self.patches[patch].pieces,
             ranks: &self.root_rank[patch],
+            by_rank: &self.root_by_rank[patch],
             cells: &self.root_cells[patch][usize::from(symmetry.index())],
             cell_energy: &self.lattice_cell_energy[face],
             cell_caps: &face_cell_caps()[face],
@@ -402,6 +424,7 @@ impl PolyominoSampler {
             call.sample_face(
                 PatchFrame { face, symmetry },
                 self.roots(patch, symmetry, face),
+                call.threshold_root_ranks(face),
                 stack,
                 rng,
                 &mut |locating| out.push(call.located_now(locating).xy),
@@ -465,9 +488,16 @@ impl EnvSampler for PolyominoSampler {
                 if call.with_cursor(|c| c.skip(call.count(face_total))) == Some(true) {
                     continue;
                 }
+                // The thresholds: a face none of whose roots they can keep
+                // is passed over before its patch's tables are read.
+                let ranks = call.threshold_root_ranks(face);
+                if ranks == Some(0) {
+                    continue;
+                }
                 call.sample_face(
                     PatchFrame { face, symmetry },
                     self.roots(patch, symmetry, face),
+                    ranks,
                     stack,
                     rng,
                     &mut |locating| points.push(&call, face, locating, out, &mut radiance),

@@ -10,6 +10,7 @@ use super::frame;
 use super::horizon::{Cap, Side, side_of_cells};
 use crate::tiling::{PATCH_SIDE, Pentomino, SeedPatch, Symmetry, UNITS_PER_LEVEL0_CELL};
 use glam::{DVec3, I64Vec2, IVec2};
+use std::sync::OnceLock;
 
 /// Level-0 lattice cells per patch (and face) side.
 const SIDE: usize = PATCH_SIDE as usize;
@@ -23,6 +24,8 @@ const SIDE: usize = PATCH_SIDE as usize;
 pub(super) struct Roots<'a> {
     pub(super) pieces: &'a [Pentomino],
     pub(super) ranks: &'a [u8; 20],
+    /// `by_rank[r]`: the root of rank `r`, the inverse of `ranks`.
+    pub(super) by_rank: &'a [u8; 20],
     /// Each root's 5 lattice cells on the face (`cy · 10 + cx`), under the
     /// patch's symmetry.
     pub(super) cells: &'a [[u8; 5]; 20],
@@ -254,6 +257,48 @@ pub(super) fn face_ranks() -> [u8; 12] {
     farthest_point_order(&centres, DVec3::Z)
 }
 
+/// Every distinct set of face lattice cells a root covers, over all seed
+/// patches and symmetries (each sorted): at most the 576 placements of a
+/// P-pentomino in the 10 × 10 lattice, against 163,840 roots.
+pub(super) fn distinct_root_cells() -> &'static [[u8; 5]] {
+    static CELLS: OnceLock<Vec<[u8; 5]>> = OnceLock::new();
+    CELLS.get_or_init(|| {
+        let map = symmetric_cells();
+        let mut all: Vec<[u8; 5]> = crate::tiling::seed_patches()
+            .iter()
+            .flat_map(|patch| framed_root_cells(patch, &map))
+            .flatten()
+            .map(|mut cells| {
+                cells.sort_unstable();
+                cells
+            })
+            .collect();
+        all.sort_unstable();
+        all.dedup();
+        all
+    })
+}
+
+/// An upper bound on the energy of any root on a face whose lattice cells
+/// have energies `cell_energy`, as [`Roots::cells_energy`] sums them: the
+/// largest sum over [`distinct_root_cells`]. The margin covers the other
+/// order of the sum (4 additions, relative 1e-15 at most) and the round-off
+/// a summed-area cell energy can carry below 0 (at most 1e-12 of the
+/// face's).
+pub(super) fn root_energy_bound(cell_energy: &[f64; 256]) -> f64 {
+    let magnitude: f64 = cell_energy.iter().map(|e| e.abs()).sum();
+    let largest = distinct_root_cells()
+        .iter()
+        .map(|cells| {
+            cells
+                .iter()
+                .map(|&c| cell_energy[usize::from(c)])
+                .sum::<f64>()
+        })
+        .fold(0.0, f64::max);
+    largest * (1.0 + 1e-9) + 1e-12 * magnitude
+}
+
 /// `OFFSETS[k]` = k/240 as 0.64 fixed point, exactly (floor).
 const OFFSETS: [u64; 240] = {
     let mut table = [0u64; 240];
@@ -320,6 +365,56 @@ pub(super) fn hilbert_root_order(patch: &SeedPatch, symmetry: crate::tiling::Sym
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// No root of any patch under any symmetry has more energy than its
+    /// face's bound, summed as a call sums it; the bound is reached by
+    /// some root (it is a maximum, not a loose bound); the distinct cell
+    /// sets are P placements in the 10 × 10 lattice (at most 576).
+    #[test]
+    fn no_root_exceeds_its_faces_energy_bound() {
+        let distinct = distinct_root_cells();
+        assert!(
+            distinct.len() <= 576 && distinct.len() > 100,
+            "{}",
+            distinct.len()
+        );
+        let map = symmetric_cells();
+        let framed: Vec<_> = crate::tiling::seed_patches()
+            .iter()
+            .map(|patch| framed_root_cells(patch, &map))
+            .collect();
+        let mut state = 0xE_u64;
+        for trial in 0..6 {
+            let mut cell_energy = [0.0f64; 256];
+            for (c, e) in cell_energy.iter_mut().take(100).enumerate() {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                let u = (state >> 11) as f64 / (1u64 << 53) as f64;
+                *e = match trial {
+                    0 => u,
+                    1 => u * u * u * 1e6,
+                    2 if c == 37 => 1e30, // one hot cell
+                    2 => u * 1e-30,
+                    3 if c % 11 == 0 => -1e-17, // summed-area round-off
+                    _ => (u * 40.0).exp(),
+                };
+            }
+            let bound = root_energy_bound(&cell_energy);
+            let energies = framed.iter().flatten().flatten().map(|cells| {
+                cells
+                    .iter()
+                    .map(|&c| cell_energy[usize::from(c)])
+                    .sum::<f64>()
+            });
+            let largest = energies.fold(f64::NEG_INFINITY, f64::max);
+            assert!(largest <= bound, "trial {trial}: {largest} > {bound}");
+            assert!(
+                largest >= bound * (1.0 - 1e-6),
+                "trial {trial}: {largest} < {bound}"
+            );
+        }
+    }
 
     #[test]
     fn root_cells_under_each_symmetry_are_the_cells_of_the_framed_piece() {

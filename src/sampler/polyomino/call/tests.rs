@@ -6,6 +6,7 @@ use crate::importance::ImportanceMap;
 use crate::probe::{Probe, ProbeOptions};
 use crate::sampler::polyomino::PolyominoOptions;
 use crate::tiling::Symmetry;
+use glam::Vec3;
 use rand::SeedableRng;
 use std::sync::Arc;
 
@@ -246,5 +247,65 @@ fn roots_the_thresholds_filter_out_would_take_no_point_and_no_draw() {
     assert!(
         dropped > 1000 && kept > 300,
         "{dropped} dropped, {kept} kept"
+    );
+}
+
+#[test]
+fn roots_the_rank_filter_passes_over_are_ones_the_thresholds_drop() {
+    // Under the thresholds `sample` asks `threshold_root_ranks` which ranks
+    // of a face's roots may be kept, and looks at no other root (nor at
+    // the face, if none). Every root `threshold_keeps` keeps must have its
+    // rank there, for every patch and symmetry: then the filter changes no
+    // sample. Over the sphere and in hemispheres (a larger count per
+    // energy), at the counts where the filter applies.
+    let sampler = graded_sampler(Acceptance::Threshold);
+    let mut state = 0xB0_u64;
+    let (mut filtered, mut looked_at, mut kept) = (0u64, 0u64, 0u64);
+    let normals = [None, Some(Vec3::Y), Some(Vec3::new(0.3, -0.8, 0.5))];
+    for normal in normals {
+        let hemisphere = normal.map(|n| Hemisphere::new(n).unwrap());
+        let normaliser = sampler.normaliser(hemisphere);
+        for n in [1usize, 2, 4, 8, 16] {
+            for _ in 0..12 {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1442695040888963407);
+                let call = Call::new(&sampler, n, normaliser, state, hemisphere);
+                for face in 0..12u8 {
+                    let Some(mask) = call.threshold_root_ranks(face) else {
+                        continue;
+                    };
+                    filtered += 1;
+                    looked_at += u64::from(mask.count_ones());
+                    let face_rank = sampler.face_rank[usize::from(face)];
+                    for patch in (0..sampler.patches.len()).step_by(37) {
+                        for s in 0..8 {
+                            let roots = sampler.roots(patch, Symmetry::from_index(s), face);
+                            for k in 0..20 {
+                                let offset = root_offset(roots.ranks[k], face_rank);
+                                let energy = roots.energy(k);
+                                if call.threshold_keeps(&roots.pieces[k], offset, energy) {
+                                    kept += 1;
+                                    assert!(
+                                        mask & 1 << roots.ranks[k] != 0,
+                                        "face {face}, patch {patch}, symmetry {s}, root {k}"
+                                    );
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // The filter must have applied, and passed over most ranks.
+    assert!(
+        filtered > 1000 && kept > 1000,
+        "{filtered} faces, {kept} kept"
+    );
+    assert!(
+        looked_at < 20 * filtered / 2,
+        "{looked_at} of {}",
+        20 * filtered
     );
 }
