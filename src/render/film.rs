@@ -137,24 +137,69 @@ fn temp_path(path: &Path) -> PathBuf {
     parent_dir(path).join(format!(".{name}.{}.tmp", std::process::id()))
 }
 
+/// Where a write to a path lands.
+enum Destination {
+    /// A regular file (or none yet): replaced by a rename, at the end of any
+    /// symbolic links (so the link stays a link).
+    Replace(PathBuf),
+    /// Something other than a regular file or a directory (a FIFO, a
+    /// terminal, `/dev/stdout`): written in place. There is no file there
+    /// to keep whole, and a rename would put a plain file in its stead.
+    InPlace(PathBuf),
+}
+
+/// The destination of a write to `path`, its symbolic links followed (up
+/// to 40, as Linux does).
+fn destination(path: &Path) -> Result<Destination, FilmError> {
+    let mut target = path.to_path_buf();
+    for _ in 0..40 {
+        let Ok(meta) = std::fs::symlink_metadata(&target) else {
+            return Ok(Destination::Replace(target)); // a new file
+        };
+        let kind = meta.file_type();
+        if kind.is_symlink() {
+            let link = std::fs::read_link(&target).map_err(|source| FilmError::Io {
+                path: path.to_path_buf(),
+                source,
+            })?;
+            // A relative link is relative to the link's own directory (an
+            // absolute one replaces the path whole).
+            target = parent_dir(&target).join(link);
+        } else if kind.is_file() || kind.is_dir() {
+            return Ok(Destination::Replace(target));
+        } else {
+            return Ok(Destination::InPlace(target));
+        }
+    }
+    Err(FilmError::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::other("too many levels of symbolic links"),
+    })
+}
+
 /// Checks, before any rendering, that `path` can be written: its directory
 /// exists and accepts a new file (probed by creating and removing the
-/// temporary file the atomic write will use).
+/// temporary file the atomic write will use). A path that is not a regular
+/// file (a FIFO, `/dev/stdout`) is not probed: opening a FIFO waits for its
+/// reader.
 pub fn check_writable(path: &Path) -> Result<(), FilmError> {
-    let dir = parent_dir(path);
+    let Destination::Replace(target) = destination(path)? else {
+        return Ok(());
+    };
+    let dir = parent_dir(&target);
     if !dir.is_dir() {
         return Err(FilmError::NoParentDir {
             path: path.to_path_buf(),
             dir,
         });
     }
-    if path.is_dir() {
+    if target.is_dir() {
         return Err(FilmError::Io {
             path: path.to_path_buf(),
             source: std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a directory"),
         });
     }
-    let tmp = temp_path(path);
+    let tmp = temp_path(&target);
     std::fs::File::create(&tmp).map_err(|source| FilmError::Io {
         path: path.to_path_buf(),
         source,
@@ -166,18 +211,24 @@ pub fn check_writable(path: &Path) -> Result<(), FilmError> {
 /// Writes `path` atomically: `write` fills a temporary file in the same
 /// directory, which is then renamed over `path`, so an interrupted run never
 /// leaves a truncated file where a good one stood. Any output of the tool
-/// (images, CSVs) goes through here.
+/// (images, CSVs) goes through here. A symbolic link is followed, and the
+/// file it names replaced; a path that is not a regular file (a FIFO,
+/// `/dev/stdout`) is written in place.
 pub fn write_atomically<E: From<FilmError>>(
     path: &Path,
     write: impl FnOnce(&Path) -> Result<(), E>,
 ) -> Result<(), E> {
     check_writable(path)?;
-    let tmp = temp_path(path);
+    let target = match destination(path)? {
+        Destination::InPlace(target) => return write(&target),
+        Destination::Replace(target) => target,
+    };
+    let tmp = temp_path(&target);
     if let Err(e) = write(&tmp) {
         let _ = std::fs::remove_file(&tmp);
         return Err(e);
     }
-    std::fs::rename(&tmp, path).map_err(|source| {
+    std::fs::rename(&tmp, &target).map_err(|source| {
         let _ = std::fs::remove_file(&tmp);
         E::from(FilmError::Io {
             path: path.to_path_buf(),
@@ -300,5 +351,77 @@ mod tests {
     fn missing_directory_is_reported_before_writing() {
         let err = check_writable(Path::new("/nonexistent-dir/out.exr")).unwrap_err();
         assert!(err.to_string().contains("/nonexistent-dir"), "{err}");
+    }
+
+    /// A write to a symbolic link replaces the file it names, not the link
+    /// (which a rename over the link would turn into a plain file), and
+    /// creates it when the link dangles.
+    #[cfg(unix)]
+    #[test]
+    fn a_write_through_a_symbolic_link_keeps_the_link() {
+        let dir = tempfile::tempdir().unwrap();
+        let (real, link) = (dir.path().join("real.csv"), dir.path().join("link.csv"));
+        std::fs::write(&real, "old\n").unwrap();
+        std::os::unix::fs::symlink("real.csv", &link).unwrap();
+        let written: Result<(), FilmError> = write_atomically(&link, |tmp| {
+            std::fs::write(tmp, "new\n").map_err(|source| FilmError::Io {
+                path: tmp.to_path_buf(),
+                source,
+            })
+        });
+        written.unwrap();
+        assert!(
+            std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(std::fs::read_to_string(&real).unwrap(), "new\n");
+        // A dangling link: its target is created, the link kept.
+        let (missing, dangling) = (dir.path().join("made.csv"), dir.path().join("dangling.csv"));
+        std::os::unix::fs::symlink(&missing, &dangling).unwrap();
+        let written: Result<(), FilmError> = write_atomically(&dangling, |tmp| {
+            std::fs::write(tmp, "made\n").unwrap();
+            Ok(())
+        });
+        written.unwrap();
+        assert!(
+            std::fs::symlink_metadata(&dangling)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(std::fs::read_to_string(&missing).unwrap(), "made\n");
+        let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert_eq!(left.len(), 4, "no temporary file is left: {left:?}");
+    }
+
+    /// A path that is not a regular file (here a FIFO; a terminal or
+    /// `/dev/stdout` alike) is written in place: a rename would replace the
+    /// special file with a plain one, and the reader would get nothing.
+    #[cfg(unix)]
+    #[test]
+    fn a_write_to_a_fifo_goes_through_it() {
+        use std::os::unix::fs::FileTypeExt;
+        let dir = tempfile::tempdir().unwrap();
+        let fifo = dir.path().join("pipe");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if !made.is_ok_and(|s| s.success()) {
+            eprintln!("mkfifo unavailable; skipped");
+            return;
+        }
+        let reader = {
+            let fifo = fifo.clone();
+            std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
+        };
+        let written: Result<(), FilmError> = write_atomically(&fifo, |tmp| {
+            std::fs::write(tmp, "through\n").unwrap();
+            Ok(())
+        });
+        written.unwrap();
+        // Checked before joining: a reader of a replaced FIFO never returns.
+        let kind = std::fs::symlink_metadata(&fifo).unwrap().file_type();
+        assert!(kind.is_fifo(), "the FIFO was replaced: {kind:?}");
+        assert_eq!(reader.join().unwrap(), "through\n");
     }
 }
