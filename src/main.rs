@@ -31,7 +31,43 @@ enum Command {
     Zoneplate(cli::zoneplate::Args),
 }
 
+/// Restores the default action of SIGPIPE, which the Rust runtime ignores:
+/// output to a pipe whose reader has gone (`polyomino sample … | head -1`)
+/// then ends the process quietly, as it does other Unix tools, where
+/// `println!` would panic on the write's error. Files are never written
+/// through a pipe, so nothing half-written is left by it.
+#[cfg(unix)]
+fn default_sigpipe() {
+    unsafe extern "C" {
+        fn signal(signum: i32, handler: usize) -> usize;
+    }
+    const SIGPIPE: i32 = 13;
+    const SIG_DFL: usize = 0;
+    // SAFETY: setting a signal's disposition to its default is
+    // async-signal-safe, and done before any other thread starts.
+    unsafe {
+        signal(SIGPIPE, SIG_DFL);
+    }
+}
+
+/// The error and its causes on one line, each cause once: a message that
+/// already quotes its source (`cannot write to x: is a directory`) does not
+/// get it appended again.
+fn error_line(err: &anyhow::Error) -> String {
+    let mut line = err.to_string();
+    for cause in err.chain().skip(1) {
+        let cause = cause.to_string();
+        if !line.contains(&cause) {
+            line.push_str(": ");
+            line.push_str(&cause);
+        }
+    }
+    line
+}
+
 fn main() -> ExitCode {
+    #[cfg(unix)]
+    default_sigpipe();
     // clap exits with code 2 on a usage error, after printing it.
     let cli = Cli::parse();
     let result = match cli.command {
@@ -47,7 +83,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
             // One line on stderr that names the cause chain; exit code 1 for bad input.
-            eprintln!("polyomino: error: {err:#}");
+            eprintln!("polyomino: error: {}", error_line(&err));
             ExitCode::from(1)
         }
     }

@@ -497,3 +497,177 @@ fn error_line_does_not_repeat_its_cause() {
     let err = stderr_of(&out);
     assert_eq!(err.matches("No such file").count(), 1, "{err}");
 }
+
+/// The error line names each cause once, whatever the error: a camera the
+/// scene describes badly, an output path that is a directory (both printed
+/// their cause twice: the message holds it, and so does its source).
+#[test]
+fn no_error_line_repeats_its_cause() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let text = "[camera]\neye = [0, 1, 4]\ntarget = [0, 0, 0]\nfov = 0\n\
+                [film]\nwidth = 8\nheight = 8\n[environment]\nconstant = [1, 1, 1]\n";
+    write(d, "fov.toml", text.as_bytes());
+    let out = polyomino(
+        d,
+        &["render", "fov.toml", "--out", "o.exr", "--png", "o.png"],
+    );
+    assert_bad_input(&out, &["fov.toml", "fov"]);
+    assert_eq!(
+        stderr_of(&out).matches("must lie in").count(),
+        1,
+        "{}",
+        stderr_of(&out)
+    );
+    std::fs::create_dir(d.join("taken")).unwrap();
+    let probe = committed_probe("courtyard.exr");
+    let probe = probe.to_str().unwrap();
+    let out = polyomino(d, &["sample", probe, "-n", "2", "--csv", "taken"]);
+    assert_bad_input(&out, &["taken"]);
+    assert_eq!(
+        stderr_of(&out).matches("directory").count(),
+        1,
+        "{}",
+        stderr_of(&out)
+    );
+}
+
+/// Output to a pipe its reader has closed (`polyomino sample … | head -0`)
+/// ends the run quietly, as other Unix tools do, and never panics (exit
+/// code 101: "failed printing to stdout").
+#[cfg(unix)]
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    use std::os::unix::process::ExitStatusExt;
+    let probe = committed_probe("courtyard.exr");
+    for sampler in ["jitter", "polyomino"] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_polyomino"))
+            .args([
+                "sample",
+                probe.to_str().unwrap(),
+                "-n",
+                "5",
+                "--sampler",
+                sampler,
+            ])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take()); // the reader goes away before any output
+        let out = child.wait_with_output().unwrap();
+        let err = stderr_of(&out);
+        assert_ne!(out.status.code(), Some(101), "panicked:\n{err}");
+        // Killed by SIGPIPE (13), as `yes | head` is, or done before it.
+        assert!(
+            out.status.signal() == Some(13) || out.status.code() == Some(0),
+            "{:?}: {err}",
+            out.status
+        );
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
+
+/// Point-set analysis refuses sizes it cannot allocate, with a message
+/// that names the flag, instead of aborting on a failed allocation.
+#[test]
+fn spectrum_refuses_sizes_past_its_limits() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let huge = [
+        "spectrum",
+        "--source",
+        "white",
+        "-n",
+        "100000000000",
+        "--out",
+        "sp",
+    ];
+    assert_bad_input(&polyomino_limited(d, &huge), &["-n", "100000000000"]);
+    let wide = [
+        "spectrum",
+        "--source",
+        "white",
+        "-n",
+        "16",
+        "--max-frequency",
+        "100000",
+        "--out",
+        "sp",
+    ];
+    assert_bad_input(&polyomino_limited(d, &wide), &["--max-frequency", "100000"]);
+}
+
+/// A render reports the probe's clamped pixels once, as `sample` does (the
+/// courtyard probe has 1,188 negative pixels from lossy compression).
+#[test]
+fn render_warns_about_clamped_probe_pixels() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let probe = committed_probe("courtyard.exr");
+    let text = format!(
+        "{SCENE_HEAD}[environment]\nprobe = {:?}\n[render]\nspp = 1\nsampler = \"independent\"\n",
+        probe.to_str().unwrap()
+    );
+    write(d, "probe.toml", text.as_bytes());
+    let out = polyomino(
+        d,
+        &["render", "probe.toml", "--out", "o.exr", "--png", "o.png"],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
+    let err = stderr_of(&out);
+    let warnings: Vec<&str> = err.lines().filter(|l| l.contains("clamped")).collect();
+    assert_eq!(warnings.len(), 1, "{err}");
+    assert!(warnings[0].starts_with("polyomino: warning:") && warnings[0].contains("1188"));
+}
+
+/// Flags the scene file would refuse are refused on the command line too
+/// (`--max-depth 0` rendered as depth 1; `--exposure nan` wrote a black
+/// PNG), and negative values parse without `=` (`--normal -1,0,0`).
+#[test]
+fn render_and_sample_flags_are_checked_like_the_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let text = format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n");
+    write(d, "ok.toml", text.as_bytes());
+    let base = [
+        "render", "ok.toml", "--spp", "1", "--out", "o.exr", "--png", "o.png",
+    ];
+    let with = |extra: &[&str]| {
+        let args: Vec<&str> = base.iter().chain(extra).copied().collect();
+        polyomino(d, &args)
+    };
+    assert_usage_error(&with(&["--max-depth", "0"]), "--max-depth");
+    for bad in ["nan", "inf", "-inf"] {
+        assert_usage_error(&with(&["--exposure", bad]), "--exposure");
+    }
+    assert_eq!(with(&["--exposure", "-1.5"]).status.code(), Some(0));
+    let probe = committed_probe("courtyard.exr");
+    let probe = probe.to_str().unwrap();
+    let out = polyomino(
+        d,
+        &[
+            "sample", probe, "-n", "4", "--normal", "-1,0,0", "--scale", "2",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
+    let out = polyomino(d, &["sample", probe, "-n", "4", "--scale", "-1"]);
+    assert_bad_input(&out, &["scale"]);
+}
+
+/// `sample` uses the tool's own sampler unless told otherwise, and its help
+/// lists every sampler name.
+#[test]
+fn sample_defaults_to_polyomino_and_lists_every_sampler() {
+    let dir = tempfile::tempdir().unwrap();
+    let probe = committed_probe("courtyard.exr");
+    let out = polyomino(dir.path(), &["sample", probe.to_str().unwrap(), "-n", "4"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("polyomino"), "{stdout}");
+    let help = polyomino(dir.path(), &["sample", "--help"]);
+    let help = String::from_utf8_lossy(&help.stdout);
+    for name in polyomino::sampler::build::SAMPLER_NAMES {
+        assert!(help.contains(name), "sample --help lacks {name}:\n{help}");
+    }
+}

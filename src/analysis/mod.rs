@@ -24,7 +24,7 @@ pub mod zoneplate;
 pub use ccvt::{CcvtParams, ccvt};
 pub use distance::{Spacing, hex_packing_distance, spacing};
 pub use lloyd::{LloydParams, lloyd_relax};
-pub use periodogram::Periodogram;
+pub use periodogram::{MAX_FREQUENCY, Periodogram};
 pub use radial::RadialSpectrum;
 pub use report::{Metrics, RunReport};
 pub use sources::{
@@ -137,6 +137,9 @@ pub fn analyse_sets(
     })
 }
 
+/// The most points per set [`analyse_source`] takes.
+pub const MAX_POINTS: usize = 1 << 22;
+
 /// Analyses `realisations` sets of `n` points from `source`, realisation `i`
 /// seeded with [`realisation_seed`]`(seed, i)`. Sets are generated one at a
 /// time, so memory stays at one set plus the periodogram.
@@ -152,6 +155,13 @@ pub fn analyse_source(
     }
     if n < 2 {
         return Err(AnalysisError::TooFewPoints(n));
+    }
+    if n > MAX_POINTS {
+        return Err(AnalysisError::InvalidParameter {
+            name: "point count",
+            value: n.to_string(),
+            reason: "exceeds the maximum 4194304 (2^22)",
+        });
     }
     let f = max_frequency.unwrap_or_else(|| default_max_frequency(n));
     let mut periodogram = Periodogram::new(f)?;

@@ -34,14 +34,26 @@ pub struct Periodogram {
     radial_per_set: Vec<Vec<f64>>,
 }
 
+/// The largest `F` a periodogram accepts: its grid of `(2F+1)²` f64 sums
+/// is then 134 MB (and each point set costs `n·(2F+1)²` terms to add).
+pub const MAX_FREQUENCY: usize = 2048;
+
 impl Periodogram {
-    /// An empty accumulator on the grid `[−F, F]²` with `F = max_frequency`.
+    /// An empty accumulator on the grid `[−F, F]²` with `F = max_frequency`
+    /// (at most [`MAX_FREQUENCY`]).
     pub fn new(max_frequency: usize) -> Result<Self, AnalysisError> {
         if max_frequency == 0 {
             return Err(AnalysisError::InvalidParameter {
                 name: "max_frequency",
                 value: "0".into(),
                 reason: "must be at least 1",
+            });
+        }
+        if max_frequency > MAX_FREQUENCY {
+            return Err(AnalysisError::InvalidParameter {
+                name: "max_frequency",
+                value: max_frequency.to_string(),
+                reason: "exceeds the maximum 2048 (a grid of 134 MB)",
             });
         }
         let side = 2 * max_frequency + 1;

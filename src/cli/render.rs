@@ -3,7 +3,7 @@
 //! EXR and a tonemapped PNG, then prints a one-line summary.
 
 use anyhow::Context;
-use polyomino::render::environment::build_sampler;
+use polyomino::render::environment::build_sampler_reporting;
 use polyomino::render::{RenderSettings, Scene, Strategy, film, render};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -31,7 +31,7 @@ pub struct Args {
     #[arg(long, default_value = "render.png")]
     pub png: PathBuf,
     /// Exposure of the PNG in stops (default: the scene's `film.exposure`).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_finite)]
     pub exposure: Option<f32>,
     /// One bounce, environment light only (clean sampler comparisons).
     #[arg(long)]
@@ -43,12 +43,21 @@ pub struct Args {
     /// the horizon, instead of sampling the shading hemisphere.
     #[arg(long)]
     pub env_sphere: bool,
-    /// Maximum path vertices (default: the scene's `render.max_depth`).
-    #[arg(long)]
+    /// Maximum path vertices, at least 1 (default: the scene's `render.max_depth`).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub max_depth: Option<u32>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+}
+
+/// A finite number (clap's own parser takes `nan` and `inf`).
+pub(crate) fn parse_finite(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) => Err(format!("{v} is not finite")),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 /// Runs `polyomino render`.
@@ -65,8 +74,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .sampler
         .clone()
         .unwrap_or_else(|| scene.render.sampler.clone());
-    let env = build_sampler(&scene.environment, &sampler_name)
-        .with_context(|| format!("building the environment of {}", args.scene.display()))?;
+    let env = build_sampler_reporting(&scene.environment, &sampler_name, &mut |warning| {
+        eprintln!("polyomino: warning: {warning}")
+    })
+    .with_context(|| format!("building the environment of {}", args.scene.display()))?;
     let settings = RenderSettings {
         spp: args.spp.unwrap_or(scene.render.spp),
         max_depth: args.max_depth.unwrap_or(scene.render.max_depth),
@@ -76,7 +87,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         strategy: Strategy::Mis,
         env_hemisphere: !args.env_sphere,
     };
-    let setup = started.elapsed();
 
     let progress = if std::io::stderr().is_terminal() {
         indicatif::ProgressBar::new(0).with_style(
@@ -94,6 +104,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         pool = pool.num_threads(threads);
     }
     let pool = pool.build().context("cannot start the render threads")?;
+    // The sampler's tables are built here, on the render's threads, so that
+    // the summary's time and rays/s are those of rendering alone (`render`
+    // would build them first) and the setup's time includes them.
+    pool.install(|| env.prepare(settings.env_hemisphere));
+    let setup = started.elapsed();
     let render_start = Instant::now();
     let (image, stats) = pool.install(|| render(&scene, env.as_ref(), &settings, &progress))?;
     let render_time = render_start.elapsed();
@@ -103,7 +118,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     image.write_png(&args.png, args.exposure.unwrap_or(scene.exposure))?;
     let secs = render_time.as_secs_f64();
     println!(
-        "rendered {} ({}x{}, {} spp, sampler {}, {} env samples/vertex{}{}) in {:.2} s (+{:.2} s setup, {} triangles, {} threads): \
+        "rendered {} ({}x{}, {} spp, sampler {}, {} env samples/vertex{}{}) in {:.2} s (+{:.2} s setup, {} triangles, {} thread{}): \
          {:.2} M rays/s ({} primary + {} shadow + {} bounce), {} samples; env samples {} drawn, {} culled (BSDF·cos = 0), \
          {} shadow rays skipped (zero contribution){} -> {}, {}",
         args.scene.display(),
@@ -126,6 +141,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         setup.as_secs_f64(),
         scene.geometry.triangles.len(),
         pool.current_num_threads(),
+        if pool.current_num_threads() == 1 {
+            ""
+        } else {
+            "s"
+        },
         stats.total_rays() as f64 / secs / 1e6,
         stats.primary_rays,
         stats.shadow_rays,

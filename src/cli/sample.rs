@@ -20,14 +20,17 @@ pub struct Args {
     /// Number of samples to draw.
     #[arg(short = 'n', long = "count", default_value_t = 1024)]
     pub count: usize,
-    /// Sampler: independent, jitter or sobol.
-    #[arg(long, default_value = "independent")]
+    /// Sampler: polyomino (density placement, systematic acceptance),
+    /// polyomino-density, polyomino-tabulated, polyomino-hybrid,
+    /// polyomino-systematic (the same as polyomino), independent, jitter or
+    /// sobol.
+    #[arg(long, default_value = "polyomino")]
     pub sampler: String,
     /// Seed of the random number generator.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Restrict to the hemisphere around this world-space normal, "x,y,z".
-    #[arg(long, value_parser = parse_vec3)]
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     pub normal: Option<Vec3>,
     /// Write the samples as CSV here.
     #[arg(long)]
@@ -39,7 +42,7 @@ pub struct Args {
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub rotation: f64,
     /// Radiance scale.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub scale: f32,
 }
 

@@ -84,6 +84,26 @@ fn save(image: &image::RgbImage, path: &Path) -> anyhow::Result<()> {
 
 /// Runs `polyomino spectrum`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    // The library refuses these too; here the message names the flags.
+    anyhow::ensure!(
+        args.n <= analysis::MAX_POINTS,
+        "-n {} exceeds the maximum {}",
+        args.n,
+        analysis::MAX_POINTS
+    );
+    let max_frequency = args
+        .max_frequency
+        .unwrap_or_else(|| analysis::default_max_frequency(args.n));
+    anyhow::ensure!(
+        max_frequency <= analysis::MAX_FREQUENCY,
+        "--max-frequency {max_frequency}{} exceeds the maximum {}",
+        if args.max_frequency.is_none() {
+            format!(" (the default for -n {})", args.n)
+        } else {
+            String::new()
+        },
+        analysis::MAX_FREQUENCY
+    );
     let lloyd = LloydParams {
         iterations: args.lloyd_iterations,
         ..LloydParams::default()

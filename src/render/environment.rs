@@ -33,6 +33,16 @@ pub fn build_sampler(
     environment: &Environment,
     name: &str,
 ) -> Result<Box<dyn EnvSampler>, EnvironmentError> {
+    build_sampler_reporting(environment, name, &mut |_| {})
+}
+
+/// [`build_sampler`], telling `warn` what the user should hear of: the
+/// probe's pixels clamped to 0 (negative, NaN or infinite), once.
+pub fn build_sampler_reporting(
+    environment: &Environment,
+    name: &str,
+    warn: &mut dyn FnMut(String),
+) -> Result<Box<dyn EnvSampler>, EnvironmentError> {
     match environment {
         Environment::Constant(radiance) => match name {
             "uniform" => Ok(Box::new(ConstantEnvironment::new(
@@ -62,6 +72,13 @@ pub fn build_sampler(
                 .rotation_degrees(f64::from(*rotation_degrees))
                 .scale(*scale);
             let probe = Probe::load(path, options)?;
+            if probe.bad_pixels() > 0 {
+                warn(format!(
+                    "{}: {} pixel(s) with negative, NaN or infinite values clamped to 0",
+                    path.display(),
+                    probe.bad_pixels()
+                ));
+            }
             probe_sampler(name, probe, describe(path))
         }
     }
