@@ -12,6 +12,7 @@
 //! marginal and conditional CDFs inside a rectangle, their fallback.
 
 use crate::tiling::{MAX_LEVEL, PATCH_SIDE, UNITS_PER_LEVEL0_CELL};
+use glam::DVec2;
 
 /// A coordinate's table cell and the fraction of the cell below it.
 pub(super) type CellSplit = (usize, f64);
@@ -184,6 +185,24 @@ impl FaceSat {
         let ix = cell_of(x, self.side);
         let iy = cell_of(y, self.side);
         self.cell_energy(face, ix, iy) * (self.side * self.side) as f64
+    }
+
+    /// Whether the face point `xy` lies within [`EDGE_MARGIN`] of an edge
+    /// of its cell (face edges included): there the f32 direction of the
+    /// point may round into the neighbouring cell.
+    #[inline]
+    pub(super) fn near_cell_edge(&self, xy: DVec2) -> bool {
+        let side = self.side as f64;
+        let margin = EDGE_MARGIN * side;
+        let near = |t: f64| {
+            let u = t * side;
+            // `u ≥ 0` for a face point, so truncation is its floor (`floor`
+            // is a libm call on baseline x86-64; to and from i64 is one
+            // instruction each way, u64 a dozen).
+            let fraction = u - (u as i64) as f64;
+            !(margin..=1.0 - margin).contains(&fraction)
+        };
+        near(xy.x) || near(xy.y)
     }
 
     /// Cells per face side.
@@ -369,6 +388,12 @@ pub(super) fn clip_cell(
         bounds.3.min((j + 1) as f64 / s),
     )
 }
+
+/// How near a cell edge (in face units) a placed point's direction is
+/// looked up again after its rounding to f32: about 40 times the distance
+/// that rounding moves a point (an f32 unit vector is within 1e-7 rad of
+/// the f64 one, and the face coordinates move by at most a few times that).
+pub(super) const EDGE_MARGIN: f64 = 4e-6;
 
 /// The cell containing a face coordinate (x = 1 belongs to the last cell).
 #[inline]

@@ -7,7 +7,7 @@
 
 use super::super::place::PendingAlias;
 use super::{Call, Located};
-use crate::probe::{Probe, healpix_to_world};
+use crate::probe::{Probe, healpix_to_world, world_to_healpix};
 use crate::sampler::EnvSample;
 use glam::Vec3;
 use std::f64::consts::FRAC_PI_3;
@@ -135,9 +135,20 @@ impl Call<'_> {
         {
             return;
         }
-        // The density of the cell the point was placed in: what `pdf` finds
-        // for this direction, without a second cell lookup.
-        let pdf = (density / (FRAC_PI_3 * self.normaliser)) as f32;
+        // The density of the cell the point was placed in, which is what
+        // `pdf` finds for this direction without a second cell lookup,
+        // unless the rounding to f32 moved the direction into the next
+        // cell: near a cell edge its own cell is looked up, so that a
+        // sample's pdf is always `pdf(direction)` (MIS pairs the two). The
+        // weight stays the placed point's, as its estimator needs.
+        // (Should the next cell have no energy, the placed cell's density
+        // stands: a sample's pdf is never 0.)
+        let placed = (density / (FRAC_PI_3 * self.normaliser)) as f32;
+        let pdf = if self.sampler.sat.near_cell_edge(xy) {
+            self.pdf_near_cell_edge(direction, placed)
+        } else {
+            placed
+        };
         if !(pdf.is_finite() && pdf > 0.0 && weight.is_finite() && weight > 0.0) {
             return;
         }
@@ -148,6 +159,20 @@ impl Call<'_> {
             radiance: Vec3::ZERO,
         });
         radiance.push(&self.sampler.probe, direction, out);
+    }
+}
+
+impl Call<'_> {
+    /// The pdf of a sample whose point lies near a cell edge: its f32
+    /// direction's own (`pdf(direction)`), or `placed` should that be 0.
+    /// Out of line: 0.4 % of the points of a bulk call come here.
+    #[cold]
+    #[inline(never)]
+    fn pdf_near_cell_edge(&self, direction: Vec3, placed: f32) -> f32 {
+        let own = self
+            .sampler
+            .pdf_healpix(world_to_healpix(direction), self.normaliser) as f32;
+        if own > 0.0 { own } else { placed }
     }
 }
 

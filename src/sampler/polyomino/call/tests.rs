@@ -309,3 +309,53 @@ fn roots_the_rank_filter_passes_over_are_ones_the_thresholds_drop() {
         20 * filtered
     );
 }
+
+#[test]
+fn an_emitted_samples_pdf_is_the_pdf_of_its_direction_at_cell_edges() {
+    // A sample's pdf comes from the cell its point was placed in; its
+    // direction is rounded to f32, which near a cell edge can move it into
+    // the neighbouring cell, whose density `pdf(direction)` then reads
+    // (seen about twice in 10^6 samples, 55-86 % apart on the probes).
+    // The two must agree exactly: MIS pairs them. Points placed on either
+    // side of many cell edges, in every face.
+    let sampler = graded_sampler(Acceptance::Systematic);
+    let call = Call::new(&sampler, 16, sampler.sat.total(), 0, None);
+    let side = sampler.sat.side();
+    let (mut out, mut radiance) = (Vec::new(), RadianceBatch::new());
+    let (mut emitted, mut differ_in_cell) = (0, 0);
+    for face in 0..12u8 {
+        for k in (1..side).step_by(7) {
+            for offset in [-3e-9, -1e-12, 1e-12, 3e-9] {
+                for t in [0.137, 0.5, 0.861] {
+                    let edge = k as f64 / side as f64 + offset;
+                    for xy in [DVec2::new(edge, t), DVec2::new(t, edge)] {
+                        let density = sampler.sat.density(usize::from(face), xy.x, xy.y);
+                        let located = Located {
+                            xy,
+                            weight: 1.0,
+                            density,
+                        };
+                        out.clear();
+                        call.emit(face, located, &mut out, &mut radiance);
+                        radiance.flush(&sampler.probe, &mut out);
+                        let Some(sample) = out.last() else { continue };
+                        emitted += 1;
+                        let queried =
+                            crate::sampler::EnvSampler::pdf(&sampler, sample.direction, None);
+                        let placed = (density / (FRAC_PI_3 * sampler.sat.total())) as f32;
+                        differ_in_cell += usize::from(placed != queried);
+                        assert_eq!(
+                            sample.pdf, queried,
+                            "face {face}, point {xy:?}: sample's pdf against pdf(direction)"
+                        );
+                    }
+                }
+            }
+        }
+    }
+    // The case arose: some directions left their point's cell.
+    assert!(
+        emitted > 500 && differ_in_cell > 10,
+        "{emitted} {differ_in_cell}"
+    );
+}
