@@ -638,6 +638,10 @@ fn render_and_sample_flags_are_checked_like_the_scene() {
         polyomino(d, &args)
     };
     assert_usage_error(&with(&["--max-depth", "0"]), "--max-depth");
+    let same = [
+        "render", "ok.toml", "--spp", "1", "--out", "o.exr", "--png", "o.exr",
+    ];
+    assert_bad_input(&polyomino(d, &same), &["--out", "--png", "o.exr"]);
     for bad in ["nan", "inf", "-inf"] {
         assert_usage_error(&with(&["--exposure", bad]), "--exposure");
     }

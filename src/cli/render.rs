@@ -62,7 +62,13 @@ pub(crate) fn parse_finite(s: &str) -> Result<f32, String> {
 
 /// Runs `polyomino render`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    // Fail on unwritable outputs before any work.
+    // Fail on unwritable outputs before any work; one would overwrite the
+    // other.
+    anyhow::ensure!(
+        args.out != args.png,
+        "--out and --png are both {}: give each its own file",
+        args.out.display()
+    );
     film::check_writable(&args.out)?;
     film::check_writable(&args.png)?;
     let started = Instant::now();

@@ -364,6 +364,13 @@ impl Scene {
             ));
         }
         let env = &desc.environment;
+        if !(env.scale.is_finite() && env.scale >= 0.0) {
+            return Err(bad(
+                "environment.scale",
+                env.scale.to_string(),
+                "must be finite and non-negative",
+            ));
+        }
         let environment = match (&env.probe, env.constant) {
             (Some(_), Some(_)) | (None, None) => {
                 return Err(bad(
@@ -397,13 +404,6 @@ impl Scene {
                         "environment.rotation",
                         env.rotation.to_string(),
                         "must be finite",
-                    ));
-                }
-                if !(env.scale.is_finite() && env.scale >= 0.0) {
-                    return Err(bad(
-                        "environment.scale",
-                        env.scale.to_string(),
-                        "must be finite and non-negative",
                     ));
                 }
                 Environment::Probe {
@@ -551,5 +551,25 @@ mod tests {
             .unwrap()
             .to_string();
         assert!(err.contains("exactly one"), "{err}");
+    }
+
+    /// A bad environment scale is named as such, with the value given,
+    /// for a constant environment as for a probe (it was reported as a bad
+    /// `environment.constant`, showing the scaled value).
+    #[test]
+    fn a_bad_scale_is_named_for_a_constant_environment() {
+        for scale in ["-2", "nan", "inf"] {
+            let text = MINIMAL.replace(
+                "constant = [1, 1, 1]",
+                &format!("constant = [1, 1, 1]\nscale = {scale}"),
+            );
+            let desc = SceneDesc::parse(&text, Path::new("x.toml")).unwrap();
+            let err = Scene::from_desc(desc, Path::new("x.toml"), Path::new("."))
+                .err()
+                .unwrap()
+                .to_string();
+            assert!(err.contains("`environment.scale`"), "{err}");
+            assert!(!err.contains("environment.constant"), "{err}");
+        }
     }
 }
