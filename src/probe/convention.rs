@@ -52,6 +52,17 @@ pub fn direction_to_uv(direction: Vec3) -> (f32, f32) {
     (u, (theta / PI) as f32)
 }
 
+/// Whether `direction` is a direction at all: every component finite and
+/// not all zero. Its length does not matter (every finite non-zero f32
+/// vector has a finite f64 normalisation, which is what locates pixels and
+/// cells). This is the contract of [`crate::sampler::EnvSampler::pdf`] and
+/// `eval`, and of [`super::Probe::eval`]: anything else has density 0 and
+/// radiance black.
+#[inline]
+pub fn is_direction(direction: Vec3) -> bool {
+    direction.is_finite() && direction != Vec3::ZERO
+}
+
 /// The HEALPix-frame vector (z polar) of a world direction (+Y up).
 pub fn world_to_healpix(world: Vec3) -> DVec3 {
     let w = world.as_dvec3();
@@ -76,10 +87,21 @@ pub struct RotationY {
 }
 
 impl RotationY {
-    /// A rotation by `degrees` about +Y.
+    /// A rotation by `degrees` about +Y (finite; any size).
+    ///
+    /// The angle is reduced to `[0°, 360°)` first, once, and both the
+    /// rotation's cos/sin and [`RotationY::turns`] (which the importance
+    /// map's lat-long shortcut uses) come from the reduced angle, so the two
+    /// agree for any angle. `rem_euclid` on f64 is exact, whereas without
+    /// it a huge angle (1e17°) gives `turns` from a quotient rounded to a
+    /// multiple of 1/32 turn and cos/sin of radians that differ from it.
     pub fn from_degrees(degrees: f64) -> Self {
-        let radians = degrees.to_radians();
-        let turns = (degrees / 360.0).rem_euclid(1.0);
+        let reduced = degrees.rem_euclid(360.0);
+        // `rem_euclid` may round a tiny negative angle up to 360 itself.
+        let reduced = if reduced >= 360.0 { 0.0 } else { reduced };
+        let radians = reduced.to_radians();
+        let turns = reduced / 360.0;
+        let turns = if turns >= 1.0 { 0.0 } else { turns };
         Self {
             cos: radians.cos() as f32,
             sin: radians.sin() as f32,

@@ -24,7 +24,10 @@ pub mod convention;
 mod load;
 mod locate;
 
-pub use convention::{direction_to_uv, healpix_to_world, uv_to_direction, world_to_healpix};
+pub use convention::{
+    direction_to_uv, healpix_to_world, is_direction, uv_to_direction, world_to_healpix,
+};
+pub use load::MAX_PROBE_PIXELS;
 
 use convention::RotationY;
 use glam::{DVec3, Vec3};
@@ -108,6 +111,15 @@ pub enum ProbeError {
         width: usize,
         height: usize,
     },
+    /// The size's pixel count overflows `usize` or exceeds
+    /// [`MAX_PROBE_PIXELS`], the limit file loads have too: refused before
+    /// anything is allocated for it.
+    #[error("probe of {width}×{height} pixels is larger than the limit of {max} pixels")]
+    TooLarge {
+        width: usize,
+        height: usize,
+        max: usize,
+    },
     /// `from_pixels` got a pixel count that does not match its size.
     #[error("probe of {width}×{height} needs {expected} pixels, got {got}")]
     PixelCount {
@@ -126,7 +138,10 @@ pub enum ProbeError {
 }
 
 /// A lat-long HDR environment, clamped, scaled and placed in the world.
-#[derive(Clone, Debug)]
+///
+/// Its `Debug` output names the size, options, bad-pixel count and file,
+/// not the pixels (which would be megabytes).
+#[derive(Clone)]
 pub struct Probe {
     width: usize,
     height: usize,
@@ -153,6 +168,11 @@ impl Probe {
                     width,
                     height,
                 },
+                // As the OpenEXR header check words it, naming the file.
+                ProbeError::TooLarge { width, height, max } => ProbeError::UnsupportedFormat {
+                    path: path.to_path_buf(),
+                    reason: format!("it has {width}×{height} pixels, more than the limit of {max}"),
+                },
                 other => other,
             },
         )?;
@@ -169,19 +189,7 @@ impl Probe {
         mut rgb: Vec<[f32; 3]>,
         options: ProbeOptions,
     ) -> Result<Self, ProbeError> {
-        if width == 0 || height == 0 {
-            return Err(ProbeError::EmptyImage {
-                path: PathBuf::from("<pixels>"),
-                width,
-                height,
-            });
-        }
-        let expected = width.checked_mul(height).ok_or(ProbeError::PixelCount {
-            width,
-            height,
-            expected: usize::MAX,
-            got: rgb.len(),
-        })?;
+        let expected = checked_pixel_count(width, height)?;
         if rgb.len() != expected {
             return Err(ProbeError::PixelCount {
                 width,
@@ -249,11 +257,15 @@ impl Probe {
     }
 
     /// A constant environment of radiance `rgb` (a `width`×`height` image).
+    /// The size is checked before the pixels are allocated, with the errors
+    /// of [`Probe::from_pixels`]: `EmptyImage` for a zero side, `TooLarge`
+    /// past [`MAX_PROBE_PIXELS`].
     pub fn constant(width: usize, height: usize, rgb: Vec3) -> Result<Self, ProbeError> {
+        let pixels = checked_pixel_count(width, height)?;
         Self::from_pixels(
             width,
             height,
-            vec![rgb.to_array(); width.saturating_mul(height)],
+            vec![rgb.to_array(); pixels],
             ProbeOptions::default(),
         )
     }
@@ -360,9 +372,14 @@ impl Probe {
     /// The index (`j · width + i`) of the pixel containing a world
     /// direction, for [`Probe::pixel_at`]: a caller evaluating many
     /// directions can compute all their indices first, so that the pixel
-    /// reads, which miss the cache, are issued together.
+    /// reads, which miss the cache, are issued together. A direction that
+    /// is not one ([`is_direction`]) gets `usize::MAX`, past the last pixel,
+    /// so that `pixel_at` gives black, as [`Probe::eval`] does.
     #[inline]
     pub fn pixel_index(&self, direction: Vec3) -> usize {
+        if !is_direction(direction) {
+            return usize::MAX;
+        }
         let (i, j) = self.pixel_of(direction);
         j * self.width + i
     }
@@ -386,17 +403,22 @@ impl Probe {
             .map_or(Vec3::ZERO, |&p| Vec3::from_array(p))
     }
 
-    /// The radiance in world direction `direction`: the pixel containing it
-    /// (nearest-pixel lookup, no filtering).
+    /// The radiance in world direction `direction` (of any length): the
+    /// pixel containing it (nearest-pixel lookup, no filtering). Black for a
+    /// direction that is not one ([`is_direction`]: a NaN or infinite
+    /// component, or zero), rather than the pixel such a vector would fall
+    /// back to in [`Probe::pixel_of`]: no radiance arrives from no direction.
     pub fn eval(&self, direction: Vec3) -> Vec3 {
-        let (i, j) = self.pixel_of(direction);
-        self.pixel(i, j)
+        self.pixel_at(self.pixel_index(direction))
     }
 
-    /// The luminance in world direction `direction` (nearest pixel).
+    /// The luminance in world direction `direction` (nearest pixel); 0 for
+    /// a direction that is not one, as for [`Probe::eval`].
     pub fn eval_luminance(&self, direction: Vec3) -> f32 {
-        let (i, j) = self.pixel_of(direction);
-        self.pixel_luminance(i, j)
+        self.luminance
+            .get(self.pixel_index(direction))
+            .copied()
+            .unwrap_or(0.0)
     }
 
     /// The brute-force `∫ L dω` over the sphere of the piecewise-constant
@@ -442,6 +464,38 @@ impl Probe {
         }
         total
     }
+}
+
+impl std::fmt::Debug for Probe {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Probe")
+            .field("width", &self.width)
+            .field("height", &self.height)
+            .field("options", &self.options)
+            .field("bad_pixels", &self.bad_pixels)
+            .field("path", &self.path)
+            .finish_non_exhaustive()
+    }
+}
+
+/// `width · height` for a probe of that size: `EmptyImage` for a zero
+/// side, `TooLarge` when it overflows or exceeds [`MAX_PROBE_PIXELS`].
+fn checked_pixel_count(width: usize, height: usize) -> Result<usize, ProbeError> {
+    if width == 0 || height == 0 {
+        return Err(ProbeError::EmptyImage {
+            path: PathBuf::from("<pixels>"),
+            width,
+            height,
+        });
+    }
+    width
+        .checked_mul(height)
+        .filter(|&n| n <= MAX_PROBE_PIXELS)
+        .ok_or(ProbeError::TooLarge {
+            width,
+            height,
+            max: MAX_PROBE_PIXELS,
+        })
 }
 
 #[cfg(test)]

@@ -108,10 +108,21 @@ impl EnvSampler for ConstantEnvironment {
     }
 
     fn pdf(&self, direction: Vec3, hemisphere: Option<Hemisphere>) -> f32 {
+        // The trait's contract: no density for what is not a direction, and
+        // the direction of any length is that of its normalisation.
+        if !crate::sampler::is_direction(direction) {
+            return 0.0;
+        }
         match hemisphere {
             None => 0.25 * FRAC_1_PI,
             Some(h) => {
-                let cos = h.normal().dot(direction);
+                if !h.contains(direction) {
+                    return 0.0;
+                }
+                // Scaled by its largest component first, so that a finite
+                // direction's squared length neither under- nor overflows.
+                let unit = (direction / direction.abs().max_element()).normalize();
+                let cos = h.normal().dot(unit);
                 if cos <= 0.0 {
                     0.0
                 } else {
@@ -124,8 +135,12 @@ impl EnvSampler for ConstantEnvironment {
         }
     }
 
-    fn eval(&self, _direction: Vec3) -> Vec3 {
-        self.radiance
+    fn eval(&self, direction: Vec3) -> Vec3 {
+        if crate::sampler::is_direction(direction) {
+            self.radiance
+        } else {
+            Vec3::ZERO
+        }
     }
 }
 

@@ -20,7 +20,7 @@
 use crate::importance::{ImportanceMap, cells, face_xy_to_world, to_healpix};
 use crate::probe::Probe;
 use crate::sampler::warp::HemisphereDraw;
-use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
+use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError, is_direction};
 use glam::Vec3;
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -97,6 +97,9 @@ impl AliasTable {
 }
 
 /// The alias-table baseline over HEALPix cells.
+///
+/// `Debug` prints the name, the probe's size and the map's depth, not the
+/// tables.
 pub struct IndependentSampler {
     probe: Arc<Probe>,
     map: Arc<ImportanceMap>,
@@ -202,6 +205,17 @@ impl IndependentSampler {
     }
 }
 
+impl std::fmt::Debug for IndependentSampler {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("IndependentSampler")
+            .field("name", &self.name())
+            .field("probe", &(self.probe.width(), self.probe.height()))
+            .field("depth", &self.map.depth())
+            .field("uniform", &self.uniform)
+            .finish_non_exhaustive()
+    }
+}
+
 impl EnvSampler for IndependentSampler {
     fn name(&self) -> &'static str {
         "independent"
@@ -235,6 +249,10 @@ impl EnvSampler for IndependentSampler {
     }
 
     fn pdf(&self, direction: Vec3, hemisphere: Option<Hemisphere>) -> f32 {
+        // Not a direction: no cell (`cell_of` would fall back to cell 0).
+        if !is_direction(direction) {
+            return 0.0;
+        }
         let pdf = self.sphere_pdf_of_cell(self.map.cell_of(direction));
         match hemisphere {
             None => pdf as f32,

@@ -10,7 +10,7 @@
 //! above the horizon ([`HemisphereDraw`](crate::sampler::warp::HemisphereDraw)); the kept ones stay stratified.
 
 use crate::probe::Probe;
-use crate::sampler::warp::{LatLongWarp, sample_warped, uniform_f64, warp_pdf};
+use crate::sampler::warp::{LatLongWarp, debug_warp_sampler, sample_warped, uniform_f64, warp_pdf};
 use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use glam::Vec3;
 use std::sync::Arc;
@@ -19,6 +19,8 @@ use std::sync::Arc;
 pub const MAX_SAMPLES: usize = 1 << 26;
 
 /// Jittered-grid baseline.
+///
+/// `Debug` prints the name and the probe's size, not the warp's tables.
 pub struct JitterSampler {
     warp: Arc<LatLongWarp>,
 }
@@ -56,6 +58,12 @@ pub fn jittered_points(count: usize, rng: &mut dyn rand::Rng) -> Vec<(f64, f64)>
         points.push((uniform_f64(rng), uniform_f64(rng)));
     }
     points
+}
+
+impl std::fmt::Debug for JitterSampler {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        debug_warp_sampler(f, "JitterSampler", self.name(), &self.warp)
+    }
 }
 
 impl EnvSampler for JitterSampler {

@@ -11,6 +11,7 @@ pub mod polyomino;
 pub mod sobol;
 pub mod warp;
 
+pub use crate::probe::is_direction;
 use glam::Vec3;
 
 /// The shading hemisphere a sampler is restricted to, given by a unit normal in
@@ -45,9 +46,12 @@ impl Hemisphere {
         self.normal
     }
 
-    /// Whether `direction` lies strictly above the horizon.
+    /// Whether `direction` (of any length) lies strictly above the
+    /// horizon. Never for a direction with a NaN or infinite component,
+    /// whose dot product with the normal may still be positive (`(∞, 0, 0)`
+    /// with normal `+X`), nor for zero.
     pub fn contains(self, direction: Vec3) -> bool {
-        self.normal.dot(direction) > 0.0
+        direction.is_finite() && self.normal.dot(direction) > 0.0
     }
 }
 
@@ -111,9 +115,18 @@ pub trait EnvSampler: Send + Sync {
 
     /// The density of one sample at `direction` (per steradian), as in
     /// [`EnvSample::pdf`]; 0 below the horizon of `hemisphere`.
+    ///
+    /// `direction` need not be unit length: any finite, non-zero vector is
+    /// the direction of its normalisation. One that is not a direction
+    /// ([`is_direction`] false: a NaN or infinite component, or zero) has
+    /// density 0 — no sampler ever draws it — in every sampler, with or
+    /// without a hemisphere, so that an integrator's MIS weight for it is 0
+    /// rather than a sampler-dependent number.
     fn pdf(&self, direction: Vec3, hemisphere: Option<Hemisphere>) -> f32;
 
-    /// The probe's radiance in `direction`.
+    /// The probe's radiance in `direction` (of any length, as for
+    /// [`EnvSampler::pdf`]); black for a direction that is not one
+    /// ([`is_direction`] false), not the radiance of some fallback pixel.
     fn eval(&self, direction: Vec3) -> Vec3;
 
     /// Builds ahead of time, on all of rayon's threads, the tables that the

@@ -9,7 +9,7 @@
 //! Hemisphere restriction as for `jitter` ([`HemisphereDraw`](crate::sampler::warp::HemisphereDraw)).
 
 use crate::probe::Probe;
-use crate::sampler::warp::{LatLongWarp, sample_warped, warp_pdf};
+use crate::sampler::warp::{LatLongWarp, debug_warp_sampler, sample_warped, warp_pdf};
 use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use glam::Vec3;
 use std::sync::Arc;
@@ -21,6 +21,8 @@ pub const MAX_SAMPLES: usize = 1 << 26;
 const BLOCK: usize = 1 << 16;
 
 /// Owen-scrambled Sobol baseline.
+///
+/// `Debug` prints the name and the probe's size, not the warp's tables.
 pub struct SobolSampler {
     warp: Arc<LatLongWarp>,
 }
@@ -52,6 +54,12 @@ pub fn sobol_points(count: usize, rng: &mut dyn rand::Rng) -> Vec<(f64, f64)> {
         start = end;
     }
     points
+}
+
+impl std::fmt::Debug for SobolSampler {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        debug_warp_sampler(f, "SobolSampler", self.name(), &self.warp)
+    }
 }
 
 impl EnvSampler for SobolSampler {

@@ -20,13 +20,18 @@
 //! latitude is one `u`-interval (closed form), whose probability is read off
 //! the row's conditional CDF exactly; only the variation of that interval
 //! within a row's height is approximated (midpoint rule in `v`, error
-//! O(1/h²)). Samplers draw points on the whole sphere and keep those above
-//! the horizon (see [`HemisphereDraw`]).
+//! O(1/h²)). The (at most two) rows holding the horizon's highest or lowest
+//! latitude, where the interval appears and the rule's integrand has a kink,
+//! are split there and each piece takes its own midpoint: for a vertical
+//! normal this is exact, even for a row whose centre lies on the horizon (a
+//! one-row probe, the middle row of an odd height), which the plain rule
+//! would count as wholly above or wholly below. Samplers draw points on the
+//! whole sphere and keep those above the horizon (see [`HemisphereDraw`]).
 
 use crate::probe::Probe;
 use crate::sampler::Hemisphere;
 use glam::Vec3;
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use std::sync::Arc;
 
 /// A piecewise-constant 1D distribution on `[0, 1)` with `n` equal bins.
@@ -110,13 +115,24 @@ enum Kind {
 }
 
 /// The probe's luminance as a warp from `[0, 1)²` to the sphere.
-#[derive(Clone, Debug)]
+///
+/// `Debug` shows the probe and whether the warp is uniform, not the CDFs.
+#[derive(Clone)]
 pub struct LatLongWarp {
     probe: Arc<Probe>,
     kind: Kind,
 }
 
 const MIN_SIN_THETA: f64 = 1e-9;
+
+impl std::fmt::Debug for LatLongWarp {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LatLongWarp")
+            .field("probe", &self.probe)
+            .field("uniform", &self.is_uniform())
+            .finish_non_exhaustive()
+    }
+}
 
 impl LatLongWarp {
     /// Builds the marginal and conditional CDFs of `L·sin θ`.
@@ -206,8 +222,14 @@ impl LatLongWarp {
         }
     }
 
-    /// The density per steradian over the sphere at a world direction.
+    /// The density per steradian over the sphere at a world direction (of
+    /// any length); 0 for a vector that is not a direction
+    /// ([`crate::probe::is_direction`]), which the lat-long lookup would
+    /// otherwise send to pixel (0, 0).
     pub fn pdf(&self, direction: Vec3) -> f64 {
+        if !crate::probe::is_direction(direction) {
+            return 0.0;
+        }
         match &self.kind {
             Kind::Uniform => 1.0 / (4.0 * PI),
             Kind::Luminance { norm, weights, .. } => {
@@ -235,39 +257,138 @@ impl LatLongWarp {
                     .probe
                     .world_to_probe_frame(hemisphere.normal())
                     .as_dvec3();
-                let rho = (normal.x * normal.x + normal.z * normal.z).sqrt();
-                let phi0 = normal.z.atan2(normal.x);
-                let h = self.probe.height();
+                let horizon = Horizon {
+                    rho: (normal.x * normal.x + normal.z * normal.z).sqrt(),
+                    phi0: normal.z.atan2(normal.x),
+                    y: normal.y,
+                };
+                // The horizon's highest and lowest polar angles, θ_n ∓ 90°
+                // folded into [0, π]: outside [lo, hi] a row is wholly above
+                // or below, inside its part above is one interval in u.
+                let theta_n = (normal.y / normal.length()).clamp(-1.0, 1.0).acos();
+                let lo = (FRAC_PI_2 - theta_n).abs();
+                let cuts = [lo, PI - lo];
+                let (w, h) = (self.probe.width() as f64, self.probe.height());
                 let mut total = 0.0;
+                let mut top = horizon.part(0.0);
                 for (j, row) in conditional.iter().enumerate() {
+                    let (t0, t1) = (PI * j as f64 / h as f64, PI * (j + 1) as f64 / h as f64);
+                    let bottom = horizon.part(t1);
+                    let edges = (top, bottom);
+                    top = bottom;
                     let pj = marginal.bin_probability(j);
                     if pj <= 0.0 {
                         continue;
                     }
-                    let theta = PI * (j as f64 + 0.5) / h as f64;
-                    let (s, c) = theta.sin_cos();
-                    let a = s * rho;
-                    let b = normal.y * c;
-                    // Above: a·sin(φ − φ0) + b > 0.
-                    let frac = if a <= 1e-15 * b.abs().max(1e-300) || a == 0.0 {
-                        if b > 0.0 { 1.0 } else { 0.0 }
-                    } else {
-                        let k = -b / a;
-                        if k <= -1.0 {
-                            1.0
-                        } else if k >= 1.0 {
-                            0.0
-                        } else {
-                            let asin = k.asin();
-                            let ua = ((phi0 + asin) / TAU).rem_euclid(1.0);
-                            let ub = ((phi0 + PI - asin) / TAU).rem_euclid(1.0);
-                            row.interval(ua, ub)
+                    // The row's samples are uniform in v, hence in θ. A row
+                    // holding a cut is split there, so that each piece lies
+                    // on one side of it (for a vertical normal, wholly above
+                    // or below: exact even for a one-row probe, whose centre
+                    // is on the horizon). Elsewhere the midpoint rule, with
+                    // a step per half column that the part's ends move by
+                    // across the row (the fraction has a kink at each
+                    // column edge they cross).
+                    let frac = if cuts.iter().any(|&c| c > t0 && c < t1) {
+                        let mut start = t0;
+                        let mut sum = 0.0;
+                        for end in cuts.into_iter().filter(|&c| c > t0 && c < t1).chain([t1]) {
+                            if end > start {
+                                sum += horizon.integral_above(row, start, end, SPLIT_ROW_STEPS);
+                                start = end;
+                            }
                         }
+                        sum
+                    } else {
+                        let steps = match edges {
+                            (Part::Between(a0, b0), Part::Between(a1, b1)) => {
+                                let moved = turn_distance(a0, a1).max(turn_distance(b0, b1));
+                                ((2.0 * w * moved).ceil() as usize).clamp(1, MAX_ROW_STEPS)
+                            }
+                            _ => 1,
+                        };
+                        horizon.integral_above(row, t0, t1, steps)
                     };
-                    total += pj * frac;
+                    total += pj * frac / (t1 - t0);
                 }
                 total.clamp(0.0, 1.0)
             }
+        }
+    }
+}
+
+/// A horizon in the probe's unrotated frame: above it are the directions
+/// at polar angle `θ`, longitude `φ` with `ρ·sin θ·sin(φ − φ0) + y·cos θ > 0`
+/// (`ρ`, `y` the normal's horizontal length and vertical component).
+struct Horizon {
+    rho: f64,
+    phi0: f64,
+    y: f64,
+}
+
+/// Midpoints per piece of a row split at a tangency, where the fraction
+/// above grows like the square root of the distance to the cut.
+const SPLIT_ROW_STEPS: usize = 16;
+
+/// The most midpoints for any other row.
+const MAX_ROW_STEPS: usize = 32;
+
+/// The part of a latitude circle above a horizon.
+#[derive(Clone, Copy)]
+enum Part {
+    All,
+    Nothing,
+    /// The `u`-interval from the first to the second (both in `[0, 1)`,
+    /// upwards, possibly wrapping).
+    Between(f64, f64),
+}
+
+/// The distance between two `u` coordinates on the circle, in turns.
+fn turn_distance(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(1.0);
+    d.min(1.0 - d)
+}
+
+impl Horizon {
+    /// `∫ fraction_above dθ` over `[start, end]`, by the midpoint rule with
+    /// `steps` equal steps.
+    fn integral_above(&self, row: &Distribution1D, start: f64, end: f64, steps: usize) -> f64 {
+        let step = (end - start) / steps as f64;
+        (0..steps)
+            .map(|k| step * self.fraction_above(row, start + (k as f64 + 0.5) * step))
+            .sum()
+    }
+
+    /// The part of the latitude circle at polar angle `theta` above the
+    /// horizon, in closed form.
+    fn part(&self, theta: f64) -> Part {
+        let (s, c) = theta.sin_cos();
+        let a = s * self.rho;
+        let b = self.y * c;
+        // Above: a·sin(φ − φ0) + b > 0.
+        if a <= 1e-15 * b.abs().max(1e-300) || a == 0.0 {
+            return if b > 0.0 { Part::All } else { Part::Nothing };
+        }
+        let k = -b / a;
+        if k <= -1.0 {
+            Part::All
+        } else if k >= 1.0 {
+            Part::Nothing
+        } else {
+            let asin = k.asin();
+            let ua = ((self.phi0 + asin) / TAU).rem_euclid(1.0);
+            let ub = ((self.phi0 + PI - asin) / TAU).rem_euclid(1.0);
+            Part::Between(ua, ub)
+        }
+    }
+
+    /// The probability, under the row's conditional distribution `row`, of
+    /// the part of the latitude circle at polar angle `theta` above the
+    /// horizon.
+    fn fraction_above(&self, row: &Distribution1D, theta: f64) -> f64 {
+        match self.part(theta) {
+            Part::All => 1.0,
+            Part::Nothing => 0.0,
+            Part::Between(ua, ub) => row.interval(ua, ub),
         }
     }
 }
@@ -385,6 +506,22 @@ pub fn warp_pdf(warp: &LatLongWarp, direction: Vec3, hemisphere: Option<Hemisphe
         }
         Some(_) => 0.0,
     }
+}
+
+/// The short `Debug` of a warp-based sampler: its type, name and probe size
+/// (and whether the warp fell back to uniform), not the CDFs.
+pub(crate) fn debug_warp_sampler(
+    f: &mut std::fmt::Formatter<'_>,
+    type_name: &str,
+    name: &str,
+    warp: &LatLongWarp,
+) -> std::fmt::Result {
+    let probe = warp.probe();
+    f.debug_struct(type_name)
+        .field("name", &name)
+        .field("probe", &(probe.width(), probe.height()))
+        .field("uniform", &warp.is_uniform())
+        .finish_non_exhaustive()
 }
 
 /// A uniform `f64` in `[0, 1)` from the caller's RNG (53 bits).

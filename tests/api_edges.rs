@@ -1,0 +1,440 @@
+//! The edges of the public API found by a user review: probe sizes past the
+//! pixel limit, rotations too large for f32 trigonometry, directions that
+//! are not directions (NaN, infinite, zero), `Debug` output, and the
+//! hemisphere probability of a probe whose rows straddle the horizon.
+
+use glam::Vec3;
+use polyomino::probe::{MAX_PROBE_PIXELS, Probe, ProbeError, ProbeOptions, uv_to_direction};
+use polyomino::sampler::build::{SAMPLER_NAMES, build};
+use polyomino::sampler::independent::IndependentSampler;
+use polyomino::sampler::jitter::JitterSampler;
+use polyomino::sampler::sobol::SobolSampler;
+use polyomino::sampler::{EnvSampler, Hemisphere};
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+use std::path::Path;
+use std::sync::Arc;
+
+/// The smallest shipped probe (512×256).
+fn small_probe() -> Arc<Probe> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/probes/courtyard-512.hdr");
+    Arc::new(Probe::load(path, ProbeOptions::default()).unwrap())
+}
+
+/// A uniform `f32` in `[lo, hi)`.
+fn uniform(rng: &mut Pcg64Mcg, lo: f32, hi: f32) -> f32 {
+    let unit = (rand::Rng::next_u32(rng) >> 8) as f32 / (1u32 << 24) as f32;
+    lo + (hi - lo) * unit
+}
+
+fn is_polyomino(name: &str) -> bool {
+    name.starts_with("polyomino")
+}
+
+// ---- Finding 1: `Probe::constant` sizes -------------------------------------
+
+#[test]
+fn constant_refuses_an_overflowing_size_like_from_pixels() {
+    let err = Probe::constant(usize::MAX, 2, Vec3::ONE).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            ProbeError::TooLarge {
+                width: usize::MAX,
+                height: 2,
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    let msg = err.to_string();
+    assert!(
+        msg.contains(&usize::MAX.to_string()) && msg.contains("×2"),
+        "{msg}"
+    );
+    // `from_pixels` reports the same size the same way.
+    let same = Probe::from_pixels(usize::MAX, 2, Vec::new(), ProbeOptions::default()).unwrap_err();
+    assert_eq!(same.to_string(), msg);
+}
+
+#[test]
+fn constant_refuses_sizes_over_the_pixel_limit_before_allocating() {
+    // 10¹⁰ pixels would be 120 GB of RGB.
+    let err = Probe::constant(100_000, 100_000, Vec3::ONE).unwrap_err();
+    match err {
+        ProbeError::TooLarge { width, height, max } => {
+            assert_eq!((width, height, max), (100_000, 100_000, MAX_PROBE_PIXELS));
+        }
+        other => panic!("{other:?}"),
+    }
+    // One pixel past the limit, as a single row.
+    assert!(matches!(
+        Probe::constant(MAX_PROBE_PIXELS + 1, 1, Vec3::ONE),
+        Err(ProbeError::TooLarge { .. })
+    ));
+    // Zero sizes are still `EmptyImage`.
+    assert!(matches!(
+        Probe::constant(0, 4, Vec3::ONE),
+        Err(ProbeError::EmptyImage { .. })
+    ));
+}
+
+// ---- Finding 2: huge finite rotations ---------------------------------------
+
+fn hot_pixel_probe(rotation: f64) -> Probe {
+    let (w, h) = (64, 32);
+    let mut px = vec![[0.0f32; 3]; w * h];
+    px[11 * w + 37] = [100.0, 100.0, 100.0];
+    Probe::from_pixels(w, h, px, ProbeOptions::new().rotation_degrees(rotation)).unwrap()
+}
+
+const HUGE_ROTATIONS: [f64; 4] = [1e17, 1e20, -1e300, 720.5];
+
+#[test]
+fn huge_rotations_evaluate_like_their_reduced_angle() {
+    for r in HUGE_ROTATIONS {
+        let reduced = r.rem_euclid(360.0);
+        let (p, q) = (hot_pixel_probe(r), hot_pixel_probe(reduced));
+        assert_eq!(p.rotation_turns(), q.rotation_turns(), "rotation {r}");
+        let mut rng = Pcg64Mcg::seed_from_u64(5);
+        let mut lit = 0;
+        for k in 0..20_000 {
+            // Random directions, and the hot pixel's neighbourhood densely.
+            let d = if k % 2 == 0 {
+                Vec3::new(
+                    uniform(&mut rng, -1.0, 1.0),
+                    uniform(&mut rng, -1.0, 1.0),
+                    uniform(&mut rng, -1.0, 1.0),
+                )
+            } else {
+                let u = (37.0 + uniform(&mut rng, -1.0, 2.0)) / 64.0;
+                let v = (11.0 + uniform(&mut rng, -1.0, 2.0)) / 32.0;
+                q.uv_to_direction(u, v)
+            };
+            assert_eq!(p.eval(d), q.eval(d), "rotation {r}, direction {d}");
+            lit += (q.eval(d) != Vec3::ZERO) as usize;
+        }
+        assert!(
+            lit > 1000,
+            "rotation {r}: only {lit} directions hit the hot pixel"
+        );
+    }
+}
+
+#[test]
+fn huge_rotations_move_texels_by_the_reported_turns() {
+    // The importance map places texel `u` at world `u − turns`
+    // (`rotation_turns`); the rotation itself must agree.
+    for r in HUGE_ROTATIONS {
+        let p = hot_pixel_probe(r);
+        let turns = p.rotation_turns() as f32;
+        for (u, v) in [(0.1f32, 0.3f32), (0.55, 0.5), (0.9, 0.8)] {
+            let got = p.uv_to_direction(u, v);
+            let want = uv_to_direction(u - turns, v);
+            assert!(
+                (got - want).length() < 1e-5,
+                "rotation {r}: {got} vs {want}"
+            );
+        }
+    }
+}
+
+#[test]
+fn huge_rotation_importance_map_finds_the_hot_pixel() {
+    let probe = Arc::new(hot_pixel_probe(1e17));
+    let truth = probe.integral_luminance();
+    let sampler = build("independent", probe.clone()).unwrap();
+    let mut rng = Pcg64Mcg::seed_from_u64(9);
+    let (mut hits, mut sum, calls) = (0usize, 0.0f64, 8);
+    let mut out = Vec::new();
+    for _ in 0..calls {
+        sampler.sample(4000, None, &mut rng, &mut out).unwrap();
+        for s in &out {
+            hits += (s.radiance != Vec3::ZERO) as usize;
+            sum += s.weight as f64 * polyomino::probe::luminance(s.radiance) as f64;
+        }
+    }
+    let mean = sum / calls as f64;
+    assert!(hits > 8000, "{hits} of 32000 samples on the hot pixel");
+    assert!(
+        (mean - truth).abs() < 0.1 * truth,
+        "E[Σ w L] = {mean}, ∫ L = {truth}"
+    );
+}
+
+// ---- Finding 3: directions that are not directions --------------------------
+
+const INVALID: [Vec3; 9] = [
+    Vec3::NAN,
+    Vec3::new(f32::NAN, 0.0, 1.0),
+    Vec3::new(0.0, f32::NAN, 0.0),
+    Vec3::new(f32::INFINITY, 0.0, 0.0),
+    Vec3::new(0.0, f32::NEG_INFINITY, 0.0),
+    Vec3::new(f32::INFINITY, f32::NEG_INFINITY, 0.0),
+    Vec3::INFINITY,
+    Vec3::ZERO,
+    Vec3::new(-0.0, 0.0, -0.0),
+];
+
+fn hemispheres() -> [Hemisphere; 4] {
+    [Vec3::Y, Vec3::NEG_Y, Vec3::X, Vec3::new(0.3, -0.2, 0.9)].map(|n| Hemisphere::new(n).unwrap())
+}
+
+fn check_invalid_directions(names: impl Iterator<Item = &'static str>) {
+    let probe = small_probe();
+    // Pixel (0, 0) is lit: a lookup that falls back to it would show.
+    assert!(probe.pixel(0, 0) != Vec3::ZERO);
+    let mut checked = 0;
+    for name in names {
+        let s = build(name, probe.clone()).unwrap();
+        for d in INVALID {
+            assert_eq!(s.pdf(d, None), 0.0, "{name}: pdf({d})");
+            for h in hemispheres() {
+                assert_eq!(s.pdf(d, Some(h)), 0.0, "{name}: pdf({d}, {h:?})");
+            }
+            assert_eq!(s.eval(d), Vec3::ZERO, "{name}: eval({d})");
+        }
+        checked += 1;
+    }
+    assert!(checked > 0);
+}
+
+#[test]
+fn baselines_give_invalid_directions_zero_pdf_and_black() {
+    check_invalid_directions(SAMPLER_NAMES.iter().copied().filter(|n| !is_polyomino(n)));
+}
+
+#[test]
+fn polyomino_samplers_give_invalid_directions_zero_pdf_and_black() {
+    check_invalid_directions(SAMPLER_NAMES.iter().copied().filter(|n| is_polyomino(n)));
+}
+
+#[test]
+fn probe_eval_of_invalid_directions_is_black() {
+    let probe = small_probe();
+    for d in INVALID {
+        assert_eq!(probe.eval(d), Vec3::ZERO, "eval({d})");
+        assert_eq!(probe.eval_luminance(d), 0.0, "eval_luminance({d})");
+        assert_eq!(
+            probe.pixel_at(probe.pixel_index(d)),
+            Vec3::ZERO,
+            "pixel_at({d})"
+        );
+    }
+}
+
+#[test]
+fn hemispheres_contain_no_invalid_direction() {
+    for h in hemispheres() {
+        for d in INVALID {
+            assert!(!h.contains(d), "{h:?} contains {d}");
+        }
+        // Valid directions, of any length, still count.
+        assert!(h.contains(h.normal()) && h.contains(h.normal() * 1e30));
+        assert!(h.contains(h.normal() * 1e-30) && !h.contains(-h.normal()));
+    }
+}
+
+/// Finite directions need not be unit: scaling by a power of two (exact in
+/// f32, and far enough that f32 `length()` under- or overflows) changes
+/// neither the pdf nor the radiance, for every sampler.
+#[test]
+fn every_sampler_ignores_the_length_of_a_finite_direction() {
+    let probe = small_probe();
+    let mut rng = Pcg64Mcg::seed_from_u64(17);
+    let dirs: Vec<Vec3> = (0..200)
+        .map(|_| {
+            Vec3::new(
+                uniform(&mut rng, -1.0, 1.0),
+                uniform(&mut rng, -1.0, 1.0),
+                uniform(&mut rng, -1.0, 1.0),
+            )
+            .normalize()
+        })
+        .collect();
+    for &name in SAMPLER_NAMES {
+        let s = build(name, probe.clone()).unwrap();
+        for &d in &dirs {
+            for scale in [2f32.powi(-100), 2f32.powi(100)] {
+                let e = d * scale;
+                assert_eq!(s.pdf(e, None), s.pdf(d, None), "{name}: {d} × {scale}");
+                let h = hemispheres()[3];
+                assert_eq!(
+                    s.pdf(e, Some(h)),
+                    s.pdf(d, Some(h)),
+                    "{name}: {d} × {scale}"
+                );
+                assert_eq!(s.eval(e), s.eval(d), "{name}: {d} × {scale}");
+            }
+        }
+    }
+}
+
+// ---- Finding 5: rows straddling the horizon ---------------------------------
+
+/// With constant radiance every warp-based sampler's density is uniform in
+/// `(u, v)`, so each pole's hemisphere has probability exactly ½: the
+/// restricted pdf is twice the sphere's, and sampling serves about `n`.
+#[test]
+fn warp_hemisphere_probability_of_rows_on_the_horizon() {
+    for (w, h) in [(1, 1), (2, 1), (4, 3), (8, 5)] {
+        let probe = Arc::new(Probe::constant(w, h, Vec3::ONE).unwrap());
+        for name in ["jitter", "sobol"] {
+            let s = build(name, probe.clone()).unwrap();
+            for normal in [Vec3::Y, Vec3::NEG_Y] {
+                let hemi = Hemisphere::new(normal).unwrap();
+                let d = Vec3::new(0.3, 0.5, 0.2).normalize() * normal.y.signum();
+                let (full, restricted) = (s.pdf(d, None), s.pdf(d, Some(hemi)));
+                assert!(
+                    (restricted / full - 2.0).abs() < 1e-6,
+                    "{name} {w}×{h} {normal}: pdf {restricted} vs {full} on the sphere"
+                );
+                let mut rng = Pcg64Mcg::seed_from_u64(23);
+                let mut out = Vec::new();
+                s.sample(4096, Some(hemi), &mut rng, &mut out).unwrap();
+                assert!(
+                    out.len().abs_diff(4096) < 200,
+                    "{name} {w}×{h} {normal}: {} samples",
+                    out.len()
+                );
+                // Σ w estimates the hemisphere's solid angle, 2π.
+                let omega: f64 = out.iter().map(|x| x.weight as f64).sum();
+                assert!(
+                    (omega - std::f64::consts::TAU).abs() < 0.1,
+                    "{name}: {omega}"
+                );
+            }
+        }
+    }
+}
+
+// ---- Finding 4: Debug -------------------------------------------------------
+
+#[test]
+fn probe_debug_is_short_and_names_size_options_and_bad_pixels() {
+    let probe = small_probe();
+    let text = format!("{probe:?}");
+    assert!(
+        text.len() < 400,
+        "{} bytes: {}",
+        text.len(),
+        &text[..400.min(text.len())]
+    );
+    for part in [
+        "width: 512",
+        "height: 256",
+        "rotation_degrees",
+        "bad_pixels",
+        "courtyard-512.hdr",
+    ] {
+        assert!(text.contains(part), "{part} missing from {text}");
+    }
+}
+
+#[test]
+fn baseline_samplers_debug_names_and_probe_size() {
+    let probe = small_probe();
+    let map = Arc::new(polyomino::importance::ImportanceMap::build(&probe));
+    let texts = [
+        format!("{:?}", IndependentSampler::new(probe.clone(), map)),
+        format!("{:?}", JitterSampler::new(probe.clone())),
+        format!("{:?}", SobolSampler::new(probe.clone())),
+    ];
+    for (text, name) in texts.iter().zip(["independent", "jitter", "sobol"]) {
+        assert!(text.len() < 200, "{text}");
+        assert!(
+            text.contains(&format!("{name:?}")) && text.contains("(512, 256)"),
+            "{text}"
+        );
+    }
+    // The shared warp prints the probe, not its CDFs.
+    let warp = polyomino::sampler::warp::LatLongWarp::new(probe);
+    assert!(format!("{warp:?}").len() < 400);
+}
+
+/// `P(H)` of the lat-long warp against a brute-force count over each pixel
+/// (the warp's density is uniform in `(u, v)` inside a pixel), on coarse
+/// rotated probes whose rows are tall, for tilted and vertical normals.
+#[test]
+fn warp_hemisphere_probability_matches_brute_force_on_coarse_probes() {
+    for (w, h) in [(3usize, 1usize), (4, 3), (8, 5)] {
+        let px: Vec<[f32; 3]> = (0..w * h)
+            .map(|k| [((k * 7919) % 13) as f32 + 0.5; 3])
+            .collect();
+        let options = ProbeOptions::new().rotation_degrees(17.0);
+        let probe = Arc::new(Probe::from_pixels(w, h, px, options).unwrap());
+        let s = JitterSampler::new(probe.clone());
+        // The warp's pixel weights: luminance × sin θ at the row's centre.
+        let weight = |i: usize, j: usize| {
+            let sin = (std::f64::consts::PI * (j as f64 + 0.5) / h as f64).sin();
+            probe.pixel_luminance(i, j) as f64 * sin
+        };
+        let total: f64 = (0..h)
+            .flat_map(|j| (0..w).map(move |i| (i, j)))
+            .map(|(i, j)| weight(i, j))
+            .sum();
+        let normals = [
+            Vec3::new(0.3, 0.8, 0.2),
+            Vec3::new(0.9, 0.1, 0.0),
+            Vec3::new(0.01, 1.0, 0.0),
+            Vec3::new(0.2, -1.0, 0.3),
+            Vec3::Y,
+        ];
+        for n in normals {
+            let hemi = Hemisphere::new(n).unwrap();
+            let k = 300;
+            let mut brute = 0.0;
+            for j in 0..h {
+                for i in 0..w {
+                    let mut above = 0;
+                    for a in 0..k {
+                        for b in 0..k {
+                            let u = (i as f32 + (a as f32 + 0.5) / k as f32) / w as f32;
+                            let v = (j as f32 + (b as f32 + 0.5) / k as f32) / h as f32;
+                            above += hemi.contains(probe.uv_to_direction(u, v)) as usize;
+                        }
+                    }
+                    brute += weight(i, j) / total * above as f64 / (k * k) as f64;
+                }
+            }
+            let d = hemi.normal();
+            let p_h = s.pdf(d, None) as f64 / s.pdf(d, Some(hemi)) as f64;
+            assert!(
+                (p_h - brute).abs() < 3e-3,
+                "{w}×{h} {n}: P(H) {p_h} vs {brute}"
+            );
+        }
+    }
+}
+
+/// The renderer's constant environment keeps the same contract: no density
+/// and no radiance for what is not a direction, and the cosine density of a
+/// direction of any length is that of its normalisation.
+#[test]
+fn constant_environments_keep_the_direction_contract() {
+    use polyomino::render::Environment;
+    use polyomino::render::environment::build_sampler;
+    let environment = Environment::Constant(Vec3::splat(2.0));
+    for name in ["uniform", "cosine"] {
+        let s = build_sampler(&environment, name).unwrap();
+        for d in INVALID {
+            assert_eq!(s.pdf(d, None), 0.0, "{name}: pdf({d})");
+            for h in hemispheres() {
+                assert_eq!(s.pdf(d, Some(h)), 0.0, "{name}: pdf({d}, {h:?})");
+            }
+            assert_eq!(s.eval(d), Vec3::ZERO, "{name}: eval({d})");
+        }
+        let d = Vec3::new(0.3, 0.8, -0.2);
+        for h in hemispheres() {
+            let unit = s.pdf(d.normalize(), Some(h));
+            for scale in [1e-20, 0.5, 3.0, 1e20] {
+                let scaled = s.pdf(d * scale, Some(h));
+                assert!(
+                    (scaled - unit).abs() <= 1e-6 * unit,
+                    "{name}: {scaled} vs {unit}"
+                );
+            }
+        }
+        assert_eq!(s.eval(d * 7.0), Vec3::splat(2.0));
+    }
+}
