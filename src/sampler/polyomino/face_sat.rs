@@ -192,15 +192,15 @@ impl FaceSat {
     /// point may round into the neighbouring cell.
     #[inline]
     pub(super) fn near_cell_edge(&self, xy: DVec2) -> bool {
+        /// 1.5 · 2^52: adding and subtracting it rounds an f64 below 2^51 to
+        /// the nearest integer (`round` is a libm call on baseline x86-64,
+        /// and a float-to-integer conversion saturates with branches).
+        const ROUND: f64 = 6_755_399_441_055_744.0;
         let side = self.side as f64;
         let margin = EDGE_MARGIN * side;
         let near = |t: f64| {
             let u = t * side;
-            // `u ≥ 0` for a face point, so truncation is its floor (`floor`
-            // is a libm call on baseline x86-64; to and from i64 is one
-            // instruction each way, u64 a dozen).
-            let fraction = u - (u as i64) as f64;
-            !(margin..=1.0 - margin).contains(&fraction)
+            (u - ((u + ROUND) - ROUND)).abs() < margin
         };
         near(xy.x) || near(xy.y)
     }
