@@ -245,6 +245,13 @@ impl LatLongWarp {
     /// `P(H)`, the probability that a sample on the sphere lands above the
     /// horizon of `hemisphere` (see the module doc for the approximation).
     pub fn hemisphere_probability(&self, hemisphere: Hemisphere) -> f64 {
+        self.hemisphere_probability_with(hemisphere, self.probe.height() < ADAPTIVE_ROWS)
+    }
+
+    /// [`LatLongWarp::hemisphere_probability`], with (`adaptive`) or
+    /// without the extra midpoints of the rows whose part above moves across
+    /// columns. Without them, each row off the cuts takes one midpoint.
+    fn hemisphere_probability_with(&self, hemisphere: Hemisphere, adaptive: bool) -> f64 {
         match &self.kind {
             Kind::Uniform => 0.5,
             Kind::Luminance {
@@ -270,12 +277,23 @@ impl LatLongWarp {
                 let cuts = [lo, PI - lo];
                 let (w, h) = (self.probe.width() as f64, self.probe.height());
                 let mut total = 0.0;
-                let mut top = horizon.part(0.0);
+                let mut top = if adaptive {
+                    horizon.part(0.0)
+                } else {
+                    Part::All
+                };
                 for (j, row) in conditional.iter().enumerate() {
                     let (t0, t1) = (PI * j as f64 / h as f64, PI * (j + 1) as f64 / h as f64);
-                    let bottom = horizon.part(t1);
-                    let edges = (top, bottom);
-                    top = bottom;
+                    // The part's ends at the row's edges (adaptive only:
+                    // they cost two closed forms per row).
+                    let edges = if adaptive {
+                        let bottom = horizon.part(t1);
+                        let edges = (top, bottom);
+                        top = bottom;
+                        Some(edges)
+                    } else {
+                        None
+                    };
                     let pj = marginal.bin_probability(j);
                     if pj <= 0.0 {
                         continue;
@@ -300,7 +318,7 @@ impl LatLongWarp {
                         sum
                     } else {
                         let steps = match edges {
-                            (Part::Between(a0, b0), Part::Between(a1, b1)) => {
+                            Some((Part::Between(a0, b0), Part::Between(a1, b1))) => {
                                 let moved = turn_distance(a0, a1).max(turn_distance(b0, b1));
                                 ((2.0 * w * moved).ceil() as usize).clamp(1, MAX_ROW_STEPS)
                             }
@@ -331,6 +349,13 @@ const SPLIT_ROW_STEPS: usize = 16;
 
 /// The most midpoints for any other row.
 const MAX_ROW_STEPS: usize = 32;
+
+/// Probes with fewer rows than this take the adaptive midpoints of
+/// [`LatLongWarp::hemisphere_probability`]. On a finer probe they move
+/// P(H) by less than 1e-4 on the shipped probes (tested), and cost 5× per
+/// hemisphere call (jitter, n = 16 in a hemisphere: 127 µs against 25.6 µs
+/// before they were added, in a slower phase of the machine).
+const ADAPTIVE_ROWS: usize = 256;
 
 /// The part of a latitude circle above a horizon.
 #[derive(Clone, Copy)]
@@ -534,6 +559,30 @@ pub fn uniform_f64(rng: &mut dyn rand::Rng) -> f64 {
 mod tests {
     use super::*;
     use crate::probe::ProbeOptions;
+
+    /// On the shipped probes (256 to 1024 rows), the adaptive midpoints
+    /// move P(H) by less than 1e-4 (7.7e-5, 3.6e-5 and 1.1e-5 on the
+    /// courtyard's 512 × 256, the studio and the sunset): the one midpoint
+    /// per row that finer probes take is within that of it.
+    #[test]
+    fn adaptive_midpoints_change_nothing_on_fine_probes() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/probes");
+        for name in ["courtyard-512.hdr", "studio.exr", "sunset.exr"] {
+            let probe = Probe::load(dir.join(name), ProbeOptions::default()).unwrap();
+            assert!(probe.height() >= ADAPTIVE_ROWS, "{name}");
+            let warp = LatLongWarp::new(Arc::new(probe));
+            let mut worst = 0.0f64;
+            for k in 0..64 {
+                let t = k as f32 * 0.61;
+                let normal = Vec3::new(t.sin(), (1.7 * t).cos(), (0.3 * t).cos());
+                let h = Hemisphere::new(normal).unwrap();
+                let coarse = warp.hemisphere_probability_with(h, false);
+                let fine = warp.hemisphere_probability_with(h, true);
+                worst = worst.max((coarse - fine).abs());
+            }
+            assert!(worst < 1e-4, "{name}: {worst}");
+        }
+    }
 
     #[test]
     fn distribution_1d_samples_and_cdf_agree() {
