@@ -675,3 +675,24 @@ fn sample_defaults_to_polyomino_and_lists_every_sampler() {
         assert!(help.contains(name), "sample --help lacks {name}:\n{help}");
     }
 }
+
+/// A count the sampler takes but memory cannot hold is an error naming the
+/// memory, not an abort (Vec::reserve aborted the process; polyomino
+/// reserves n + n/4 samples of 32 bytes, 2.7 GB at the CLI's largest n).
+#[test]
+fn sample_counts_past_memory_are_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let probe = committed_probe("courtyard-512.hdr");
+    for sampler in ["polyomino", "jitter", "independent"] {
+        let args = [
+            "sample",
+            probe.to_str().unwrap(),
+            "-n",
+            "67108864",
+            "--sampler",
+            sampler,
+        ];
+        let out = polyomino_limited(dir.path(), &args);
+        assert_bad_input(&out, &["67108864", "memory"]);
+    }
+}

@@ -232,7 +232,7 @@ impl EnvSampler for IndependentSampler {
         SampleError::check_count(n, MAX_SAMPLES)?;
         let p_h = hemisphere.map(|h| self.hemisphere_probability(h));
         let plan = HemisphereDraw::plan(n, p_h);
-        out.reserve(n);
+        SampleError::reserve(out, n, n)?;
         for _ in 0..plan.draws {
             let (dir, pdf) = self.draw(rng);
             if hemisphere.is_some_and(|h| !h.contains(dir)) {

@@ -82,6 +82,9 @@ pub enum SampleError {
     /// The requested count is larger than the sampler supports.
     #[error("sample count {requested} exceeds the maximum {max}")]
     TooManySamples { requested: usize, max: usize },
+    /// The output buffer could not grow to hold the requested samples.
+    #[error("no memory for {requested} samples ({bytes} bytes)")]
+    OutOfMemory { requested: usize, bytes: usize },
 }
 
 impl SampleError {
@@ -92,6 +95,21 @@ impl SampleError {
         } else {
             Ok(())
         }
+    }
+
+    /// Makes room in `out` for `additional` more samples of the `requested`,
+    /// or says there is no memory for them, where `Vec::reserve` would
+    /// abort the process.
+    pub fn reserve(
+        out: &mut Vec<EnvSample>,
+        additional: usize,
+        requested: usize,
+    ) -> Result<(), SampleError> {
+        out.try_reserve(additional)
+            .map_err(|_| SampleError::OutOfMemory {
+                requested,
+                bytes: additional.saturating_mul(std::mem::size_of::<EnvSample>()),
+            })
     }
 }
 

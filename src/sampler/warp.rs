@@ -513,9 +513,9 @@ pub fn sample_warped(
 ) -> Result<(), crate::sampler::SampleError> {
     out.clear();
     crate::sampler::SampleError::check_count(n, max)?;
+    crate::sampler::SampleError::reserve(out, n, n)?;
     let plan = HemisphereDraw::plan(n, hemisphere.map(|h| warp.hemisphere_probability(h)));
     let drawn = points(plan.draws, rng);
-    out.reserve(n);
     emit_points(warp, drawn.into_iter(), plan, hemisphere, out);
     Ok(())
 }

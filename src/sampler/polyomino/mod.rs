@@ -468,7 +468,7 @@ impl EnvSampler for PolyominoSampler {
         let randomise = self.options.randomise;
         let shift = if randomise { rng.next_u64() } else { 0 };
         let call = Call::new(self, n, normaliser, shift, hemisphere);
-        out.reserve(n + n / 4 + 4);
+        SampleError::reserve(out, n + n / 4 + 4, n)?;
         let mut radiance = RadianceBatch::new();
         let mut points = PointBatch::new();
         let faces: [u8; 12] = match self.options.acceptance {
