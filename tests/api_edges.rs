@@ -8,6 +8,7 @@ use polyomino::probe::{MAX_PROBE_PIXELS, Probe, ProbeError, ProbeOptions, uv_to_
 use polyomino::sampler::build::{SAMPLER_NAMES, build};
 use polyomino::sampler::independent::IndependentSampler;
 use polyomino::sampler::jitter::JitterSampler;
+use polyomino::sampler::polyomino::{PolyominoOptions, PolyominoSampler};
 use polyomino::sampler::sobol::SobolSampler;
 use polyomino::sampler::{EnvSampler, Hemisphere};
 use rand::SeedableRng;
@@ -346,6 +347,15 @@ fn baseline_samplers_debug_names_and_probe_size() {
             text.contains(&format!("{name:?}")) && text.contains("(512, 256)"),
             "{text}"
         );
+    }
+    // The polyomino sampler prints its name, options, probe size and table
+    // depth, not its tables (megabytes).
+    let map = polyomino::importance::ImportanceMap::build(&probe);
+    let poly = PolyominoSampler::new(probe.clone(), &map, PolyominoOptions::default());
+    let text = format!("{poly:?}");
+    assert!(text.len() < 400, "{text}");
+    for part in ["polyomino-density", "(512, 256)", "Threshold", "depth"] {
+        assert!(text.contains(part), "{part} missing from {text}");
     }
     // The shared warp prints the probe, not its CDFs.
     let warp = polyomino::sampler::warp::LatLongWarp::new(probe);

@@ -1,163 +1,13 @@
 //! Drives the `polyomino` binary with bad inputs and checks the error
 //! contract of issue 8: exit code 1 for a bad input, 2 for a usage error,
 //! never 101 (a panic); a bad input gets a one-line `polyomino: error:` message
-//! on stderr that names the offending file (or flag) and the cause.
+//! on stderr that names the offending file (or flag) and the cause. The
+//! render and scene-file cases are in `cli_render_errors.rs`.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod cli;
 
-fn polyomino(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_polyomino"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the polyomino binary runs")
-}
-
-fn stderr_of(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-/// Exit code 1 and exactly one `polyomino: error:` line that contains every
-/// one of `needles` (warnings may precede it).
-fn assert_bad_input(out: &Output, needles: &[&str]) {
-    let err = stderr_of(out);
-    assert_ne!(out.status.code(), Some(101), "panicked:\n{err}");
-    assert_eq!(out.status.code(), Some(1), "stderr:\n{err}");
-    let errors: Vec<&str> = err
-        .lines()
-        .filter(|l| l.starts_with("polyomino: error:"))
-        .collect();
-    assert_eq!(errors.len(), 1, "want one error line, got:\n{err}");
-    let other: Vec<&str> = err
-        .lines()
-        .filter(|l| !l.starts_with("polyomino: error:") && !l.starts_with("polyomino: warning:"))
-        .collect();
-    assert!(other.is_empty(), "stray stderr lines:\n{err}");
-    for needle in needles {
-        assert!(
-            errors[0].contains(needle),
-            "error line lacks {needle:?}: {}",
-            errors[0]
-        );
-    }
-}
-
-/// Exit code 2 (clap usage error) and a message mentioning `needle`.
-fn assert_usage_error(out: &Output, needle: &str) {
-    let err = stderr_of(out);
-    assert_ne!(out.status.code(), Some(101), "panicked:\n{err}");
-    assert_eq!(out.status.code(), Some(2), "stderr:\n{err}");
-    assert!(err.contains(needle), "usage error lacks {needle:?}:\n{err}");
-}
-
-fn committed_probe(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenes/probes")
-        .join(name)
-}
-
-/// A small, valid lat-long EXR (a bright spot on a dim sky).
-fn write_small_exr(path: &Path) {
-    exr::prelude::write_rgb_file(path, 32, 16, |x, y| {
-        let v = if (x, y) == (5, 4) { 100.0f32 } else { 0.5 };
-        (v, v * 0.8, v * 0.6)
-    })
-    .expect("write test EXR");
-}
-
-const SCENE_HEAD: &str =
-    "[camera]\neye = [0, 1, 4]\ntarget = [0, 0, 0]\n[film]\nwidth = 8\nheight = 8\n";
-
-fn write(dir: &Path, name: &str, text: &[u8]) -> PathBuf {
-    let path = dir.join(name);
-    std::fs::write(&path, text).expect("write test file");
-    path
-}
-
-#[test]
-fn render_missing_scene_file_is_named() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = polyomino(dir.path(), &["render", "no-such-scene.toml"]);
-    assert_bad_input(&out, &["no-such-scene.toml", "No such file"]);
-}
-
-fn unknown_key_scene(dir: &Path) {
-    let text = format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\nbrightnes = 2\n");
-    write(dir, "unknown.toml", text.as_bytes());
-}
-
-#[test]
-fn render_scene_with_unknown_key_is_bad_input_naming_key_and_file() {
-    let dir = tempfile::tempdir().unwrap();
-    unknown_key_scene(dir.path());
-    let out = polyomino(dir.path(), &["render", "unknown.toml"]);
-    let err = stderr_of(&out);
-    assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.starts_with("polyomino: error:"), "{err}");
-    assert!(
-        err.contains("unknown.toml") && err.contains("brightnes"),
-        "{err}"
-    );
-}
-
-#[test]
-fn render_scene_with_unknown_key_error_is_one_line() {
-    let dir = tempfile::tempdir().unwrap();
-    unknown_key_scene(dir.path());
-    let out = polyomino(dir.path(), &["render", "unknown.toml"]);
-    assert_bad_input(&out, &["unknown.toml", "brightnes"]);
-}
-
-#[test]
-fn render_scene_with_missing_obj_names_it() {
-    let dir = tempfile::tempdir().unwrap();
-    let text = format!(
-        "{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n[[mesh]]\nobj = \"meshes/gone.obj\"\n"
-    );
-    write(dir.path(), "mesh.toml", text.as_bytes());
-    let out = polyomino(dir.path(), &["render", "mesh.toml"]);
-    assert_bad_input(&out, &["mesh.toml", "gone.obj", "does not exist"]);
-}
-
-#[test]
-fn render_scene_with_missing_probe_names_it() {
-    let dir = tempfile::tempdir().unwrap();
-    let text = format!("{SCENE_HEAD}[environment]\nprobe = \"gone.exr\"\n");
-    write(dir.path(), "probe.toml", text.as_bytes());
-    let out = polyomino(dir.path(), &["render", "probe.toml"]);
-    assert_bad_input(&out, &["probe.toml", "gone.exr", "does not exist"]);
-}
-
-#[test]
-fn render_scene_with_garbage_probe_names_it() {
-    let dir = tempfile::tempdir().unwrap();
-    write(dir.path(), "junk.exr", b"this is not an image at all");
-    let text = format!("{SCENE_HEAD}[environment]\nprobe = \"junk.exr\"\n");
-    write(dir.path(), "junk.toml", text.as_bytes());
-    let out = polyomino(
-        dir.path(),
-        &["render", "junk.toml", "--out", "o.exr", "--png", "o.png"],
-    );
-    assert_bad_input(&out, &["junk.exr"]);
-    assert!(!dir.path().join("o.exr").exists());
-}
-
-#[test]
-fn render_output_in_missing_directory_fails_before_loading() {
-    let dir = tempfile::tempdir().unwrap();
-    // The scene itself is broken too: the output check must come first.
-    let out = polyomino(
-        dir.path(),
-        &[
-            "render",
-            "no-such-scene.toml",
-            "--out",
-            "/nonexistent/dir/x.exr",
-        ],
-    );
-    assert_bad_input(&out, &["/nonexistent/dir/x.exr"]);
-}
+use cli::*;
+use std::process::Command;
 
 #[test]
 fn sample_missing_probe_is_named() {
@@ -347,34 +197,6 @@ fn tiling_and_spectrum_bad_values_are_bad_input() {
     assert_bad_input(&out, &["2 points"]);
 }
 
-/// Runs the binary under a 2 GiB address-space limit (through `sh -c ulimit`),
-/// so that a runaway allocation fails fast instead of exhausting the machine.
-fn polyomino_limited(dir: &Path, args: &[&str]) -> Output {
-    Command::new("sh")
-        .arg("-c")
-        .arg("ulimit -v 2097152; exec \"$0\" \"$@\"")
-        .arg(env!("CARGO_BIN_EXE_polyomino"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("sh runs")
-}
-
-/// Rewrites the `dataWindow` and `displayWindow` of an EXR to `w`×`h`.
-fn patch_exr_size(bytes: &mut [u8], w: i32, h: i32) {
-    for key in [&b"dataWindow\0box2i\0"[..], &b"displayWindow\0box2i\0"[..]] {
-        let at = bytes
-            .windows(key.len())
-            .position(|win| win == key)
-            .expect("attribute present")
-            + key.len()
-            + 4;
-        for (k, v) in [0i32, 0, w - 1, h - 1].into_iter().enumerate() {
-            bytes[at + 4 * k..at + 4 * k + 4].copy_from_slice(&v.to_le_bytes());
-        }
-    }
-}
-
 #[test]
 fn hdr_header_claiming_a_huge_image_is_refused() {
     let dir = tempfile::tempdir().unwrap();
@@ -431,59 +253,6 @@ fn every_truncation_is_bad_input() {
             assert!(err.contains(name), "{name} cut at {len}: {err}");
         }
     }
-}
-
-#[test]
-fn render_bad_sampler_and_unwritable_png_are_bad_input() {
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    let text = format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n");
-    write(d, "ok.toml", text.as_bytes());
-    let out = polyomino(
-        d,
-        &[
-            "render",
-            "ok.toml",
-            "--sampler",
-            "halton",
-            "--out",
-            "o.exr",
-            "--png",
-            "o.png",
-        ],
-    );
-    assert_bad_input(&out, &["halton"]);
-    let out = polyomino(d, &["render", "ok.toml", "--png", "/nonexistent/dir/x.png"]);
-    assert_bad_input(&out, &["/nonexistent/dir/x.png"]);
-    // Control: the same scene renders.
-    let out = polyomino(
-        d,
-        &[
-            "render", "ok.toml", "--spp", "1", "--out", "o.exr", "--png", "o.png",
-        ],
-    );
-    assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
-    assert!(d.join("o.exr").is_file() && d.join("o.png").is_file());
-}
-
-#[test]
-fn render_zero_byte_and_directory_scenes_are_bad_input() {
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    write(d, "empty.toml", b"");
-    // TOML errors span several lines (see the ignored one-line test above).
-    let out = polyomino(d, &["render", "empty.toml"]);
-    let err = stderr_of(&out);
-    assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(
-        err.starts_with("polyomino: error: invalid scene file empty.toml"),
-        "{err}"
-    );
-    assert!(err.contains("camera"), "{err}");
-    std::fs::create_dir(d.join("dir.toml")).unwrap();
-    assert_bad_input(&polyomino(d, &["render", "dir.toml"]), &["dir.toml"]);
-    write(d, "binary.toml", &[0xff, 0xfe, 0x00, 0x01]);
-    assert_bad_input(&polyomino(d, &["render", "binary.toml"]), &["binary.toml"]);
 }
 
 /// `SceneError::Read` prints its io error in its own message *and* exposes
@@ -598,29 +367,6 @@ fn spectrum_refuses_sizes_past_its_limits() {
     assert_bad_input(&polyomino_limited(d, &wide), &["--max-frequency", "100000"]);
 }
 
-/// A render reports the probe's clamped pixels once, as `sample` does (the
-/// courtyard probe has 1,188 negative pixels from lossy compression).
-#[test]
-fn render_warns_about_clamped_probe_pixels() {
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    let probe = committed_probe("courtyard.exr");
-    let text = format!(
-        "{SCENE_HEAD}[environment]\nprobe = {:?}\n[render]\nspp = 1\nsampler = \"independent\"\n",
-        probe.to_str().unwrap()
-    );
-    write(d, "probe.toml", text.as_bytes());
-    let out = polyomino(
-        d,
-        &["render", "probe.toml", "--out", "o.exr", "--png", "o.png"],
-    );
-    assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
-    let err = stderr_of(&out);
-    let warnings: Vec<&str> = err.lines().filter(|l| l.contains("clamped")).collect();
-    assert_eq!(warnings.len(), 1, "{err}");
-    assert!(warnings[0].starts_with("polyomino: warning:") && warnings[0].contains("1188"));
-}
-
 /// Flags the scene file would refuse are refused on the command line too
 /// (`--max-depth 0` rendered as depth 1; `--exposure nan` wrote a black
 /// PNG), and negative values parse without `=` (`--normal -1,0,0`).
@@ -638,10 +384,11 @@ fn render_and_sample_flags_are_checked_like_the_scene() {
         polyomino(d, &args)
     };
     assert_usage_error(&with(&["--max-depth", "0"]), "--max-depth");
+    // (Names without an extension pass both flags' parsers.)
     let same = [
-        "render", "ok.toml", "--spp", "1", "--out", "o.exr", "--png", "o.exr",
+        "render", "ok.toml", "--spp", "1", "--out", "image", "--png", "image",
     ];
-    assert_bad_input(&polyomino(d, &same), &["--out", "--png", "o.exr"]);
+    assert_bad_input(&polyomino(d, &same), &["--out", "--png", "image"]);
     for bad in ["nan", "inf", "-inf"] {
         assert_usage_error(&with(&["--exposure", bad]), "--exposure");
     }
@@ -694,5 +441,28 @@ fn sample_counts_past_memory_are_bad_input() {
         ];
         let out = polyomino_limited(dir.path(), &args);
         assert_bad_input(&out, &["67108864", "memory"]);
+    }
+}
+
+/// `sample -n 0` draws nothing and says so with plain zeros: Rust's float
+/// `sum` of nothing is −0.0, which printed as "Σ w·L -0.000000e0".
+#[test]
+fn sample_of_no_directions_prints_plain_zeros() {
+    let dir = tempfile::tempdir().unwrap();
+    let probe = committed_probe("courtyard-512.hdr");
+    for sampler in ["polyomino", "jitter"] {
+        let args = [
+            "sample",
+            probe.to_str().unwrap(),
+            "-n",
+            "0",
+            "--sampler",
+            sampler,
+        ];
+        let out = polyomino(dir.path(), &args);
+        assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(stdout.contains("samples      0"), "{stdout}");
+        assert!(!stdout.contains("-0"), "{stdout}");
     }
 }

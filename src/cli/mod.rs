@@ -7,3 +7,28 @@ pub mod sample;
 pub mod spectrum;
 pub mod tiling;
 pub mod zoneplate;
+
+use std::path::PathBuf;
+
+/// Parses an OpenEXR output path (`--out`).
+pub(crate) fn exr_path(s: &str) -> Result<PathBuf, String> {
+    output_path(s, "exr", "OpenEXR")
+}
+
+/// Parses a PNG output path (`--png`).
+pub(crate) fn png_path(s: &str) -> Result<PathBuf, String> {
+    output_path(s, "png", "PNG")
+}
+
+/// An output path whose extension, if it has one, is `ext`: the writers
+/// choose the format by the flag, not by the name, so `--out x.png` would
+/// put EXR bytes into a file that every viewer opens as a PNG.
+fn output_path(s: &str, ext: &str, format: &str) -> Result<PathBuf, String> {
+    let path = PathBuf::from(s);
+    match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if !e.eq_ignore_ascii_case(ext) => Err(format!(
+            "this flag writes {format}: give a name ending in .{ext} (or without an extension), not .{e}"
+        )),
+        _ => Ok(path),
+    }
+}

@@ -4,6 +4,7 @@
 
 use anyhow::Context;
 use polyomino::render::environment::build_sampler_reporting;
+use polyomino::render::integrator::MAX_ENV_SAMPLES;
 use polyomino::render::{RenderSettings, Scene, Strategy, film, render};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -25,10 +26,10 @@ pub struct Args {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Linear OpenEXR output.
-    #[arg(long, default_value = "render.exr")]
+    #[arg(long, default_value = "render.exr", value_parser = super::exr_path)]
     pub out: PathBuf,
     /// Tonemapped sRGB PNG output.
-    #[arg(long, default_value = "render.png")]
+    #[arg(long, default_value = "render.png", value_parser = super::png_path)]
     pub png: PathBuf,
     /// Exposure of the PNG in stops (default: the scene's `film.exposure`).
     #[arg(long, allow_hyphen_values = true, value_parser = parse_finite)]
@@ -36,8 +37,9 @@ pub struct Args {
     /// One bounce, environment light only (clean sampler comparisons).
     #[arg(long)]
     pub direct_only: bool,
-    /// Environment samples per path vertex (default: the scene's `render.env_samples`).
-    #[arg(long)]
+    /// Environment samples per path vertex, 1 to 1024 (default: the scene's
+    /// `render.env_samples`).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_ENV_SAMPLES as i64))]
     pub env_samples: Option<u32>,
     /// Draw environment samples over the whole sphere and cull those below
     /// the horizon, instead of sampling the shading hemisphere.
@@ -46,10 +48,14 @@ pub struct Args {
     /// Maximum path vertices, at least 1 (default: the scene's `render.max_depth`).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub max_depth: Option<u32>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
+    /// Worker threads, 1 to 1024 (default: all cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_THREADS))]
+    pub threads: Option<u32>,
 }
+
+/// Most worker threads `--threads` accepts (rayon would try to start any
+/// number, and a typo such as 100000 would exhaust the process's limits).
+const MAX_THREADS: i64 = 1024;
 
 /// A finite number (clap's own parser takes `nan` and `inf`).
 pub(crate) fn parse_finite(s: &str) -> Result<f32, String> {
@@ -106,8 +112,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(threads) = args.threads {
-        anyhow::ensure!(threads > 0, "--threads must be at least 1");
-        pool = pool.num_threads(threads);
+        pool = pool.num_threads(threads as usize);
     }
     let pool = pool.build().context("cannot start the render threads")?;
     // The sampler's tables are built here, on the render's threads, so that

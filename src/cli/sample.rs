@@ -36,7 +36,7 @@ pub struct Args {
     #[arg(long)]
     pub csv: Option<PathBuf>,
     /// Draw the samples over the tonemapped probe into this PNG.
-    #[arg(long)]
+    #[arg(long, value_parser = super::png_path)]
     pub png: Option<PathBuf>,
     /// Rotation of the probe about +Y, degrees.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
@@ -93,10 +93,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         write_png(path, &probe, &samples)?;
     }
     if args.csv.is_none() {
-        let estimate: f64 = samples
-            .iter()
-            .map(|s| s.weight as f64 * luminance(s.radiance) as f64)
-            .sum();
+        // A fold from +0.0, not `sum`: the float sum of no terms is −0.0.
+        let estimate = samples.iter().fold(0.0f64, |acc, s| {
+            acc + s.weight as f64 * luminance(s.radiance) as f64
+        });
         let mean_weight = if samples.is_empty() {
             0.0
         } else {

@@ -37,7 +37,7 @@ pub struct Args {
     #[arg(long, default_value = "0", value_parser = parse_levels)]
     pub level: Levels,
     /// Output PNG path.
-    #[arg(long)]
+    #[arg(long, value_parser = super::png_path)]
     pub png: PathBuf,
     /// Colouring of the pieces.
     #[arg(long, value_enum, default_value_t = Colouring::Scheme)]

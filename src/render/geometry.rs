@@ -178,7 +178,7 @@ impl Geometry {
             reason: e.to_string(),
         })?;
         let mut report = MeshReport::default();
-        let names_mtl = obj_names_mtl(path);
+        let libraries = mtl_libraries(path);
         let mtl_ids: Vec<u32> = match (&override_material, materials) {
             (Some(_), _) => Vec::new(),
             (None, Ok(mats)) => mats
@@ -195,10 +195,11 @@ impl Geometry {
                 })
                 .collect(),
             (None, Err(e)) => {
-                if names_mtl {
+                if !libraries.is_empty() {
                     report.warnings.push(format!(
-                        "{}: its MTL could not be loaded ({e}); using grey diffuse (albedo 0.5)",
-                        path.display()
+                        "{}: its MTL {} could not be loaded ({e}); using grey diffuse (albedo 0.5)",
+                        path.display(),
+                        libraries.join(", ")
                     ));
                 }
                 Vec::new()
@@ -254,25 +255,44 @@ impl Geometry {
         }
         if unknown_material {
             report.warnings.push(format!(
-                "{}: some faces name no known material; using grey diffuse (albedo 0.5)",
-                path.display()
+                "{}: some faces name no material of {}; using grey diffuse (albedo 0.5)",
+                path.display(),
+                libraries.join(", ")
+            ));
+        }
+        if report.triangles == 0 {
+            report.warnings.push(format!(
+                "{}: has no triangles to render{}",
+                path.display(),
+                if report.dropped > 0 {
+                    " (all of its faces were dropped)"
+                } else {
+                    ""
+                }
             ));
         }
         Ok(report)
     }
 }
 
-/// Whether the OBJ has an `mtllib` line (to tell a missing MTL from none).
-fn obj_names_mtl(path: &Path) -> bool {
+/// The MTL files the OBJ's `mtllib` lines name (to tell a missing MTL from
+/// none, and to name it in the warning).
+fn mtl_libraries(path: &Path) -> Vec<String> {
     use std::io::BufRead;
-    std::fs::File::open(path)
-        .map(|f| {
-            std::io::BufReader::new(f)
-                .lines()
-                .map_while(Result::ok)
-                .any(|l| l.trim_start().starts_with("mtllib"))
+    let Ok(file) = std::fs::File::open(path) else {
+        return Vec::new();
+    };
+    std::io::BufReader::new(file)
+        .lines()
+        .map_while(Result::ok)
+        .filter_map(|line| {
+            let rest = line.trim_start().strip_prefix("mtllib")?;
+            // "mtllib" must be the whole keyword, not "mtllibrary".
+            rest.starts_with(char::is_whitespace)
+                .then(|| rest.trim().to_string())
         })
-        .unwrap_or(false)
+        .filter(|names| !names.is_empty())
+        .collect()
 }
 
 #[cfg(test)]

@@ -6,6 +6,7 @@
 use crate::render::accel::Accel;
 use crate::render::camera::{Camera, CameraError};
 use crate::render::geometry::{Geometry, MeshError, Transform};
+use crate::render::integrator::MAX_ENV_SAMPLES;
 use crate::render::material::Material;
 use crate::render::meshgen::{ground_plane, uv_sphere};
 use glam::Vec3;
@@ -36,6 +37,23 @@ pub enum SceneError {
         scene: PathBuf,
         key: String,
         file: PathBuf,
+    },
+    /// The path exists but is a directory or another non-file.
+    #[error("scene {scene}: `{key}` names {file}, which is {kind}, not a file")]
+    NotAFile {
+        scene: PathBuf,
+        key: String,
+        file: PathBuf,
+        /// "a directory", or "not a regular file" (a socket, a device...).
+        kind: &'static str,
+    },
+    #[error("scene {scene}: `{key}` names {file}, which cannot be read")]
+    Unreadable {
+        scene: PathBuf,
+        key: String,
+        file: PathBuf,
+        #[source]
+        source: std::io::Error,
     },
     #[error("scene {scene}: camera: {source}")]
     Camera {
@@ -392,13 +410,7 @@ impl Scene {
             }
             (Some(probe), None) => {
                 let file = base.join(probe);
-                if !file.is_file() {
-                    return Err(SceneError::MissingFile {
-                        scene: scene_path.to_path_buf(),
-                        key: "environment.probe".into(),
-                        file,
-                    });
-                }
+                input_file(scene_path, "environment.probe", &file)?;
                 if !env.rotation.is_finite() {
                     return Err(bad(
                         "environment.rotation",
@@ -420,19 +432,20 @@ impl Scene {
         if r.max_depth == 0 {
             return Err(bad("render.max_depth", "0".into(), "must be at least 1"));
         }
+        if !(1..=MAX_ENV_SAMPLES).contains(&r.env_samples) {
+            return Err(bad(
+                "render.env_samples",
+                r.env_samples.to_string(),
+                &format!("must be 1 to {MAX_ENV_SAMPLES}"),
+            ));
+        }
 
         let mut geometry = Geometry::default();
         let mut warnings = Vec::new();
         for (i, mesh) in desc.mesh.iter().enumerate() {
             let key = format!("mesh[{i}].obj");
             let file = base.join(&mesh.obj);
-            if !file.is_file() {
-                return Err(SceneError::MissingFile {
-                    scene: scene_path.to_path_buf(),
-                    key,
-                    file,
-                });
-            }
+            input_file(scene_path, &key, &file)?;
             let xf = match &mesh.transform {
                 None => Transform::IDENTITY,
                 Some(t) => {
@@ -507,6 +520,39 @@ impl Scene {
             warnings,
         })
     }
+}
+
+/// Checks that `file`, which the scene's `key` names, is a file to read.
+fn input_file(scene: &Path, key: &str, file: &Path) -> Result<(), SceneError> {
+    let kind = match std::fs::metadata(file) {
+        Ok(m) if m.is_file() => return Ok(()),
+        Ok(m) if m.is_dir() => "a directory",
+        Ok(_) => "not a regular file",
+        // Missing, or a dangling link.
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(SceneError::MissingFile {
+                scene: scene.to_path_buf(),
+                key: key.into(),
+                file: file.to_path_buf(),
+            });
+        }
+        // A directory on the way that we may not search, say: tobj would
+        // report only "open file failed".
+        Err(source) => {
+            return Err(SceneError::Unreadable {
+                scene: scene.to_path_buf(),
+                key: key.into(),
+                file: file.to_path_buf(),
+                source,
+            });
+        }
+    };
+    Err(SceneError::NotAFile {
+        scene: scene.to_path_buf(),
+        key: key.into(),
+        file: file.to_path_buf(),
+        kind,
+    })
 }
 
 #[cfg(test)]

@@ -116,8 +116,11 @@ impl SampleError {
 /// The interface every environment sampler offers to the integrator, the
 /// comparison runs and library users.
 pub trait EnvSampler: Send + Sync {
-    /// A short lowercase name, as used on the command line (`polyomino`,
-    /// `independent`, `jitter`, `sobol`).
+    /// A short lowercase name of this sampler and its configuration:
+    /// `independent`, `jitter`, `sobol`, or a polyomino variant such as
+    /// `polyomino-systematic` (what the command line's `polyomino` builds)
+    /// or `polyomino-density`. The names the command line accepts are
+    /// [`build::SAMPLER_NAMES`].
     fn name(&self) -> &'static str;
 
     /// Draws about `n` directions into `out` (cleared first), restricted to

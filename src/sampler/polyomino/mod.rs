@@ -434,6 +434,17 @@ impl PolyominoSampler {
     }
 }
 
+impl std::fmt::Debug for PolyominoSampler {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PolyominoSampler")
+            .field("name", &self.name())
+            .field("options", &self.options)
+            .field("probe", &(self.probe.width(), self.probe.height()))
+            .field("depth", &self.sat.depth())
+            .finish_non_exhaustive()
+    }
+}
+
 impl EnvSampler for PolyominoSampler {
     fn name(&self) -> &'static str {
         use Acceptance::{Systematic, Threshold};

@@ -63,7 +63,7 @@ impl NormalGrid {
     /// is symmetric too), so the second half is the total minus its
     /// antipode's energy. That difference is left to round-off only where
     /// it is tiny beside the total (an antipode with nearly everything
-    /// above it); there, below [`DERIVED_FLOOR`] of the total, the node is
+    /// above it); there, below `DERIVED_FLOOR` (1e-9) of the total, the node is
     /// descended after all, so that a horizon with nothing above it still
     /// reads exactly 0.
     pub fn build(descent: &HorizonDescent<'_>, parallel: bool) -> Self {

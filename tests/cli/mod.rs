@@ -1,0 +1,104 @@
+//! Helpers for the tests that drive the `polyomino` binary: running it,
+//! and the error contract of issue 8 (exit code 1 and one
+//! `polyomino: error:` line for a bad input, 2 for a usage error, never 101).
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+pub fn polyomino(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_polyomino"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the polyomino binary runs")
+}
+
+pub fn stderr_of(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Exit code 1 and exactly one `polyomino: error:` line that contains every
+/// one of `needles` (warnings may precede it).
+pub fn assert_bad_input(out: &Output, needles: &[&str]) {
+    let err = stderr_of(out);
+    assert_ne!(out.status.code(), Some(101), "panicked:\n{err}");
+    assert_eq!(out.status.code(), Some(1), "stderr:\n{err}");
+    let errors: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("polyomino: error:"))
+        .collect();
+    assert_eq!(errors.len(), 1, "want one error line, got:\n{err}");
+    let other: Vec<&str> = err
+        .lines()
+        .filter(|l| !l.starts_with("polyomino: error:") && !l.starts_with("polyomino: warning:"))
+        .collect();
+    assert!(other.is_empty(), "stray stderr lines:\n{err}");
+    for needle in needles {
+        assert!(
+            errors[0].contains(needle),
+            "error line lacks {needle:?}: {}",
+            errors[0]
+        );
+    }
+}
+
+/// Exit code 2 (clap usage error) and a message mentioning `needle`.
+pub fn assert_usage_error(out: &Output, needle: &str) {
+    let err = stderr_of(out);
+    assert_ne!(out.status.code(), Some(101), "panicked:\n{err}");
+    assert_eq!(out.status.code(), Some(2), "stderr:\n{err}");
+    assert!(err.contains(needle), "usage error lacks {needle:?}:\n{err}");
+}
+
+pub fn committed_probe(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes/probes")
+        .join(name)
+}
+
+/// A small, valid lat-long EXR (a bright spot on a dim sky).
+pub fn write_small_exr(path: &Path) {
+    exr::prelude::write_rgb_file(path, 32, 16, |x, y| {
+        let v = if (x, y) == (5, 4) { 100.0f32 } else { 0.5 };
+        (v, v * 0.8, v * 0.6)
+    })
+    .expect("write test EXR");
+}
+
+pub const SCENE_HEAD: &str =
+    "[camera]\neye = [0, 1, 4]\ntarget = [0, 0, 0]\n[film]\nwidth = 8\nheight = 8\n";
+
+pub fn write(dir: &Path, name: &str, text: &[u8]) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).expect("write test file");
+    path
+}
+
+/// Runs the binary under a 2 GiB address-space limit (through `sh -c ulimit`),
+/// so that a runaway allocation fails fast instead of exhausting the machine.
+pub fn polyomino_limited(dir: &Path, args: &[&str]) -> Output {
+    Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -v 2097152; exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_polyomino"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("sh runs")
+}
+
+/// Rewrites the `dataWindow` and `displayWindow` of an EXR to `w`×`h`.
+pub fn patch_exr_size(bytes: &mut [u8], w: i32, h: i32) {
+    for key in [&b"dataWindow\0box2i\0"[..], &b"displayWindow\0box2i\0"[..]] {
+        let at = bytes
+            .windows(key.len())
+            .position(|win| win == key)
+            .expect("attribute present")
+            + key.len()
+            + 4;
+        for (k, v) in [0i32, 0, w - 1, h - 1].into_iter().enumerate() {
+            bytes[at + 4 * k..at + 4 * k + 4].copy_from_slice(&v.to_le_bytes());
+        }
+    }
+}

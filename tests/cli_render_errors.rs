@@ -1,0 +1,321 @@
+//! Drives `polyomino render` with bad scene files, bad flags and
+//! unwritable outputs, and checks issue 8's error contract (see
+//! `cli_errors.rs`): each error names the file, key or flag, and its cause.
+
+mod cli;
+
+use cli::*;
+use std::path::Path;
+
+#[test]
+fn render_missing_scene_file_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = polyomino(dir.path(), &["render", "no-such-scene.toml"]);
+    assert_bad_input(&out, &["no-such-scene.toml", "No such file"]);
+}
+
+fn unknown_key_scene(dir: &Path) {
+    let text = format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\nbrightnes = 2\n");
+    write(dir, "unknown.toml", text.as_bytes());
+}
+
+#[test]
+fn render_scene_with_unknown_key_is_bad_input_naming_key_and_file() {
+    let dir = tempfile::tempdir().unwrap();
+    unknown_key_scene(dir.path());
+    let out = polyomino(dir.path(), &["render", "unknown.toml"]);
+    let err = stderr_of(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.starts_with("polyomino: error:"), "{err}");
+    assert!(
+        err.contains("unknown.toml") && err.contains("brightnes"),
+        "{err}"
+    );
+}
+
+#[test]
+fn render_scene_with_unknown_key_error_is_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    unknown_key_scene(dir.path());
+    let out = polyomino(dir.path(), &["render", "unknown.toml"]);
+    assert_bad_input(&out, &["unknown.toml", "brightnes"]);
+}
+
+#[test]
+fn render_scene_with_missing_obj_names_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n[[mesh]]\nobj = \"meshes/gone.obj\"\n"
+    );
+    write(dir.path(), "mesh.toml", text.as_bytes());
+    let out = polyomino(dir.path(), &["render", "mesh.toml"]);
+    assert_bad_input(&out, &["mesh.toml", "gone.obj", "does not exist"]);
+}
+
+#[test]
+fn render_scene_with_missing_probe_names_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!("{SCENE_HEAD}[environment]\nprobe = \"gone.exr\"\n");
+    write(dir.path(), "probe.toml", text.as_bytes());
+    let out = polyomino(dir.path(), &["render", "probe.toml"]);
+    assert_bad_input(&out, &["probe.toml", "gone.exr", "does not exist"]);
+}
+
+#[test]
+fn render_scene_with_garbage_probe_names_it() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "junk.exr", b"this is not an image at all");
+    let text = format!("{SCENE_HEAD}[environment]\nprobe = \"junk.exr\"\n");
+    write(dir.path(), "junk.toml", text.as_bytes());
+    let out = polyomino(
+        dir.path(),
+        &["render", "junk.toml", "--out", "o.exr", "--png", "o.png"],
+    );
+    assert_bad_input(&out, &["junk.exr"]);
+    assert!(!dir.path().join("o.exr").exists());
+}
+
+#[test]
+fn render_output_in_missing_directory_fails_before_loading() {
+    let dir = tempfile::tempdir().unwrap();
+    // The scene itself is broken too: the output check must come first.
+    let out = polyomino(
+        dir.path(),
+        &[
+            "render",
+            "no-such-scene.toml",
+            "--out",
+            "/nonexistent/dir/x.exr",
+        ],
+    );
+    assert_bad_input(&out, &["/nonexistent/dir/x.exr"]);
+}
+
+#[test]
+fn render_bad_sampler_and_unwritable_png_are_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let text = format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n");
+    write(d, "ok.toml", text.as_bytes());
+    let out = polyomino(
+        d,
+        &[
+            "render",
+            "ok.toml",
+            "--sampler",
+            "halton",
+            "--out",
+            "o.exr",
+            "--png",
+            "o.png",
+        ],
+    );
+    assert_bad_input(&out, &["halton"]);
+    let out = polyomino(d, &["render", "ok.toml", "--png", "/nonexistent/dir/x.png"]);
+    assert_bad_input(&out, &["/nonexistent/dir/x.png"]);
+    // Control: the same scene renders.
+    let out = polyomino(
+        d,
+        &[
+            "render", "ok.toml", "--spp", "1", "--out", "o.exr", "--png", "o.png",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
+    assert!(d.join("o.exr").is_file() && d.join("o.png").is_file());
+}
+
+#[test]
+fn render_zero_byte_and_directory_scenes_are_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write(d, "empty.toml", b"");
+    // TOML errors span several lines (see the ignored one-line test above).
+    let out = polyomino(d, &["render", "empty.toml"]);
+    let err = stderr_of(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.starts_with("polyomino: error: invalid scene file empty.toml"),
+        "{err}"
+    );
+    assert!(err.contains("camera"), "{err}");
+    std::fs::create_dir(d.join("dir.toml")).unwrap();
+    assert_bad_input(&polyomino(d, &["render", "dir.toml"]), &["dir.toml"]);
+    write(d, "binary.toml", &[0xff, 0xfe, 0x00, 0x01]);
+    assert_bad_input(&polyomino(d, &["render", "binary.toml"]), &["binary.toml"]);
+}
+
+/// A render reports the probe's clamped pixels once, as `sample` does (the
+/// courtyard probe has 1,188 negative pixels from lossy compression).
+#[test]
+fn render_warns_about_clamped_probe_pixels() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let probe = committed_probe("courtyard.exr");
+    let text = format!(
+        "{SCENE_HEAD}[environment]\nprobe = {:?}\n[render]\nspp = 1\nsampler = \"independent\"\n",
+        probe.to_str().unwrap()
+    );
+    write(d, "probe.toml", text.as_bytes());
+    let out = polyomino(
+        d,
+        &["render", "probe.toml", "--out", "o.exr", "--png", "o.png"],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
+    let err = stderr_of(&out);
+    let warnings: Vec<&str> = err.lines().filter(|l| l.contains("clamped")).collect();
+    assert_eq!(warnings.len(), 1, "{err}");
+    assert!(warnings[0].starts_with("polyomino: warning:") && warnings[0].contains("1188"));
+}
+
+/// A mesh or probe path that names a directory is reported as a directory,
+/// not as a file that "does not exist" (it does).
+#[test]
+fn render_scene_naming_a_directory_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir(d.join("meshes")).unwrap();
+    let text =
+        format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n[[mesh]]\nobj = \"meshes\"\n");
+    write(d, "mesh.toml", text.as_bytes());
+    let out = polyomino(d, &["render", "mesh.toml"]);
+    assert_bad_input(&out, &["mesh.toml", "mesh[0].obj", "is a directory"]);
+    let text = format!("{SCENE_HEAD}[environment]\nprobe = \"meshes\"\n");
+    write(d, "probe.toml", text.as_bytes());
+    let out = polyomino(d, &["render", "probe.toml"]);
+    assert_bad_input(&out, &["probe.toml", "environment.probe", "is a directory"]);
+}
+
+/// An OBJ that adds no triangle (empty, or only degenerate faces) is worth
+/// a warning that names it: the render otherwise shows only the probe.
+#[test]
+fn render_warns_about_an_obj_without_triangles() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write(d, "empty.obj", b"# nothing here\nv 0 0 0\n");
+    let text =
+        format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n[[mesh]]\nobj = \"empty.obj\"\n");
+    write(d, "empty.toml", text.as_bytes());
+    let out = polyomino(
+        d,
+        &[
+            "render",
+            "empty.toml",
+            "--spp",
+            "1",
+            "--out",
+            "o.exr",
+            "--png",
+            "o.png",
+        ],
+    );
+    let err = stderr_of(&out);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    let warning = err
+        .lines()
+        .find(|l| l.starts_with("polyomino: warning:") && l.contains("empty.obj"))
+        .unwrap_or_else(|| panic!("no warning names empty.obj:\n{err}"));
+    assert!(warning.contains("no triangles"), "{warning}");
+}
+
+/// An MTL that cannot be loaded is named in the warning, not only the OBJ
+/// that asks for it (a user must know which file to fix).
+#[test]
+fn render_warning_about_a_missing_mtl_names_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write(
+        d,
+        "tri.obj",
+        b"mtllib looks.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n",
+    );
+    let text =
+        format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n[[mesh]]\nobj = \"tri.obj\"\n");
+    write(d, "tri.toml", text.as_bytes());
+    let out = polyomino(
+        d,
+        &[
+            "render", "tri.toml", "--spp", "1", "--out", "o.exr", "--png", "o.png",
+        ],
+    );
+    let err = stderr_of(&out);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    let warning = err
+        .lines()
+        .find(|l| l.starts_with("polyomino: warning:") && l.contains("tri.obj"))
+        .unwrap_or_else(|| panic!("no warning names tri.obj:\n{err}"));
+    assert!(warning.contains("looks.mtl"), "{warning}");
+}
+
+/// `--out` writes OpenEXR and `--png` writes PNG, whatever the name says:
+/// `--out x.png` wrote EXR bytes into a file named .png. A name whose
+/// extension is another format is a usage error, before any work.
+#[test]
+fn render_outputs_with_the_wrong_extension_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let text = format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n");
+    write(d, "ok.toml", text.as_bytes());
+    let out = polyomino(
+        d,
+        &["render", "ok.toml", "--out", "x.png", "--png", "y.png"],
+    );
+    assert_usage_error(&out, "--out");
+    assert!(stderr_of(&out).contains(".exr"), "{}", stderr_of(&out));
+    let out = polyomino(
+        d,
+        &["render", "ok.toml", "--out", "x.exr", "--png", "y.jpg"],
+    );
+    assert_usage_error(&out, "--png");
+    assert!(stderr_of(&out).contains(".png"), "{}", stderr_of(&out));
+    let out = polyomino(d, &["sample", "x.exr", "-n", "4", "--png", "y.exr"]);
+    assert_usage_error(&out, "--png");
+    assert!(!d.join("x.exr").exists() && !d.join("x.png").exists());
+    // Upper-case extensions and names without one are fine.
+    let out = polyomino(
+        d,
+        &[
+            "render", "ok.toml", "--spp", "1", "--out", "X.EXR", "--png", "picture",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
+}
+
+/// `render.env_samples` out of range is an error naming the scene file and
+/// the key; `--env-samples` out of range is a usage error naming the flag.
+/// (Both were reported by the integrator as a bare `env_samples`.)
+#[test]
+fn env_samples_out_of_range_are_named_where_they_come_from() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for bad in ["0", "5000"] {
+        let text = format!(
+            "{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n[render]\nenv_samples = {bad}\n"
+        );
+        write(d, "env.toml", text.as_bytes());
+        let out = polyomino(
+            d,
+            &["render", "env.toml", "--out", "o.exr", "--png", "o.png"],
+        );
+        assert_bad_input(&out, &["env.toml", "render.env_samples", bad]);
+    }
+    let text = format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n");
+    write(d, "ok.toml", text.as_bytes());
+    for bad in ["0", "5000"] {
+        let out = polyomino(d, &["render", "ok.toml", "--env-samples", bad]);
+        assert_usage_error(&out, "--env-samples");
+    }
+}
+
+/// `--threads` past what any machine has is a usage error, not an attempt
+/// to start that many threads.
+#[test]
+fn render_threads_are_bounded() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let text = format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n");
+    write(d, "ok.toml", text.as_bytes());
+    for bad in ["0", "100000"] {
+        let out = polyomino(d, &["render", "ok.toml", "--threads", bad]);
+        assert_usage_error(&out, "--threads");
+    }
+}
