@@ -52,6 +52,10 @@ pub struct BsdfSample {
     pub pdf: f32,
 }
 
+/// The largest Phong exponent a material keeps; larger ones are clamped
+/// (past it the lobe is narrower than the probe's pixels anyway).
+pub const MAX_EXPONENT: f32 = 1.0e4;
+
 /// A diffuse + normalised-Phong material with optional emission.
 ///
 /// `f(wo, wi) = Kd/π + Ks·(e+2)/(2π)·max(0, r·wi)^e`, with `r` the mirror
@@ -101,7 +105,7 @@ impl Material {
             }
         }
         let exponent = if ns.is_finite() {
-            ns.clamp(0.0, 1.0e4)
+            ns.clamp(0.0, MAX_EXPONENT)
         } else {
             0.0
         };

@@ -7,11 +7,17 @@ use crate::render::accel::Accel;
 use crate::render::camera::{Camera, CameraError};
 use crate::render::geometry::{Geometry, MeshError, Transform};
 use crate::render::integrator::MAX_ENV_SAMPLES;
-use crate::render::material::Material;
 use crate::render::meshgen::{ground_plane, uv_sphere};
 use glam::Vec3;
-use serde::Deserialize;
 use std::path::{Path, PathBuf};
+
+mod schema;
+
+use schema::MaterialKeys;
+pub use schema::{
+    CameraDesc, EnvironmentDesc, FilmDesc, MeshDesc, PlaneDesc, RenderDesc, SceneDesc, SphereDesc,
+    TransformDesc,
+};
 
 /// Why a scene could not be loaded.
 #[derive(Debug, thiserror::Error)]
@@ -68,216 +74,6 @@ pub enum SceneError {
         #[source]
         source: MeshError,
     },
-}
-
-/// `[camera]`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct CameraDesc {
-    pub eye: [f32; 3],
-    pub target: [f32; 3],
-    #[serde(default = "default_up")]
-    pub up: [f32; 3],
-    /// Vertical field of view, degrees.
-    #[serde(default = "default_fov")]
-    pub fov: f32,
-}
-
-fn default_up() -> [f32; 3] {
-    [0.0, 1.0, 0.0]
-}
-fn default_fov() -> f32 {
-    40.0
-}
-
-/// `[film]`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct FilmDesc {
-    pub width: u32,
-    pub height: u32,
-    /// Exposure of the PNG in stops.
-    #[serde(default)]
-    pub exposure: f32,
-}
-
-/// `[environment]`: exactly one of `probe` or `constant`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct EnvironmentDesc {
-    /// A lat-long HDR probe, relative to the scene file.
-    pub probe: Option<String>,
-    /// A constant radiance instead of a probe.
-    pub constant: Option<[f32; 3]>,
-    /// Rotation about +Y, degrees.
-    #[serde(default)]
-    pub rotation: f32,
-    /// Radiance multiplier.
-    #[serde(default = "one")]
-    pub scale: f32,
-}
-
-fn one() -> f32 {
-    1.0
-}
-
-/// `transform = { scale, rotate_y, translate }`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct TransformDesc {
-    #[serde(default = "one")]
-    pub scale: f32,
-    #[serde(default)]
-    pub rotate_y: f32,
-    #[serde(default)]
-    pub translate: [f32; 3],
-}
-
-/// The material keys shared by meshes, spheres and planes (kept as plain
-/// fields in each table because serde's `flatten` defeats `deny_unknown_fields`).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct MaterialKeys {
-    albedo: Option<[f32; 3]>,
-    specular: Option<[f32; 3]>,
-    exponent: Option<f32>,
-    emission: Option<[f32; 3]>,
-}
-
-impl MaterialKeys {
-    fn is_set(&self) -> bool {
-        self.albedo.is_some()
-            || self.specular.is_some()
-            || self.exponent.is_some()
-            || self.emission.is_some()
-    }
-
-    fn material(&self) -> Material {
-        Material::new(
-            self.albedo.map(Vec3::from).unwrap_or(Vec3::splat(0.5)),
-            self.specular.map(Vec3::from).unwrap_or(Vec3::ZERO),
-            self.exponent.unwrap_or(0.0),
-            self.emission.map(Vec3::from).unwrap_or(Vec3::ZERO),
-        )
-    }
-}
-
-macro_rules! material_keys {
-    ($desc:expr) => {
-        MaterialKeys {
-            albedo: $desc.albedo,
-            specular: $desc.specular,
-            exponent: $desc.exponent,
-            emission: $desc.emission,
-        }
-    };
-}
-
-/// `[[mesh]]`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct MeshDesc {
-    pub obj: String,
-    pub transform: Option<TransformDesc>,
-    // Any of the material keys replaces the MTL with a single material.
-    /// Diffuse albedo (MTL Kd).
-    pub albedo: Option<[f32; 3]>,
-    /// Glossy albedo (MTL Ks).
-    pub specular: Option<[f32; 3]>,
-    /// Phong exponent (MTL Ns).
-    pub exponent: Option<f32>,
-    /// Emitted radiance (MTL Ke).
-    pub emission: Option<[f32; 3]>,
-}
-
-/// `[[sphere]]`: a finely tessellated UV sphere.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct SphereDesc {
-    pub center: [f32; 3],
-    pub radius: f32,
-    /// Diffuse albedo (MTL Kd).
-    pub albedo: Option<[f32; 3]>,
-    /// Glossy albedo (MTL Ks).
-    pub specular: Option<[f32; 3]>,
-    /// Phong exponent (MTL Ns).
-    pub exponent: Option<f32>,
-    /// Emitted radiance (MTL Ke).
-    pub emission: Option<[f32; 3]>,
-}
-
-/// `[[plane]]`: a horizontal square facing +Y.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct PlaneDesc {
-    #[serde(default)]
-    pub center: [f32; 3],
-    pub size: f32,
-    /// Diffuse albedo (MTL Kd).
-    pub albedo: Option<[f32; 3]>,
-    /// Glossy albedo (MTL Ks).
-    pub specular: Option<[f32; 3]>,
-    /// Phong exponent (MTL Ns).
-    pub exponent: Option<f32>,
-    /// Emitted radiance (MTL Ke).
-    pub emission: Option<[f32; 3]>,
-}
-
-/// `[render]`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct RenderDesc {
-    #[serde(default = "default_spp")]
-    pub spp: u32,
-    #[serde(default = "default_depth")]
-    pub max_depth: u32,
-    #[serde(default = "default_sampler")]
-    pub sampler: String,
-    #[serde(default)]
-    pub seed: u64,
-    #[serde(default = "default_env_samples")]
-    pub env_samples: u32,
-}
-
-fn default_spp() -> u32 {
-    16
-}
-fn default_depth() -> u32 {
-    4
-}
-fn default_sampler() -> String {
-    "polyomino".to_owned()
-}
-fn default_env_samples() -> u32 {
-    4
-}
-
-impl Default for RenderDesc {
-    fn default() -> Self {
-        Self {
-            spp: default_spp(),
-            max_depth: default_depth(),
-            sampler: default_sampler(),
-            seed: 0,
-            env_samples: default_env_samples(),
-        }
-    }
-}
-
-/// The whole scene file.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct SceneDesc {
-    pub camera: CameraDesc,
-    pub film: FilmDesc,
-    pub environment: EnvironmentDesc,
-    #[serde(default)]
-    pub mesh: Vec<MeshDesc>,
-    #[serde(default)]
-    pub sphere: Vec<SphereDesc>,
-    #[serde(default)]
-    pub plane: Vec<PlaneDesc>,
-    #[serde(default)]
-    pub render: RenderDesc,
 }
 
 /// The environment a scene asks for, resolved.
@@ -440,6 +236,10 @@ impl Scene {
             ));
         }
 
+        let checked = |keys: &MaterialKeys, table: &str, warnings: &mut Vec<String>| {
+            keys.checked_material(table, warnings)
+                .map_err(|(key, value, reason)| bad(&key, value, reason))
+        };
         let mut geometry = Geometry::default();
         let mut warnings = Vec::new();
         for (i, mesh) in desc.mesh.iter().enumerate() {
@@ -463,8 +263,11 @@ impl Scene {
                     Transform::scale_rotate_translate(t.scale, t.rotate_y, t.translate.into())
                 }
             };
-            let keys = material_keys!(mesh);
-            let over = keys.is_set().then(|| keys.material());
+            let keys = mesh.material_keys();
+            let over = match keys.is_set() {
+                false => None,
+                true => Some(checked(&keys, &format!("mesh[{i}]"), &mut warnings)?),
+            };
             let report = geometry
                 .add_obj(&file, &xf, over)
                 .map_err(|source| SceneError::Mesh {
@@ -490,7 +293,8 @@ impl Scene {
                 ));
             }
             let mesh = uv_sphere(s.center.into(), s.radius, SPHERE_SEGMENTS, SPHERE_RINGS);
-            geometry.add_mesh_data(&mesh, &Transform::IDENTITY, material_keys!(s).material());
+            let material = checked(&s.material_keys(), &format!("sphere[{i}]"), &mut warnings)?;
+            geometry.add_mesh_data(&mesh, &Transform::IDENTITY, material);
         }
         for (i, p) in desc.plane.iter().enumerate() {
             if !(p.size.is_finite() && p.size > 0.0 && Vec3::from(p.center).is_finite()) {
@@ -500,10 +304,11 @@ impl Scene {
                     "needs a finite centre and a positive size",
                 ));
             }
+            let material = checked(&p.material_keys(), &format!("plane[{i}]"), &mut warnings)?;
             geometry.add_mesh_data(
                 &ground_plane(p.center.into(), p.size),
                 &Transform::IDENTITY,
-                material_keys!(p).material(),
+                material,
             );
         }
         let accel = Accel::build(&geometry.triangles);
@@ -617,5 +422,59 @@ mod tests {
             assert!(err.contains("`environment.scale`"), "{err}");
             assert!(!err.contains("environment.constant"), "{err}");
         }
+    }
+
+    fn load_err(text: &str) -> String {
+        let desc = SceneDesc::parse(text, Path::new("x.toml")).unwrap();
+        match Scene::from_desc(desc, Path::new("x.toml"), Path::new(".")) {
+            Ok(_) => panic!("loaded a scene it should refuse:\n{text}"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    /// A material value that no material can have is an error naming the
+    /// key, not a value quietly replaced by 0 (as `Material::new` does for
+    /// MTL files, which the user may not control).
+    #[test]
+    fn impossible_material_values_are_named() {
+        for (value, key) in [
+            ("albedo = [-0.5, 0.5, 0.5]", "`sphere[0].albedo`"),
+            ("albedo = [0.5, nan, 0.5]", "`sphere[0].albedo`"),
+            ("specular = [0.2, 0.2, inf]", "`sphere[0].specular`"),
+            ("exponent = nan", "`sphere[0].exponent`"),
+            ("exponent = -3", "`sphere[0].exponent`"),
+            ("emission = [1, -1, 1]", "`sphere[0].emission`"),
+        ] {
+            let text = MINIMAL.replace("albedo = [0.5, 0.5, 0.5]", value);
+            let err = load_err(&text);
+            assert!(err.contains(key), "{value}: {err}");
+        }
+        let text = format!("{MINIMAL}[[plane]]\nsize = 4\nexponent = -1\n");
+        let err = load_err(&text);
+        assert!(err.contains("`plane[0].exponent`"), "{err}");
+    }
+
+    /// Values a material can take only after a change (albedo + specular
+    /// above 1, an exponent past the largest) load with a warning that
+    /// says what was changed.
+    #[test]
+    fn material_values_that_are_changed_are_warned_about() {
+        let text = MINIMAL.replace(
+            "albedo = [0.5, 0.5, 0.5]",
+            "albedo = [0.8, 0.5, 0.5]\nspecular = [0.4, 0.4, 0.4]\nexponent = 20000",
+        );
+        let desc = SceneDesc::parse(&text, Path::new("x.toml")).unwrap();
+        let scene = Scene::from_desc(desc, Path::new("x.toml"), Path::new(".")).unwrap();
+        let all = scene.warnings.join("\n");
+        assert!(
+            all.contains("sphere[0]") && all.contains("above 1"),
+            "{all}"
+        );
+        assert!(all.contains("10000"), "{all}");
+        assert_eq!(scene.warnings.len(), 2, "{all}");
+        // Within bounds: no warning.
+        let desc = SceneDesc::parse(MINIMAL, Path::new("x.toml")).unwrap();
+        let scene = Scene::from_desc(desc, Path::new("x.toml"), Path::new(".")).unwrap();
+        assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
     }
 }
