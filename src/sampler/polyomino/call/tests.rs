@@ -8,6 +8,7 @@ use crate::sampler::polyomino::PolyominoOptions;
 use crate::tiling::Symmetry;
 use glam::Vec3;
 use rand::SeedableRng;
+use std::f64::consts::FRAC_PI_3;
 use std::sync::Arc;
 
 /// A probe whose luminance grows steeply across the image, so that a
