@@ -466,3 +466,22 @@ fn sample_of_no_directions_prints_plain_zeros() {
         assert!(!stdout.contains("-0"), "{stdout}");
     }
 }
+
+/// `--help` of each command that takes `--sampler` names every sampler
+/// the library builds (render's listed only four of them).
+#[test]
+fn sampler_help_names_every_sampler() {
+    let dir = std::env::temp_dir();
+    for command in ["render", "sample"] {
+        let out = polyomino(&dir, &[command, "--help"]);
+        assert!(out.status.success(), "{command} --help failed");
+        let help = String::from_utf8_lossy(&out.stdout);
+        for name in polyomino::sampler::build::SAMPLER_NAMES {
+            // The name as a word: not followed by more of a name.
+            let named = help.match_indices(name).any(|(at, _)| {
+                !help[at + name.len()..].starts_with(|c: char| c.is_alphanumeric() || c == '-')
+            });
+            assert!(named, "{command} --help does not name {name}:\n{help}");
+        }
+    }
+}

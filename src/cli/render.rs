@@ -18,8 +18,11 @@ pub struct Args {
     /// Samples per pixel (default: the scene's `render.spp`).
     #[arg(long)]
     pub spp: Option<u32>,
-    /// Environment sampler: polyomino, independent, jitter, sobol; uniform or
-    /// cosine for constant environments (default: the scene's `render.sampler`).
+    /// Environment sampler: polyomino (density placement, systematic
+    /// acceptance), polyomino-density, polyomino-tabulated, polyomino-hybrid,
+    /// polyomino-systematic (the same as polyomino), independent, jitter or
+    /// sobol; also uniform or cosine for a constant environment (default: the
+    /// scene's `render.sampler`).
     #[arg(long)]
     pub sampler: Option<String>,
     /// Random seed (default: the scene's `render.seed`).
