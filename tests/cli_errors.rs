@@ -485,3 +485,50 @@ fn sampler_help_names_every_sampler() {
         }
     }
 }
+
+/// `--csv /dev/stdout` writes to the stdout the tool was given, whatever it
+/// is: a pipe (it failed: the link `/proc/self/fd/1` names `pipe:[…]`, which
+/// was taken for a path), or a file opened for appending, whose earlier
+/// lines stay (a rename used to replace the file, losing them). The same
+/// holds for `/dev/fd/1` and `/dev/stderr`.
+#[test]
+fn csv_to_dev_stdout_goes_to_the_stream_it_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let probe = dir.path().join("p.exr");
+    write_small_exr(&probe);
+    let probe = probe.to_str().unwrap();
+    for name in ["/dev/stdout", "/dev/fd/1", "/proc/self/fd/1"] {
+        let out = polyomino(dir.path(), &["sample", probe, "-n", "3", "--csv", name]);
+        assert!(
+            out.status.success(),
+            "{name} to a pipe: {}",
+            stderr_of(&out)
+        );
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            text.starts_with("x,y,z,pdf,r,g,b,weight\n"),
+            "{name}: {text}"
+        );
+        assert_eq!(text.lines().count(), 4, "{name}: {text}");
+    }
+    let out = polyomino(
+        dir.path(),
+        &["sample", probe, "-n", "3", "--csv", "/dev/stderr"],
+    );
+    assert!(out.status.success(), "{}", stderr_of(&out));
+    assert!(stderr_of(&out).contains("x,y,z,pdf,r,g,b,weight"));
+
+    let log = dir.path().join("log.txt");
+    std::fs::write(&log, "EXISTING LINE\n").unwrap();
+    let append = std::fs::OpenOptions::new().append(true).open(&log).unwrap();
+    let status = Command::new(env!("CARGO_BIN_EXE_polyomino"))
+        .args(["sample", probe, "-n", "3", "--csv", "/dev/stdout"])
+        .stdout(append)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(text.starts_with("EXISTING LINE\nx,y,z,pdf"), "{text}");
+    assert_eq!(text.lines().count(), 5, "{text}");
+    assert!(log.is_file());
+}

@@ -146,6 +146,47 @@ enum Destination {
     /// terminal, `/dev/stdout`): written in place. There is no file there
     /// to keep whole, and a rename would put a plain file in its stead.
     InPlace(PathBuf),
+    /// The process's own standard output (1) or error (2), named as
+    /// `/dev/stdout`, `/dev/fd/1`, `/proc/self/fd/1` and the like: written
+    /// through the descriptor the process was given, so that a shell's
+    /// redirection keeps its meaning (`>>` appends, and what the shell
+    /// writes before and after stays in order). Those names are links to
+    /// `pipe:[…]` or to the redirected file, which are not paths to write.
+    Stream(u8),
+}
+
+/// The standard stream a path names, if it names one: `/dev/stdout`,
+/// `/dev/stderr`, and descriptor 1 or 2 under `/dev/fd`, `/proc/self/fd`,
+/// `/proc/thread-self/fd` or `/proc/<this process>/fd`.
+fn standard_stream(path: &Path) -> Option<u8> {
+    let text = path.to_str()?;
+    match text {
+        "/dev/stdout" => return Some(1),
+        "/dev/stderr" => return Some(2),
+        _ => {}
+    }
+    let pid = std::process::id().to_string();
+    let fd = ["/dev/fd/", "/proc/self/fd/", "/proc/thread-self/fd/"]
+        .iter()
+        .find_map(|dir| text.strip_prefix(dir))
+        .or_else(|| {
+            text.strip_prefix("/proc/")?
+                .strip_prefix(pid.as_str())?
+                .strip_prefix("/fd/")
+        })?;
+    match fd {
+        "1" => Some(1),
+        "2" => Some(2),
+        _ => None,
+    }
+}
+
+/// Whether `path` is a descriptor's link under `/dev/fd` or `/proc`, whose
+/// target (`pipe:[…]`, `socket:[…]`, a file) is not a path to follow:
+/// opening the link itself reaches what the descriptor holds.
+fn is_descriptor_link(path: &Path) -> bool {
+    path.starts_with("/dev/fd")
+        || (path.starts_with("/proc") && path.components().any(|c| c.as_os_str() == "fd"))
 }
 
 /// The destination of a write to `path`, its symbolic links followed (up
@@ -153,6 +194,12 @@ enum Destination {
 fn destination(path: &Path) -> Result<Destination, FilmError> {
     let mut target = path.to_path_buf();
     for _ in 0..40 {
+        if let Some(stream) = standard_stream(&target) {
+            return Ok(Destination::Stream(stream));
+        }
+        if is_descriptor_link(&target) {
+            return Ok(Destination::InPlace(target));
+        }
         let Ok(meta) = std::fs::symlink_metadata(&target) else {
             return Ok(Destination::Replace(target)); // a new file
         };
@@ -183,8 +230,11 @@ fn destination(path: &Path) -> Result<Destination, FilmError> {
 /// file (a FIFO, `/dev/stdout`) is not probed: opening a FIFO waits for its
 /// reader.
 pub fn check_writable(path: &Path) -> Result<(), FilmError> {
-    let Destination::Replace(target) = destination(path)? else {
-        return Ok(());
+    let target = match destination(path)? {
+        Destination::Replace(target) => target,
+        Destination::InPlace(_) => return Ok(()),
+        // Its spool file goes in the temporary directory.
+        Destination::Stream(_) => std::env::temp_dir().join("spool"),
     };
     let dir = parent_dir(&target);
     if !dir.is_dir() {
@@ -221,6 +271,7 @@ pub fn write_atomically<E: From<FilmError>>(
     check_writable(path)?;
     let target = match destination(path)? {
         Destination::InPlace(target) => return write(&target),
+        Destination::Stream(stream) => return write_to_stream(path, stream, write),
         Destination::Replace(target) => target,
     };
     let tmp = temp_path(&target);
@@ -235,6 +286,38 @@ pub fn write_atomically<E: From<FilmError>>(
             source,
         })
     })
+}
+
+/// Writes through a spool file in the temporary directory (the encoders
+/// write to a path, and an EXR's may seek), then copies it to standard
+/// output or error, whose descriptor, and so its position and mode, the
+/// shell chose.
+fn write_to_stream<E: From<FilmError>>(
+    path: &Path,
+    stream: u8,
+    write: impl FnOnce(&Path) -> Result<(), E>,
+) -> Result<(), E> {
+    let name = path.file_name().unwrap_or_default().to_string_lossy();
+    let spool = std::env::temp_dir().join(format!(".polyomino-{}-{name}.tmp", std::process::id()));
+    let result = write(&spool).and_then(|()| {
+        let io = |source| {
+            E::from(FilmError::Io {
+                path: path.to_path_buf(),
+                source,
+            })
+        };
+        let mut file = std::fs::File::open(&spool).map_err(io)?;
+        let copied = if stream == 1 {
+            let mut out = std::io::stdout().lock();
+            std::io::copy(&mut file, &mut out).and_then(|_| std::io::Write::flush(&mut out))
+        } else {
+            let mut out = std::io::stderr().lock();
+            std::io::copy(&mut file, &mut out).and_then(|_| std::io::Write::flush(&mut out))
+        };
+        copied.map_err(io)
+    });
+    let _ = std::fs::remove_file(&spool);
+    result
 }
 
 #[cfg(test)]
