@@ -532,3 +532,96 @@ fn csv_to_dev_stdout_goes_to_the_stream_it_names() {
     assert_eq!(text.lines().count(), 5, "{text}");
     assert!(log.is_file());
 }
+
+/// Counts and sizes past what the analysis commands can hold are refused
+/// before any work, not a panic (capacity overflow, exit 101) or an abort
+/// (a failed allocation, exit 134); a filter so wide that its weights
+/// vanish is refused instead of printing NaN.
+#[test]
+fn analysis_counts_past_their_limits_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let huge = "18446744073709551615";
+    for (args, flag) in [
+        (
+            &[
+                "spectrum",
+                "--source",
+                "white",
+                "-n",
+                "16",
+                "--realisations",
+                huge,
+            ][..],
+            "--realisations",
+        ),
+        (
+            &[
+                "spectrum",
+                "--source",
+                "white",
+                "-n",
+                "16",
+                "--realisations",
+                "4294967296",
+            ],
+            "--realisations",
+        ),
+        (&["zoneplate", "--size", "16", "--seeds", huge], "--seeds"),
+        (
+            &[
+                "tiling", "--patch", "0", "--size", "100000", "--png", "t.png",
+            ],
+            "--size",
+        ),
+    ] {
+        let out = polyomino(d, args);
+        assert_usage_error(&out, flag);
+    }
+    let out = polyomino(
+        d,
+        &[
+            "zoneplate",
+            "--size",
+            "16",
+            "--seeds",
+            "1",
+            "--sigma",
+            "1e20",
+        ],
+    );
+    assert_bad_input(&out, &["sigma"]);
+    // Panels of the largest size at every drawable level: too many pixels.
+    let out = polyomino(
+        d,
+        &[
+            "tiling", "--patch", "0", "--level", "0..=7", "--size", "16384", "--png", "t.png",
+        ],
+    );
+    assert_bad_input(&out, &["pixels"]);
+}
+
+/// A Radiance probe as large as the documented limit (16k×8k, Poly Haven's
+/// largest) is not refused by the image crate's default 512 MiB memory
+/// limit: this one's pixels are cut short, and the error says so rather
+/// than "Memory limit exceeded".
+#[test]
+fn a_large_hdr_probe_is_read_up_to_the_documented_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("big.hdr");
+    let mut bytes = b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 8192 +X 16384\n".to_vec();
+    bytes.extend(std::iter::repeat_n([128u8, 128, 128, 129], 1000).flatten());
+    std::fs::write(&path, bytes).unwrap();
+    let out = polyomino(dir.path(), &["sample", path.to_str().unwrap(), "-n", "4"]);
+    assert_bad_input(&out, &["big.hdr"]);
+    let err = stderr_of(&out);
+    assert!(!err.to_lowercase().contains("memory limit"), "{err}");
+    // Past the limit, the header's size is what the error names.
+    std::fs::write(
+        &path,
+        b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 100000 +X 200000\n\x80\x80\x80\x81",
+    )
+    .unwrap();
+    let out = polyomino(dir.path(), &["sample", path.to_str().unwrap(), "-n", "4"]);
+    assert_bad_input(&out, &["big.hdr", "200000×100000", "limit"]);
+}

@@ -137,8 +137,24 @@ pub fn analyse_sets(
     })
 }
 
+/// The most realisations [`analyse_source`] and the zone plate's
+/// `run_source` average.
+pub const MAX_REALISATIONS: usize = 100_000;
+
 /// The most points per set [`analyse_source`] takes.
 pub const MAX_POINTS: usize = 1 << 22;
+
+/// Refuses more than [`MAX_REALISATIONS`] realisations.
+pub(crate) fn check_realisations(realisations: usize) -> Result<(), AnalysisError> {
+    if realisations > MAX_REALISATIONS {
+        return Err(AnalysisError::InvalidParameter {
+            name: "realisations",
+            value: realisations.to_string(),
+            reason: "exceeds the maximum 100000",
+        });
+    }
+    Ok(())
+}
 
 /// Analyses `realisations` sets of `n` points from `source`, realisation `i`
 /// seeded with [`realisation_seed`]`(seed, i)`. Sets are generated one at a
@@ -153,6 +169,7 @@ pub fn analyse_source(
     if realisations == 0 {
         return Err(AnalysisError::NoRealisations);
     }
+    check_realisations(realisations)?;
     if n < 2 {
         return Err(AnalysisError::TooFewPoints(n));
     }

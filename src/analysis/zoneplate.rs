@@ -83,6 +83,11 @@ pub struct GaussianFilter {
     inv_two_sigma_squared: f64,
 }
 
+/// The widest filter [`GaussianFilter::from_sigma`] takes, in pixels: its
+/// ±3σ support is then 384 px across, wider than any zone plate needs (and
+/// much wider ones lose their weights to underflow, which printed NaN).
+pub const MAX_SIGMA: f64 = 64.0;
+
 impl GaussianFilter {
     /// The filter with full width at half maximum `fwhm` pixels.
     pub fn from_fwhm(fwhm: f64) -> Result<Self, AnalysisError> {
@@ -94,6 +99,13 @@ impl GaussianFilter {
             });
         }
         let sigma = fwhm / (2.0 * (2.0 * std::f64::consts::LN_2).sqrt());
+        if sigma > MAX_SIGMA {
+            return Err(AnalysisError::InvalidParameter {
+                name: "fwhm",
+                value: fwhm.to_string(),
+                reason: "the filter is wider than the largest, σ = 64 pixels (FWHM 150.7)",
+            });
+        }
         Ok(Self {
             sigma,
             radius: 3.0 * sigma,
@@ -105,11 +117,11 @@ impl GaussianFilter {
     /// `sigma = 0.5` is the other reading of "3 pixels wide": a support
     /// `±3σ` that is 3 px across.
     pub fn from_sigma(sigma: f64) -> Result<Self, AnalysisError> {
-        if !(sigma.is_finite() && sigma > 0.0) {
+        if !(sigma.is_finite() && sigma > 0.0 && sigma <= MAX_SIGMA) {
             return Err(AnalysisError::InvalidParameter {
                 name: "sigma",
                 value: sigma.to_string(),
-                reason: "the filter's standard deviation must be a positive finite number of pixels",
+                reason: "the filter's standard deviation must lie in (0, 64] pixels",
             });
         }
         Self::from_fwhm(sigma * 2.0 * (2.0 * std::f64::consts::LN_2).sqrt())
@@ -428,6 +440,7 @@ pub fn run_source(
     if seeds == 0 {
         return Err(AnalysisError::NoRealisations);
     }
+    super::check_realisations(seeds)?;
     let size = reference.size;
     let plate = ZonePlate::new(size)?;
     let s = size as f64;

@@ -32,3 +32,16 @@ fn output_path(s: &str, ext: &str, format: &str) -> Result<PathBuf, String> {
         _ => Ok(path),
     }
 }
+
+/// `spectrum --realisations` and `zoneplate --seeds`: 1 to
+/// [`polyomino::analysis::MAX_REALISATIONS`] (more would ask for memory and
+/// time that no run has).
+pub fn realisation_count(text: &str) -> Result<usize, String> {
+    let max = polyomino::analysis::MAX_REALISATIONS;
+    let n: usize = text.parse().map_err(|e| format!("{e}"))?;
+    if (1..=max).contains(&n) {
+        Ok(n)
+    } else {
+        Err(format!("{n} is not in 1..={max}"))
+    }
+}

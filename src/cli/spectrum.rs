@@ -41,8 +41,8 @@ pub struct Args {
     /// Points per set.
     #[arg(short = 'n', long = "points", default_value_t = 1024)]
     pub n: usize,
-    /// Independent sets averaged per source.
-    #[arg(long, default_value_t = 10)]
+    /// Independent sets averaged per source (1 to 100000).
+    #[arg(long, default_value_t = 10, value_parser = super::realisation_count)]
     pub realisations: usize,
     /// Base seed; realisation i uses a seed derived from (seed, i).
     #[arg(long, default_value_t = 1)]

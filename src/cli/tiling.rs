@@ -11,6 +11,8 @@ use std::path::PathBuf;
 
 /// Deepest level drawn (a level-7 patch is 1280 cells wide).
 const MAX_DRAWN_LEVEL: u8 = 7;
+/// The most pixels an output may have (768 MB of RGB).
+const MAX_PIXELS: u64 = 1 << 28;
 /// White space between panels, pixels.
 const PANEL_GAP: u32 = 16;
 
@@ -42,8 +44,9 @@ pub struct Args {
     /// Colouring of the pieces.
     #[arg(long, value_enum, default_value_t = Colouring::Scheme)]
     pub color: Colouring,
-    /// Width of one panel in pixels (rounded down to whole pixels per cell).
-    #[arg(long, default_value_t = 640)]
+    /// Width of one panel in pixels (rounded down to whole pixels per cell),
+    /// 1 to 16384.
+    #[arg(long, default_value_t = 640, value_parser = clap::value_parser!(u32).range(1..=16_384))]
     pub size: u32,
 }
 
@@ -77,6 +80,18 @@ fn parse_levels(text: &str) -> Result<Levels, String> {
 
 /// Runs `polyomino tiling`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let panels = match args.rules {
+        true => rules().len() as u64,
+        false => u64::from(args.level.last.saturating_sub(args.level.first)) + 1,
+    };
+    let pixels = panels * u64::from(args.size) * u64::from(args.size);
+    if pixels > MAX_PIXELS {
+        bail!(
+            "{panels} panel(s) of {0}×{0} would be {pixels} pixels, more than the limit of \
+             {MAX_PIXELS}; give a smaller --size or fewer levels",
+            args.size
+        );
+    }
     let panels = if args.rules {
         draw_rules(args.size.max(6))
     } else {

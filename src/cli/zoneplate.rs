@@ -18,8 +18,8 @@ pub struct Args {
     /// Image width and height in pixels (one sample per pixel).
     #[arg(long, default_value_t = 512)]
     pub size: usize,
-    /// Realisations averaged per sampler.
-    #[arg(long, default_value_t = 4)]
+    /// Realisations averaged per sampler (1 to 100000).
+    #[arg(long, default_value_t = 4, value_parser = super::realisation_count)]
     pub seeds: usize,
     /// Base seed; realisation i uses a seed derived from (seed, i).
     #[arg(long, default_value_t = 1)]

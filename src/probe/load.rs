@@ -212,16 +212,31 @@ fn load_hdr(path: &Path) -> Result<RawImage, ProbeError> {
         path: path.to_path_buf(),
         source,
     };
-    let reader = image::ImageReader::open(path)
-        .map_err(|source| ProbeError::Io {
+    let open = || {
+        image::ImageReader::open(path)
+            .and_then(|r| r.with_guessed_format())
+            .map_err(|source| ProbeError::Io {
+                path: path.to_path_buf(),
+                source,
+            })
+    };
+    // The header first, so that a size past our limit is named as such.
+    let (width, height) = open()?.into_dimensions().map_err(hdr_err)?;
+    if u64::from(width) * u64::from(height) > MAX_PROBE_PIXELS as u64 {
+        return Err(ProbeError::UnsupportedFormat {
             path: path.to_path_buf(),
-            source,
-        })?
-        .with_guessed_format()
-        .map_err(|source| ProbeError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+            reason: format!(
+                "its header claims {width}×{height} pixels, more than the limit of {MAX_PROBE_PIXELS}"
+            ),
+        });
+    }
+    // The image crate's default limit (512 MiB) refused probes well inside
+    // ours (an 11000×5500 one); allow what MAX_PROBE_PIXELS f32 RGBA pixels
+    // take, so that our own limit is the one that applies.
+    let mut reader = open()?;
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(MAX_PROBE_PIXELS as u64 * 16);
+    reader.limits(limits);
     let decoded = reader.decode().map_err(hdr_err)?.into_rgb32f();
     let (width, height) = (decoded.width() as usize, decoded.height() as usize);
     if width == 0 || height == 0 {

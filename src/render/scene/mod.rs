@@ -294,7 +294,13 @@ impl Scene {
             }
             let mesh = uv_sphere(s.center.into(), s.radius, SPHERE_SEGMENTS, SPHERE_RINGS);
             let material = checked(&s.material_keys(), &format!("sphere[{i}]"), &mut warnings)?;
-            geometry.add_mesh_data(&mesh, &Transform::IDENTITY, material);
+            let report = geometry.add_mesh_data(&mesh, &Transform::IDENTITY, material);
+            if report.triangles == 0 {
+                warnings.push(format!(
+                    "sphere[{i}]: radius {} leaves no triangle f32 can hold; it is left out",
+                    s.radius
+                ));
+            }
         }
         for (i, p) in desc.plane.iter().enumerate() {
             if !(p.size.is_finite() && p.size > 0.0 && Vec3::from(p.center).is_finite()) {
@@ -305,11 +311,17 @@ impl Scene {
                 ));
             }
             let material = checked(&p.material_keys(), &format!("plane[{i}]"), &mut warnings)?;
-            geometry.add_mesh_data(
+            let report = geometry.add_mesh_data(
                 &ground_plane(p.center.into(), p.size),
                 &Transform::IDENTITY,
                 material,
             );
+            if report.triangles == 0 {
+                warnings.push(format!(
+                    "plane[{i}]: size {} leaves no triangle f32 can hold; it is left out",
+                    p.size
+                ));
+            }
         }
         let accel = Accel::build(&geometry.triangles);
         Ok(Scene {
@@ -476,5 +488,22 @@ mod tests {
         let desc = SceneDesc::parse(MINIMAL, Path::new("x.toml")).unwrap();
         let scene = Scene::from_desc(desc, Path::new("x.toml"), Path::new(".")).unwrap();
         assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    }
+
+    /// A sphere or plane whose triangles are all dropped (too large or too
+    /// small for f32) is named in a warning, as a mesh is, instead of
+    /// vanishing from the render unannounced.
+    #[test]
+    fn a_sphere_or_plane_with_no_triangles_left_is_warned_about() {
+        let text =
+            format!("{MINIMAL}[[plane]]\nsize = 5e9\n").replace("radius = 1\n", "radius = 1e-30\n");
+        let desc = SceneDesc::parse(&text, Path::new("x.toml")).unwrap();
+        let scene = Scene::from_desc(desc, Path::new("x.toml"), Path::new(".")).unwrap();
+        let all = scene.warnings.join("\n");
+        assert!(
+            all.contains("sphere[0]") && all.contains("plane[0]"),
+            "{all}"
+        );
+        assert_eq!(scene.warnings.len(), 2, "{all}");
     }
 }
