@@ -215,3 +215,76 @@ fn no_channels_we_understand_is_an_error() {
         "{err}"
     );
 }
+
+/// The colour of a multi-layer EXR (pbrt-v4's G-buffer film writes the
+/// beauty as R, G, B beside `Albedo.R`...) comes from one layer: the
+/// unprefixed channels when there are any, else the one layer that has R, G
+/// and B. Channels of two layers were mixed (R from `AO.R`, G and B from
+/// `beauty`), or an AOV read as the colour (the probe loaded black). Two
+/// layers that could each be the colour are an error that names them.
+#[test]
+fn multi_layer_exrs_take_their_colour_from_one_layer() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = values();
+    let float = |s: f32| FlatSamples::F32(v.iter().map(|x| x * s).collect());
+    let cases: Vec<(&str, Vec<AnyChannel<FlatSamples>>)> = vec![
+        (
+            "aov.exr",
+            vec![
+                AnyChannel::new("Albedo.B", float(0.0)),
+                AnyChannel::new("Albedo.G", float(0.0)),
+                AnyChannel::new("Albedo.R", float(0.0)),
+                AnyChannel::new("R", float(1.0)),
+                AnyChannel::new("G", float(2.0)),
+                AnyChannel::new("B", float(3.0)),
+            ],
+        ),
+        (
+            "mixed.exr",
+            vec![
+                AnyChannel::new("AO.R", float(0.0)),
+                AnyChannel::new("beauty.R", float(1.0)),
+                AnyChannel::new("beauty.G", float(2.0)),
+                AnyChannel::new("beauty.B", float(3.0)),
+            ],
+        ),
+        (
+            "grey_and_albedo.exr",
+            vec![
+                AnyChannel::new("Albedo.R", float(0.0)),
+                AnyChannel::new("Albedo.G", float(0.0)),
+                AnyChannel::new("Albedo.B", float(0.0)),
+                AnyChannel::new("Y", float(1.0)),
+            ],
+        ),
+    ];
+    for (name, channels) in cases {
+        let path = dir.path().join(name);
+        write_exr(&path, channels, Compression::ZIP1);
+        let p = Probe::load(&path, ProbeOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        let mult = if name.starts_with("grey") {
+            [1.0; 3]
+        } else {
+            [1.0, 2.0, 3.0]
+        };
+        for (k, &x) in v.iter().enumerate() {
+            let want = glam::Vec3::from_array(mult) * x.max(0.0);
+            assert_eq!(p.pixel(k % 4, k / 4), want, "{name} pixel {k}");
+        }
+    }
+    let path = dir.path().join("two.exr");
+    let channels = ["diffuse", "specular"]
+        .iter()
+        .flat_map(|layer| {
+            ["R", "G", "B"].map(|c| AnyChannel::new(format!("{layer}.{c}").as_str(), float(1.0)))
+        })
+        .collect();
+    write_exr(&path, channels, Compression::ZIP1);
+    let err = Probe::load(&path, ProbeOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("two.exr") && err.contains("diffuse") && err.contains("specular"),
+        "{err}"
+    );
+}

@@ -104,46 +104,103 @@ fn load_exr(path: &Path) -> Result<RawImage, ProbeError> {
         });
     }
     let channels = &layer.channel_data.list;
-    // Channel names may carry a layer prefix ("diffuse.R").
-    let find = |name: &str| {
-        channels.iter().find(|c| {
-            let full = c.name.to_string();
-            full.rsplit('.').next() == Some(name) && c.sampling == Vec2(1, 1)
-        })
-    };
+    let full_resolution: Vec<(String, &AnyChannel<FlatSamples>)> = channels
+        .iter()
+        .filter(|c| c.sampling == Vec2(1, 1))
+        .map(|c| (c.name.to_string(), c))
+        .collect();
     let n = width * height;
     let to_vec =
         |c: &AnyChannel<FlatSamples>| -> Vec<f32> { c.sample_data.values_as_f32().collect() };
-    let rgb = match (find("R"), find("G"), find("B"), find("Y")) {
-        (Some(r), Some(g), Some(b), _) => {
-            let (r, g, b) = (to_vec(r), to_vec(g), to_vec(b));
-            if r.len() != n || g.len() != n || b.len() != n {
-                return Err(truncated(path, n));
+    let rgb =
+        match colour_channels(&full_resolution).map_err(|reason| ProbeError::UnsupportedFormat {
+            path: path.to_path_buf(),
+            reason,
+        })? {
+            Colour::Rgb(r, g, b) => {
+                let (r, g, b) = (to_vec(r), to_vec(g), to_vec(b));
+                if r.len() != n || g.len() != n || b.len() != n {
+                    return Err(truncated(path, n));
+                }
+                (0..n).map(|i| [r[i], g[i], b[i]]).collect()
             }
-            (0..n).map(|i| [r[i], g[i], b[i]]).collect()
-        }
-        (_, _, _, Some(y)) => {
-            let y = to_vec(y);
-            if y.len() != n {
-                return Err(truncated(path, n));
+            Colour::Grey(y) => {
+                let y = to_vec(y);
+                if y.len() != n {
+                    return Err(truncated(path, n));
+                }
+                y.into_iter().map(|l| [l, l, l]).collect()
             }
-            y.into_iter().map(|l| [l, l, l]).collect()
-        }
-        _ => {
-            return Err(ProbeError::UnsupportedFormat {
-                path: path.to_path_buf(),
-                reason: format!(
-                    "OpenEXR without full-resolution R, G, B or Y channels (found: {})",
-                    channels
-                        .iter()
-                        .map(|c| c.name.to_string())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            });
-        }
-    };
+        };
     Ok(RawImage { width, height, rgb })
+}
+
+/// Where an EXR's colour comes from.
+enum Colour<'a, C> {
+    Rgb(&'a C, &'a C, &'a C),
+    Grey(&'a C),
+}
+
+/// Picks the channels of one layer as the colour, from the full-resolution
+/// channels (name, channel): the unprefixed R, G, B or else Y (as pbrt-v4
+/// and Mitsuba write the beauty beside prefixed AOVs), else the one layer
+/// prefix ("beauty" in "beauty.R") that has all of R, G, B, else the one
+/// that has Y. A
+/// choice between two layers is refused, naming them, rather than guessed.
+fn colour_channels<'a, C>(channels: &'a [(String, &'a C)]) -> Result<Colour<'a, C>, String> {
+    let get = |layer: &str, name: &str| {
+        channels
+            .iter()
+            .find(|(full, _)| {
+                let (prefix, last) = match full.rsplit_once('.') {
+                    Some((prefix, last)) => (prefix, last),
+                    None => ("", full.as_str()),
+                };
+                prefix == layer && last == name
+            })
+            .map(|(_, c)| *c)
+    };
+    let mut layers: Vec<&str> = channels
+        .iter()
+        .map(|(full, _)| full.rsplit_once('.').map_or("", |(prefix, _)| prefix))
+        .collect();
+    layers.sort_unstable();
+    layers.dedup();
+    let rgb = |layer: &str| {
+        Some(Colour::Rgb(
+            get(layer, "R")?,
+            get(layer, "G")?,
+            get(layer, "B")?,
+        ))
+    };
+    let grey = |layer: &str| get(layer, "Y").map(Colour::Grey);
+    let picks = [&rgb as &dyn Fn(&str) -> Option<Colour<'a, C>>, &grey];
+    if let Some(colour) = picks.iter().find_map(|pick| pick("")) {
+        return Ok(colour);
+    }
+    for pick in picks {
+        let found: Vec<(&str, Colour<'a, C>)> = layers
+            .iter()
+            .filter_map(|layer| Some((*layer, pick(layer)?)))
+            .collect();
+        match found.len() {
+            0 => continue,
+            1 => return Ok(found.into_iter().next().expect("one").1),
+            _ => {
+                let names: Vec<&str> = found.iter().map(|(layer, _)| *layer).collect();
+                return Err(format!(
+                    "OpenEXR with several layers that could be the colour ({}); \
+                     give a file whose colour is unprefixed R, G, B or in one layer",
+                    names.join(", ")
+                ));
+            }
+        }
+    }
+    let names: Vec<&str> = channels.iter().map(|(full, _)| full.as_str()).collect();
+    Err(format!(
+        "OpenEXR without full-resolution R, G, B or Y channels (found: {})",
+        names.join(", ")
+    ))
 }
 
 /// exr 1.74 trusts the coordinates each tile chunk claims: a tile of a level
