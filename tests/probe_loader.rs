@@ -288,3 +288,53 @@ fn multi_layer_exrs_take_their_colour_from_one_layer() {
         "{err}"
     );
 }
+
+/// The brute-force ∫ f L dω resolves an f that varies inside a pixel (the
+/// hemisphere's edge, which `polyomino sample --normal` compares against):
+/// on a 6×3 probe the per-pixel midpoint rule put a horizon through pixel
+/// centres wholly above it and read 135.6 for an integral of 119.3. Checked
+/// against an independent fine quadrature of the nearest-pixel radiance.
+#[test]
+fn the_weighted_integral_resolves_a_horizon_inside_pixels() {
+    let (w, h) = (6usize, 3usize);
+    let rgb = (0..w * h)
+        .map(|k| {
+            let l = 1.0 + 3.0 * (k % w) as f32 + 7.0 * (k / w) as f32;
+            [l, l, l]
+        })
+        .collect();
+    let probe = Probe::from_pixels(w, h, rgb, ProbeOptions::default()).unwrap();
+    for normal in [
+        glam::Vec3::new(0.0, -1.0, 0.01),
+        glam::Vec3::new(0.3, -0.2, 0.93),
+        glam::Vec3::Y,
+    ] {
+        let normal = normal.normalize();
+        let above = |d: glam::Vec3| if d.dot(normal) > 0.0 { 1.0 } else { 0.0 };
+        let got = probe.integral_luminance_weighted(above);
+        // Midpoints of a 2400×1200 grid in (φ, θ), weighted by sin θ.
+        let (nu, nv) = (2400usize, 1200usize);
+        let (dphi, dtheta) = (
+            std::f64::consts::TAU / nu as f64,
+            std::f64::consts::PI / nv as f64,
+        );
+        let mut want = 0.0;
+        for j in 0..nv {
+            let theta = (j as f64 + 0.5) * dtheta;
+            for i in 0..nu {
+                let phi = (i as f64 + 0.5) * dphi;
+                let d = glam::DVec3::new(
+                    phi.sin() * theta.sin(),
+                    theta.cos(),
+                    -phi.cos() * theta.sin(),
+                )
+                .as_vec3();
+                want += probe.eval_luminance(d) as f64 * above(d) * theta.sin() * dphi * dtheta;
+            }
+        }
+        assert!(
+            (got - want).abs() < 2e-3 * want,
+            "normal {normal}: {got} against {want}"
+        );
+    }
+}

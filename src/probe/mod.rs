@@ -21,6 +21,7 @@
 //! solid angle [`Probe::pixel_solid_angle`].
 
 pub mod convention;
+mod integral;
 mod load;
 mod locate;
 
@@ -30,7 +31,7 @@ pub use convention::{
 pub use load::MAX_PROBE_PIXELS;
 
 use convention::RotationY;
-use glam::{DVec3, Vec3};
+use glam::Vec3;
 use locate::PixelGrid;
 /// Polynomial `acos` and `atan2` to about 1e-8 rad, for lookups on grids far
 /// coarser than that (the sampler's hemisphere-energy table).
@@ -419,50 +420,6 @@ impl Probe {
             .get(self.pixel_index(direction))
             .copied()
             .unwrap_or(0.0)
-    }
-
-    /// The brute-force `∫ L dω` over the sphere of the piecewise-constant
-    /// luminance: `Σ L_ij Ω_j`, summed in f64 in a fixed order.
-    pub fn integral_luminance(&self) -> f64 {
-        (0..self.height)
-            .map(|j| {
-                let row = &self.luminance[j * self.width..(j + 1) * self.width];
-                row.iter().map(|&l| l as f64).sum::<f64>() * self.row_solid_angle[j]
-            })
-            .sum()
-    }
-
-    /// The brute-force `∫ f(ω) L(ω) dω` of the piecewise-constant luminance
-    /// against a weight `f`, evaluated at each pixel's centre direction
-    /// (midpoint rule per pixel; exact only for `f` constant per pixel).
-    pub fn integral_luminance_weighted(&self, f: impl Fn(Vec3) -> f64) -> f64 {
-        let mut total = 0.0;
-        for j in 0..self.height {
-            let v = (j as f32 + 0.5) / self.height as f32;
-            let mut row = 0.0;
-            for i in 0..self.width {
-                let l = self.luminance[j * self.width + i];
-                if l > 0.0 {
-                    let u = (i as f32 + 0.5) / self.width as f32;
-                    row += l as f64 * f(self.uv_to_direction(u, v));
-                }
-            }
-            total += row * self.row_solid_angle[j];
-        }
-        total
-    }
-
-    /// The brute-force `∫ L_rgb dω` over the sphere.
-    pub fn integral_radiance(&self) -> DVec3 {
-        let mut total = DVec3::ZERO;
-        for j in 0..self.height {
-            let mut row = DVec3::ZERO;
-            for p in &self.rgb[j * self.width..(j + 1) * self.width] {
-                row += Vec3::from_array(*p).as_dvec3();
-            }
-            total += row * self.row_solid_angle[j];
-        }
-        total
     }
 }
 
