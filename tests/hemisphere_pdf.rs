@@ -152,3 +152,32 @@ fn hemisphere_normaliser_matches_brute_force_over_random_normals() {
         assert!(mean < 1e-3, "{name}: mean {mean}");
     }
 }
+
+/// A coarse probe gets a shallow map (depth 0 or 1 for a 6×3 one), and the
+/// hemisphere pdf must still integrate to 1 (a user review measured 0.874
+/// at depth 0 and 0.964 at depth 1 for normals off the table's nodes).
+/// Brute force at depth 6 at least, where the horizon cuts cells finely.
+#[test]
+fn hemisphere_pdf_integrates_to_one_on_coarse_probes() {
+    for (w, h) in [(6usize, 3usize), (16, 8), (64, 32)] {
+        let rgb = (0..w * h)
+            .map(|k| {
+                let l = 1.0 + 3.0 * (k % w) as f32 + 7.0 * (k / w) as f32;
+                [l, 0.5 * l, 0.25 * l]
+            })
+            .collect();
+        let probe = std::sync::Arc::new(
+            polyomino::probe::Probe::from_pixels(w, h, rgb, Default::default()).unwrap(),
+        );
+        let (s, _) = sampler(&probe, Placement::Density);
+        let depth = s.tables().depth();
+        for normal in TEST_NORMALS.iter().chain(&[[0.3, -0.2, 0.93]]) {
+            let hemisphere = Hemisphere::new(Vec3::from(*normal)).unwrap();
+            let half = pdf_integral(&s, (depth + 2).max(6), Some(hemisphere));
+            assert!(
+                (half - 1.0).abs() < 0.005,
+                "{w}×{h} (map depth {depth}), {normal:?}: {half}"
+            );
+        }
+    }
+}

@@ -18,8 +18,9 @@
 //!
 //! **Depth rule.** The finest depth `D` is the smallest depth whose cells are
 //! no larger than one lat-long pixel at the equator, `Ω_cell ≤ 2π²/(w h)`,
-//! capped at [`MAX_IMPORTANCE_DEPTH`] (1024×512 → 8, 2048×1024 → 9,
-//! 4096×2048 and above → 10).
+//! at least [`MIN_IMPORTANCE_DEPTH`] (4, for probes up to 128×64) and at
+//! most [`MAX_IMPORTANCE_DEPTH`] (1024×512 → 8, 2048×1024 → 9, 4096×2048
+//! and above → 10).
 //!
 //! **Frame.** Cells live in the HEALPix frame given by
 //! [`crate::probe::world_to_healpix`]; the probe's rotation is applied.
@@ -41,13 +42,19 @@ use std::f64::consts::PI;
 /// The deepest finest level the depth rule may pick (12.6 M cells, 100 MB of f64).
 pub const MAX_IMPORTANCE_DEPTH: u8 = 10;
 
+/// The shallowest finest level the depth rule picks (3,072 cells, 24 kB):
+/// a coarse probe's few pixels would give a map of 12 or 48 cells, on which
+/// the energy above a horizon, and so a hemisphere-restricted call's pdf
+/// normaliser, is too coarse (the hemisphere pdf integrated to 0.87–1.02).
+pub const MIN_IMPORTANCE_DEPTH: u8 = 4;
+
 /// Sub-rows per cell height (the resampling is exact along rows).
 pub const SUBROWS_PER_CELL: f64 = 3.0;
 
 /// The finest depth for a `width`×`height` lat-long probe (see the module doc).
 pub fn depth_for_resolution(width: usize, height: usize) -> u8 {
     let pixel = 2.0 * PI * PI / (width as f64 * height as f64);
-    let mut depth = 0u8;
+    let mut depth = MIN_IMPORTANCE_DEPTH;
     while depth < MAX_IMPORTANCE_DEPTH && cells::cell_solid_angle(depth) > pixel {
         depth += 1;
     }
@@ -148,13 +155,15 @@ mod tests {
         assert_eq!(depth_for_resolution(1024, 512), 8);
         assert_eq!(depth_for_resolution(2048, 1024), 9);
         assert_eq!(depth_for_resolution(8192, 4096), MAX_IMPORTANCE_DEPTH);
-        assert_eq!(depth_for_resolution(4, 2), 0);
+        assert_eq!(depth_for_resolution(4, 2), MIN_IMPORTANCE_DEPTH);
+        assert_eq!(depth_for_resolution(64, 32), MIN_IMPORTANCE_DEPTH);
+        assert_eq!(depth_for_resolution(256, 128), 6);
         // The rule's defining property.
-        for (w, h) in [(64usize, 32usize), (1024, 512), (300, 150)] {
+        for (w, h) in [(256usize, 128usize), (1024, 512), (300, 150)] {
             let d = depth_for_resolution(w, h);
             let pixel = 2.0 * PI * PI / (w * h) as f64;
             assert!(cells::cell_solid_angle(d) <= pixel);
-            assert!(d == 0 || cells::cell_solid_angle(d - 1) > pixel);
+            assert!(d == MIN_IMPORTANCE_DEPTH || cells::cell_solid_angle(d - 1) > pixel);
         }
     }
 
