@@ -185,6 +185,13 @@ impl Scene {
                 "must be finite and non-negative",
             ));
         }
+        if !env.rotation.is_finite() {
+            return Err(bad(
+                "environment.rotation",
+                env.rotation.to_string(),
+                "must be finite",
+            ));
+        }
         let environment = match (&env.probe, env.constant) {
             (Some(_), Some(_)) | (None, None) => {
                 return Err(bad(
@@ -193,27 +200,28 @@ impl Scene {
                     "give exactly one of `probe` or `constant`",
                 ));
             }
-            (None, Some(c)) => {
-                let c = Vec3::from(c) * env.scale;
+            (None, Some(given)) => {
+                let c = Vec3::from(given);
                 if !c.is_finite() || c.min_element() < 0.0 {
                     return Err(bad(
                         "environment.constant",
-                        format!("{c}"),
+                        format!("{given:?}"),
                         "must be finite and non-negative",
                     ));
                 }
-                Environment::Constant(c)
+                let scaled = c * env.scale;
+                if !scaled.is_finite() {
+                    return Err(bad(
+                        "environment.constant",
+                        format!("{given:?}"),
+                        &format!("times `scale` = {} overflows f32", env.scale),
+                    ));
+                }
+                Environment::Constant(scaled)
             }
             (Some(probe), None) => {
                 let file = base.join(probe);
                 input_file(scene_path, "environment.probe", &file)?;
-                if !env.rotation.is_finite() {
-                    return Err(bad(
-                        "environment.rotation",
-                        env.rotation.to_string(),
-                        "must be finite",
-                    ));
-                }
                 Environment::Probe {
                     path: file,
                     rotation_degrees: env.rotation,
@@ -505,5 +513,34 @@ mod tests {
             "{all}"
         );
         assert_eq!(scene.warnings.len(), 2, "{all}");
+    }
+
+    /// A non-finite rotation is refused for a constant environment too (it
+    /// was checked only beside a probe), so that a scene that loads today
+    /// does not fail when its constant is swapped for a probe.
+    #[test]
+    fn a_bad_rotation_is_refused_for_a_constant_environment() {
+        let text = MINIMAL.replace(
+            "constant = [1, 1, 1]",
+            "constant = [1, 1, 1]\nrotation = nan",
+        );
+        let err = load_err(&text);
+        assert!(err.contains("`environment.rotation`"), "{err}");
+    }
+
+    /// A constant that overflows when scaled is reported with the value the
+    /// file gives, not the scaled `[inf, inf, inf]`.
+    #[test]
+    fn an_overflowing_constant_is_reported_as_given() {
+        let text = MINIMAL.replace(
+            "constant = [1, 1, 1]",
+            "constant = [3e38, 1, 1]\nscale = 10",
+        );
+        let err = load_err(&text);
+        assert!(
+            err.contains("`environment.constant`") && err.contains("3e38"),
+            "{err}"
+        );
+        assert!(!err.contains("inf"), "{err}");
     }
 }
