@@ -319,3 +319,29 @@ fn render_threads_are_bounded() {
         assert_usage_error(&out, "--threads");
     }
 }
+
+/// A flag outside its fixed range is a usage error (exit 2) in `render`
+/// and `compare` alike: `render --spp 0` and `compare --threads 0` or
+/// `--env-samples 0` were bad input (exit 1) while `render --threads 0`
+/// was a usage error (a user review).
+#[test]
+fn out_of_range_counts_are_usage_errors_in_render_and_compare() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, flag) in [
+        (&["render", "s.toml", "--spp", "0"][..], "--spp"),
+        (&["compare", "s.toml", "--threads", "0"], "--threads"),
+        (&["compare", "s.toml", "--threads", "5000"], "--threads"),
+        (
+            &["compare", "s.toml", "--env-samples", "0"],
+            "--env-samples",
+        ),
+        (
+            &["compare", "s.toml", "--env-samples", "1025"],
+            "--env-samples",
+        ),
+        (&["compare", "s.toml", "--max-depth", "0"], "--max-depth"),
+    ] {
+        let out = polyomino(dir.path(), args);
+        assert_usage_error(&out, flag);
+    }
+}

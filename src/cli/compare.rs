@@ -10,6 +10,7 @@ use polyomino::analysis::compare::{
     self, ReferenceParams, ReferenceStatus, Run, SummaryRow, SweepConfig, crops, csv, reference,
 };
 use polyomino::analysis::plot::{BandPoint, BandSeries, log_log_band_plot, source_colour};
+use polyomino::render::integrator::MAX_ENV_SAMPLES;
 use polyomino::render::{Environment, Image, RenderSettings, Scene, Strategy, film};
 use polyomino::sampler::build::SAMPLER_NAMES;
 use std::collections::HashMap;
@@ -46,11 +47,12 @@ pub struct Args {
     /// Film height (default: the scene's, or the aspect ratio of --width).
     #[arg(long)]
     pub height: Option<u32>,
-    /// Environment samples per path vertex (default: the scene's `render.env_samples`).
-    #[arg(long)]
+    /// Environment samples per path vertex, 1 to 1024 (default: the scene's
+    /// `render.env_samples`).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_ENV_SAMPLES as i64))]
     pub env_samples: Option<u32>,
-    /// Maximum path vertices (default: the scene's `render.max_depth`).
-    #[arg(long)]
+    /// Maximum path vertices, at least 1 (default: the scene's `render.max_depth`).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub max_depth: Option<u32>,
     /// Compared samplers draw over the whole sphere and cull below the
     /// horizon, instead of sampling the shading hemisphere.
@@ -62,9 +64,9 @@ pub struct Args {
     /// Side of the crop in film pixels (default: a quarter of the shorter film side, at least 16).
     #[arg(long)]
     pub crop_size: Option<u32>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
+    /// Worker threads, 1 to 1024 (default: all cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: Option<u32>,
 }
 
 /// Parses `1,2,4` or `1,2,...,256` (the ratio of the first two continued).
@@ -344,18 +346,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         strategy: Strategy::Mis,
         env_hemisphere: !args.env_sphere,
     };
-    ensure!(
-        (1..=polyomino::render::integrator::MAX_ENV_SAMPLES).contains(&settings.env_samples),
-        "--env-samples {} must lie in 1..={}",
-        settings.env_samples,
-        polyomino::render::integrator::MAX_ENV_SAMPLES
-    );
     let params = ReferenceParams::new(&scene, &args.scene, &settings, args.reference_spp)?;
 
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(threads) = args.threads {
-        ensure!(threads > 0, "--threads must be at least 1");
-        pool = pool.num_threads(threads);
+        pool = pool.num_threads(threads as usize);
     }
     let pool = pool.build().context("cannot start the render threads")?;
     let probe = probe_name(&scene.environment);

@@ -15,8 +15,8 @@ use std::time::Instant;
 pub struct Args {
     /// The scene file (TOML).
     pub scene: PathBuf,
-    /// Samples per pixel (default: the scene's `render.spp`).
-    #[arg(long)]
+    /// Samples per pixel, at least 1 (default: the scene's `render.spp`).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub spp: Option<u32>,
     /// Environment sampler: polyomino (density placement, systematic
     /// acceptance), polyomino-density, polyomino-tabulated, polyomino-hybrid,
