@@ -88,6 +88,12 @@ pub struct GaussianFilter {
 /// much wider ones lose their weights to underflow, which printed NaN).
 pub const MAX_SIGMA: f64 = 64.0;
 
+/// A Gaussian's full width at half maximum over its standard deviation,
+/// 2√(2 ln 2).
+fn fwhm_per_sigma() -> f64 {
+    2.0 * (2.0 * std::f64::consts::LN_2).sqrt()
+}
+
 impl GaussianFilter {
     /// The filter with full width at half maximum `fwhm` pixels.
     pub fn from_fwhm(fwhm: f64) -> Result<Self, AnalysisError> {
@@ -98,19 +104,25 @@ impl GaussianFilter {
                 reason: "the filter width must be a positive finite number of pixels",
             });
         }
-        let sigma = fwhm / (2.0 * (2.0 * std::f64::consts::LN_2).sqrt());
-        if sigma > MAX_SIGMA {
+        if fwhm / fwhm_per_sigma() > MAX_SIGMA {
             return Err(AnalysisError::InvalidParameter {
                 name: "fwhm",
                 value: fwhm.to_string(),
                 reason: "the filter is wider than the largest, σ = 64 pixels (FWHM 150.7)",
             });
         }
-        Ok(Self {
+        Ok(Self::with_fwhm(fwhm))
+    }
+
+    /// The filter of a checked width (`from_sigma` checks σ itself: its
+    /// round trip through the FWHM may land an ulp past [`MAX_SIGMA`]).
+    fn with_fwhm(fwhm: f64) -> Self {
+        let sigma = fwhm / fwhm_per_sigma();
+        Self {
             sigma,
             radius: 3.0 * sigma,
             inv_two_sigma_squared: 1.0 / (2.0 * sigma * sigma),
-        })
+        }
     }
 
     /// The filter with standard deviation `sigma` pixels (still cut at `3σ`).
@@ -124,7 +136,7 @@ impl GaussianFilter {
                 reason: "the filter's standard deviation must lie in (0, 64] pixels",
             });
         }
-        Self::from_fwhm(sigma * 2.0 * (2.0 * std::f64::consts::LN_2).sqrt())
+        Ok(Self::with_fwhm(sigma * fwhm_per_sigma()))
     }
 
     /// The paper's filter: a `±3σ` support [`PAPER_FILTER_WIDTH`] px across.

@@ -65,7 +65,7 @@ pub struct Args {
     #[arg(long)]
     pub crop_size: Option<u32>,
     /// Worker threads, 1 to 1024 (default: all cores).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=super::MAX_THREADS))]
     pub threads: Option<u32>,
 }
 

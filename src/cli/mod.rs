@@ -10,6 +10,11 @@ pub mod zoneplate;
 
 use std::path::PathBuf;
 
+/// Most worker threads `--threads` accepts in `render` and `compare` (rayon
+/// would try to start any number, and a typo such as 100000 would exhaust
+/// the process's limits).
+const MAX_THREADS: i64 = 1024;
+
 /// Parses an OpenEXR output path (`--out`).
 pub(crate) fn exr_path(s: &str) -> Result<PathBuf, String> {
     output_path(s, "exr", "OpenEXR")

@@ -52,13 +52,9 @@ pub struct Args {
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub max_depth: Option<u32>,
     /// Worker threads, 1 to 1024 (default: all cores).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_THREADS))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=super::MAX_THREADS))]
     pub threads: Option<u32>,
 }
-
-/// Most worker threads `--threads` accepts (rayon would try to start any
-/// number, and a typo such as 100000 would exhaust the process's limits).
-const MAX_THREADS: i64 = 1024;
 
 /// A finite number (clap's own parser takes `nan` and `inf`).
 pub(crate) fn parse_finite(s: &str) -> Result<f32, String> {

@@ -80,14 +80,14 @@ fn parse_levels(text: &str) -> Result<Levels, String> {
 
 /// Runs `polyomino tiling`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let panels = match args.rules {
+    let panel_count = match args.rules {
         true => rules().len() as u64,
         false => u64::from(args.level.last.saturating_sub(args.level.first)) + 1,
     };
-    let pixels = panels * u64::from(args.size) * u64::from(args.size);
+    let pixels = panel_count * u64::from(args.size) * u64::from(args.size);
     if pixels > MAX_PIXELS {
         bail!(
-            "{panels} panel(s) of {0}×{0} would be {pixels} pixels, more than the limit of \
+            "{panel_count} panel(s) of {0}×{0} would be {pixels} pixels, more than the limit of \
              {MAX_PIXELS}; give a smaller --size or fewer levels",
             args.size
         );

@@ -25,23 +25,9 @@ impl Probe {
     /// horizon, a lobe) is resolved on coarse probes too; on probes 2048 or
     /// more pixels wide, one cell per pixel.
     pub fn integral_luminance_weighted(&self, f: impl Fn(Vec3) -> f64) -> f64 {
+        // With one cell per pixel this is the per-pixel midpoint rule, with
+        // the same solid angles as `row_solid_angle`.
         let sub = self.integral_subdivisions();
-        if sub == 1 {
-            let mut total = 0.0;
-            for j in 0..self.height {
-                let v = (j as f32 + 0.5) / self.height as f32;
-                let mut row = 0.0;
-                for i in 0..self.width {
-                    let l = self.luminance[j * self.width + i];
-                    if l > 0.0 {
-                        let u = (i as f32 + 0.5) / self.width as f32;
-                        row += l as f64 * f(self.uv_to_direction(u, v));
-                    }
-                }
-                total += row * self.row_solid_angle[j];
-            }
-            return total;
-        }
         let (columns, rows) = ((self.width * sub) as f64, (self.height * sub) as f64);
         let dphi = std::f64::consts::TAU / columns;
         let mut total = 0.0;

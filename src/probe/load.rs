@@ -145,8 +145,8 @@ enum Colour<'a, C> {
 /// channels (name, channel): the unprefixed R, G, B or else Y (as pbrt-v4
 /// and Mitsuba write the beauty beside prefixed AOVs), else the one layer
 /// prefix ("beauty" in "beauty.R") that has all of R, G, B, else the one
-/// that has Y. A
-/// choice between two layers is refused, naming them, rather than guessed.
+/// that has Y. A choice between two layers is refused, naming them, rather
+/// than guessed.
 fn colour_channels<'a, C>(channels: &'a [(String, &'a C)]) -> Result<Colour<'a, C>, String> {
     let get = |layer: &str, name: &str| {
         channels
@@ -179,13 +179,13 @@ fn colour_channels<'a, C>(channels: &'a [(String, &'a C)]) -> Result<Colour<'a, 
         return Ok(colour);
     }
     for pick in picks {
-        let found: Vec<(&str, Colour<'a, C>)> = layers
+        let mut found: Vec<(&str, Colour<'a, C>)> = layers
             .iter()
             .filter_map(|layer| Some((*layer, pick(layer)?)))
             .collect();
         match found.len() {
             0 => continue,
-            1 => return Ok(found.into_iter().next().expect("one").1),
+            1 => return Ok(found.remove(0).1),
             _ => {
                 let names: Vec<&str> = found.iter().map(|(layer, _)| *layer).collect();
                 return Err(format!(

@@ -307,14 +307,13 @@ fn write_to_stream<E: From<FilmError>>(
             })
         };
         let mut file = std::fs::File::open(&spool).map_err(io)?;
-        let copied = if stream == 1 {
-            let mut out = std::io::stdout().lock();
-            std::io::copy(&mut file, &mut out).and_then(|_| std::io::Write::flush(&mut out))
-        } else {
-            let mut out = std::io::stderr().lock();
-            std::io::copy(&mut file, &mut out).and_then(|_| std::io::Write::flush(&mut out))
+        let mut out: Box<dyn std::io::Write> = match stream {
+            1 => Box::new(std::io::stdout().lock()),
+            _ => Box::new(std::io::stderr().lock()),
         };
-        copied.map_err(io)
+        std::io::copy(&mut file, &mut out)
+            .and_then(|_| out.flush())
+            .map_err(io)
     });
     let _ = std::fs::remove_file(&spool);
     result

@@ -178,7 +178,6 @@ impl Geometry {
             reason: e.to_string(),
         })?;
         let mut report = MeshReport::default();
-        let libraries = mtl_libraries(path);
         let mtl_ids: Vec<u32> = match (&override_material, materials) {
             (Some(_), _) => Vec::new(),
             (None, Ok(mats)) => mats
@@ -195,6 +194,8 @@ impl Geometry {
                 })
                 .collect(),
             (None, Err(e)) => {
+                // The OBJ is read again only here, to name what failed.
+                let libraries = mtl_libraries(path);
                 if !libraries.is_empty() {
                     report.warnings.push(format!(
                         "{}: its MTL {} could not be loaded ({e}); using grey diffuse (albedo 0.5)",
@@ -257,7 +258,7 @@ impl Geometry {
             report.warnings.push(format!(
                 "{}: some faces name no material of {}; using grey diffuse (albedo 0.5)",
                 path.display(),
-                libraries.join(", ")
+                mtl_libraries(path).join(", ")
             ));
         }
         if report.triangles == 0 {
