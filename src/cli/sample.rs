@@ -68,12 +68,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         polyomino::render::film::check_writable(path)?;
     }
     let probe = Arc::new(Probe::load(&args.probe, options)?);
-    if probe.bad_pixels() > 0 {
-        eprintln!(
-            "polyomino: warning: {}: {} pixel(s) with negative, NaN or infinite values clamped to 0",
-            args.probe.display(),
-            probe.bad_pixels()
-        );
+    for warning in probe.load_warnings() {
+        eprintln!("polyomino: warning: {warning}");
     }
     let hemisphere = args
         .normal

@@ -2,7 +2,9 @@
 //! (every compression it decodes — PIZ, ZIP, RLE, PXR24, B44, DWAA/DWAB…;
 //! half, float or uint samples; RGB, RGBA or luminance-only `Y`) and Radiance
 //! `.hdr` through the `image` crate. The format is chosen by the file's magic
-//! bytes, not its extension. No clamping happens here; see [`super::Probe`].
+//! bytes, not its extension. An EXR's colour comes from one layer of one
+//! part, and its pixels are placed in its display window, the lat-long
+//! frame. No clamping happens here; see [`super::Probe`].
 
 use super::ProbeError;
 use std::io::Read;
@@ -13,6 +15,8 @@ pub(crate) struct RawImage {
     pub width: usize,
     pub height: usize,
     pub rgb: Vec<[f32; 3]>,
+    /// Pixels of an OpenEXR display window without data (black).
+    pub uncovered: usize,
 }
 
 const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
@@ -65,19 +69,43 @@ fn load_exr(path: &Path) -> Result<RawImage, ProbeError> {
             path: path.to_path_buf(),
             source,
         })?;
+    let too_large = |what: &str, count: usize, limit: usize| ProbeError::UnsupportedFormat {
+        path: path.to_path_buf(),
+        reason: format!("its header claims {what} of {count}, more than the limit of {limit}"),
+    };
+    let mut samples = 0usize;
     for header in &meta.headers {
-        let size = header.layer_size;
-        let pixels = size.width().saturating_mul(size.height());
-        if pixels > MAX_PROBE_PIXELS {
-            return Err(ProbeError::UnsupportedFormat {
-                path: path.to_path_buf(),
-                reason: format!(
-                    "its header claims {}×{} pixels, more than the limit of {MAX_PROBE_PIXELS}",
-                    size.width(),
-                    size.height()
-                ),
-            });
+        let windows = [
+            ("data window", header.layer_size),
+            (
+                "display window",
+                header.shared_attributes.display_window.size,
+            ),
+        ];
+        for (what, size) in windows {
+            let pixels = size.width().saturating_mul(size.height());
+            if pixels > MAX_PROBE_PIXELS {
+                return Err(ProbeError::UnsupportedFormat {
+                    path: path.to_path_buf(),
+                    reason: format!(
+                        "its header claims a {what} of {}×{} pixels, more than the limit of {MAX_PROBE_PIXELS}",
+                        size.width(),
+                        size.height()
+                    ),
+                });
+            }
         }
+        let pixels = header.layer_size.width() * header.layer_size.height();
+        samples = samples.saturating_add(pixels.saturating_mul(header.channels.list.len()));
+    }
+    // Every part is decoded: bound what they hold together (four channels of
+    // the largest probe).
+    if samples > 4 * MAX_PROBE_PIXELS {
+        return Err(too_large(
+            "samples in all its parts",
+            samples,
+            4 * MAX_PROBE_PIXELS,
+        ));
     }
     check_tile_coordinates(path, &meta)?;
     // Pedantic reading, so that a truncated or corrupted file is an error
@@ -86,7 +114,7 @@ fn load_exr(path: &Path) -> Result<RawImage, ProbeError> {
         .no_deep_data()
         .largest_resolution_level()
         .all_channels()
-        .first_valid_layer()
+        .all_layers()
         .all_attributes()
         .pedantic()
         .from_file(path)
@@ -94,45 +122,182 @@ fn load_exr(path: &Path) -> Result<RawImage, ProbeError> {
             path: path.to_path_buf(),
             source,
         })?;
-    let layer = image.layer_data;
-    let (width, height) = (layer.size.width(), layer.size.height());
-    if width == 0 || height == 0 {
-        return Err(ProbeError::EmptyImage {
-            path: path.to_path_buf(),
-            width,
-            height,
-        });
-    }
-    let channels = &layer.channel_data.list;
-    let full_resolution: Vec<(String, &AnyChannel<FlatSamples>)> = channels
+    let unsupported = |reason: String| ProbeError::UnsupportedFormat {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let parts = &image.layer_data;
+    let full_resolution: Vec<Vec<(String, &AnyChannel<FlatSamples>)>> = parts
         .iter()
-        .filter(|c| c.sampling == Vec2(1, 1))
-        .map(|c| (c.name.to_string(), c))
+        .map(|part| {
+            part.channel_data
+                .list
+                .iter()
+                .filter(|c| c.sampling == Vec2(1, 1))
+                .map(|c| (c.name.to_string(), c))
+                .collect()
+        })
         .collect();
+    let part_names: Vec<String> = parts
+        .iter()
+        .enumerate()
+        .map(|(i, part)| {
+            part.attributes
+                .layer_name
+                .as_ref()
+                .map_or_else(|| format!("part {i}"), |name| name.to_string())
+        })
+        .collect();
+    let (part, layer, colour) = choose_part(&full_resolution, &part_names).map_err(unsupported)?;
+    let part = &parts[part];
+    let (width, height) = (part.size.width(), part.size.height());
     let n = width * height;
     let to_vec =
         |c: &AnyChannel<FlatSamples>| -> Vec<f32> { c.sample_data.values_as_f32().collect() };
-    let rgb =
-        match colour_channels(&full_resolution).map_err(|reason| ProbeError::UnsupportedFormat {
+    let rgb: Vec<[f32; 3]> = match colour {
+        Colour::Rgb(r, g, b) => {
+            let (r, g, b) = (to_vec(r), to_vec(g), to_vec(b));
+            if r.len() != n || g.len() != n || b.len() != n {
+                return Err(truncated(path, n));
+            }
+            (0..n).map(|i| [r[i], g[i], b[i]]).collect()
+        }
+        Colour::Grey(y) => {
+            // OpenEXR's luminance/chroma images keep Y beside RY and BY
+            // (usually at a quarter of the resolution): Y alone is not
+            // their colour, and converting them is not implemented.
+            let channel = |name: &str| {
+                if layer.is_empty() {
+                    name.to_string()
+                } else {
+                    format!("{layer}.{name}")
+                }
+            };
+            let chroma: Vec<String> = ["RY", "BY"]
+                .iter()
+                .map(|c| channel(c))
+                .filter(|name| {
+                    part.channel_data
+                        .list
+                        .iter()
+                        .any(|c| c.name.to_string() == *name)
+                })
+                .collect();
+            if !chroma.is_empty() {
+                return Err(unsupported(format!(
+                    "luminance/chroma OpenEXR (Y with {}) is not supported; convert it to R, G, B",
+                    chroma.join(" and ")
+                )));
+            }
+            let y = to_vec(y);
+            if y.len() != n {
+                return Err(truncated(path, n));
+            }
+            y.into_iter().map(|l| [l, l, l]).collect()
+        }
+    };
+    let display = image.attributes.display_window;
+    let (display_width, display_height) = (display.size.width(), display.size.height());
+    if display_width == 0 || display_height == 0 || width == 0 || height == 0 {
+        return Err(ProbeError::EmptyImage {
             path: path.to_path_buf(),
-            reason,
-        })? {
-            Colour::Rgb(r, g, b) => {
-                let (r, g, b) = (to_vec(r), to_vec(g), to_vec(b));
-                if r.len() != n || g.len() != n || b.len() != n {
-                    return Err(truncated(path, n));
-                }
-                (0..n).map(|i| [r[i], g[i], b[i]]).collect()
-            }
-            Colour::Grey(y) => {
-                let y = to_vec(y);
-                if y.len() != n {
-                    return Err(truncated(path, n));
-                }
-                y.into_iter().map(|l| [l, l, l]).collect()
-            }
-        };
-    Ok(RawImage { width, height, rgb })
+            width: display_width,
+            height: display_height,
+        });
+    }
+    let data_origin = part.attributes.layer_position;
+    let (rgb, uncovered) = place_in_display(
+        rgb,
+        (width, height),
+        (i64::from(data_origin.0), i64::from(data_origin.1)),
+        (i64::from(display.position.0), i64::from(display.position.1)),
+        (display_width, display_height),
+    );
+    Ok(RawImage {
+        width: display_width,
+        height: display_height,
+        rgb,
+        uncovered,
+    })
+}
+
+/// The part of a (possibly multi-part) EXR that holds the colour, given
+/// each part's full-resolution channels (name, channel) and its name: the
+/// one part in which [`colour_channels`] finds a colour, with the layer
+/// prefix and channels found there. Several such parts are refused, naming
+/// them, as several layers are.
+fn choose_part<'a, C>(
+    parts: &'a [Vec<(String, &'a C)>],
+    names: &[String],
+) -> Result<(usize, &'a str, Colour<'a, C>), String> {
+    let mut found = Vec::new();
+    let mut failures = Vec::new();
+    for (i, channels) in parts.iter().enumerate() {
+        match colour_channels(channels) {
+            Ok((layer, colour)) => found.push((i, layer, colour)),
+            Err(reason) => failures.push((i, reason)),
+        }
+    }
+    match (found.len(), parts.len()) {
+        (1, _) => Ok(found.remove(0)),
+        (0, 1) => Err(failures.remove(0).1),
+        (0, _) => {
+            let reasons: Vec<String> = failures
+                .iter()
+                .map(|(i, reason)| format!("{}: {reason}", names[*i]))
+                .collect();
+            Err(format!(
+                "OpenEXR with {} parts, none of which holds a colour ({})",
+                parts.len(),
+                reasons.join("; ")
+            ))
+        }
+        _ => {
+            let candidates: Vec<&str> = found.iter().map(|(i, ..)| names[*i].as_str()).collect();
+            Err(format!(
+                "OpenEXR with several parts that could be the colour ({}); \
+                 give a file whose colour is in one part",
+                candidates.join(", ")
+            ))
+        }
+    }
+}
+
+/// Places the `data_size` pixels whose top-left pixel is at `data_origin`
+/// into the display window at `display_origin` of `display_size` pixels:
+/// data outside the window is dropped, and window pixels without data are
+/// black. Returns the window's pixels and how many of them had no data.
+fn place_in_display(
+    rgb: Vec<[f32; 3]>,
+    data_size: (usize, usize),
+    data_origin: (i64, i64),
+    display_origin: (i64, i64),
+    display_size: (usize, usize),
+) -> (Vec<[f32; 3]>, usize) {
+    if data_origin == display_origin && data_size == display_size {
+        return (rgb, 0);
+    }
+    let (w, h) = (display_size.0 as i64, display_size.1 as i64);
+    let (dw, dh) = (data_size.0 as i64, data_size.1 as i64);
+    let mut out = vec![[0.0f32; 3]; display_size.0 * display_size.1];
+    // The overlap in display coordinates, relative to the window.
+    let x0 = (data_origin.0 - display_origin.0).max(0);
+    let x1 = (data_origin.0 + dw - display_origin.0).min(w);
+    let y0 = (data_origin.1 - display_origin.1).max(0);
+    let y1 = (data_origin.1 + dh - display_origin.1).min(h);
+    let mut covered = 0;
+    if x0 < x1 && y0 < y1 {
+        for y in y0..y1 {
+            let data_row = (y + display_origin.1 - data_origin.1) * dw;
+            let from = (data_row + x0 + display_origin.0 - data_origin.0) as usize;
+            let to = (y * w + x0) as usize;
+            let len = (x1 - x0) as usize;
+            out[to..to + len].copy_from_slice(&rgb[from..from + len]);
+            covered += len;
+        }
+    }
+    let uncovered = out.len() - covered;
+    (out, uncovered)
 }
 
 /// Where an EXR's colour comes from.
@@ -147,7 +312,9 @@ enum Colour<'a, C> {
 /// prefix ("beauty" in "beauty.R") that has all of R, G, B, else the one
 /// that has Y. A choice between two layers is refused, naming them, rather
 /// than guessed.
-fn colour_channels<'a, C>(channels: &'a [(String, &'a C)]) -> Result<Colour<'a, C>, String> {
+fn colour_channels<'a, C>(
+    channels: &'a [(String, &'a C)],
+) -> Result<(&'a str, Colour<'a, C>), String> {
     let get = |layer: &str, name: &str| {
         channels
             .iter()
@@ -176,16 +343,16 @@ fn colour_channels<'a, C>(channels: &'a [(String, &'a C)]) -> Result<Colour<'a, 
     let grey = |layer: &str| get(layer, "Y").map(Colour::Grey);
     let picks = [&rgb as &dyn Fn(&str) -> Option<Colour<'a, C>>, &grey];
     if let Some(colour) = picks.iter().find_map(|pick| pick("")) {
-        return Ok(colour);
+        return Ok(("", colour));
     }
     for pick in picks {
-        let mut found: Vec<(&str, Colour<'a, C>)> = layers
+        let mut found: Vec<(&'a str, Colour<'a, C>)> = layers
             .iter()
             .filter_map(|layer| Some((*layer, pick(layer)?)))
             .collect();
         match found.len() {
             0 => continue,
-            1 => return Ok(found.remove(0).1),
+            1 => return Ok(found.remove(0)),
             _ => {
                 let names: Vec<&str> = found.iter().map(|(layer, _)| *layer).collect();
                 return Err(format!(
@@ -304,5 +471,33 @@ fn load_hdr(path: &Path) -> Result<RawImage, ProbeError> {
         });
     }
     let rgb = decoded.pixels().map(|p| p.0).collect();
-    Ok(RawImage { width, height, rgb })
+    Ok(RawImage {
+        width,
+        height,
+        rgb,
+        uncovered: 0,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::place_in_display;
+
+    /// Data wholly outside the display window leaves it black, every pixel
+    /// counted; data covering it exactly is passed through.
+    #[test]
+    fn place_in_display_handles_no_overlap_and_exact_cover() {
+        let data = vec![[1.0f32; 3]; 6];
+        let (out, uncovered) = place_in_display(data.clone(), (3, 2), (10, 10), (0, 0), (4, 2));
+        assert_eq!((out.len(), uncovered), (8, 8));
+        assert!(out.iter().all(|p| *p == [0.0; 3]));
+        let (out, uncovered) = place_in_display(data.clone(), (3, 2), (-3, 0), (0, 0), (4, 2));
+        assert_eq!(
+            (out.len(), uncovered),
+            (8, 8),
+            "touching the left edge only"
+        );
+        let (out, uncovered) = place_in_display(data.clone(), (3, 2), (7, -1), (7, -1), (3, 2));
+        assert_eq!((out, uncovered), (data, 0));
+    }
 }

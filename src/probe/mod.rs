@@ -150,6 +150,8 @@ pub struct Probe {
     luminance: Vec<f32>,
     row_solid_angle: Vec<f64>,
     bad_pixels: usize,
+    /// Pixels of an OpenEXR display window its data window does not cover.
+    uncovered_pixels: usize,
     rotation: RotationY,
     /// The pixels' edges, for finding the pixel of a direction.
     grid: PixelGrid,
@@ -178,6 +180,7 @@ impl Probe {
             },
         )?;
         probe.path = Some(path.to_path_buf());
+        probe.uncovered_pixels = raw.uncovered;
         Ok(probe)
     }
 
@@ -250,6 +253,7 @@ impl Probe {
             luminance,
             row_solid_angle,
             bad_pixels,
+            uncovered_pixels: 0,
             rotation: RotationY::from_degrees(options.rotation_degrees),
             grid: PixelGrid::new(width, height),
             options,
@@ -300,6 +304,37 @@ impl Probe {
     /// How many pixels had a negative, NaN or infinite channel (clamped to 0).
     pub fn bad_pixels(&self) -> usize {
         self.bad_pixels
+    }
+
+    /// How many pixels of an OpenEXR file's display window (the lat-long
+    /// frame) its data window does not cover: they are black, as OpenEXR
+    /// shows them. 0 for every other probe.
+    pub fn uncovered_pixels(&self) -> usize {
+        self.uncovered_pixels
+    }
+
+    /// What to tell the user about how the pixels were read, one line each
+    /// (clamped pixels, and display-window pixels without data), naming the
+    /// file; empty for a clean probe. The library never prints them.
+    pub fn load_warnings(&self) -> Vec<String> {
+        let name = self
+            .path
+            .as_ref()
+            .map_or_else(|| "probe".to_string(), |p| p.display().to_string());
+        let mut warnings = Vec::new();
+        if self.bad_pixels > 0 {
+            warnings.push(format!(
+                "{name}: {} pixel(s) with negative, NaN or infinite values clamped to 0",
+                self.bad_pixels
+            ));
+        }
+        if self.uncovered_pixels > 0 {
+            warnings.push(format!(
+                "{name}: {} of its {}×{} display-window pixels are outside its data window and black",
+                self.uncovered_pixels, self.width, self.height
+            ));
+        }
+        warnings
     }
 
     /// The (clamped, scaled) radiance of pixel column `i`, row `j`.

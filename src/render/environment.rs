@@ -72,12 +72,8 @@ pub fn build_sampler_reporting(
                 .rotation_degrees(f64::from(*rotation_degrees))
                 .scale(*scale);
             let probe = Probe::load(path, options)?;
-            if probe.bad_pixels() > 0 {
-                warn(format!(
-                    "{}: {} pixel(s) with negative, NaN or infinite values clamped to 0",
-                    path.display(),
-                    probe.bad_pixels()
-                ));
+            for warning in probe.load_warnings() {
+                warn(warning);
             }
             probe_sampler(name, probe, describe(path))
         }
