@@ -160,3 +160,32 @@ fn tiny_scenes_are_visible() {
         "scale 1 covers {b} pixels, scale 1e-6 {t}"
     );
 }
+
+/// A ground plane as large as users make "infinite" ones, up to 2e12 (whose
+/// corners are at the coordinate limit, 1e12), seen from 1 unit above it, is
+/// hit where it is and shaded without acne: under a sky of 1 a diffuse plane
+/// of albedo 0.5 reads 0.5 over the whole lower half of the image. At 1e6
+/// camera rays began to miss it (the f32 test could not tell the sign of a
+/// distance of 8 to a triangle of 1e6, and rejected it), at 1e7 it was
+/// invisible, and past an edge of about 4e9 its triangles were dropped.
+#[test]
+fn huge_ground_planes_are_hit_and_shaded() {
+    let env = ConstantEnvironment::new(Vec3::ONE, ConstantSampling::Cosine);
+    for size in ["1e4", "1e6", "1e8", "1e10", "2e12"] {
+        let s = scene(&format!(
+            "[camera]\neye = [0, 1, 0]\ntarget = [0, 0.5, -4]\nfov = 60\n[film]\nwidth = 32\nheight = 32\n\
+             [environment]\nconstant = [1, 1, 1]\n[[plane]]\ncenter = [0, 0, 0]\nsize = {size}\nalbedo = [0.5, 0.5, 0.5]\n"
+        ));
+        assert!(s.warnings.is_empty(), "size {size}: {:?}", s.warnings);
+        let (image, _) =
+            render(&s, &env, &settings(), &indicatif::ProgressBar::hidden()).expect("renders");
+        let bottom = &image.pixels[image.pixels.len() / 2 + 32..];
+        let off = bottom.iter().filter(|p| (p.x - 0.5).abs() >= 1e-3).count();
+        assert_eq!(
+            off,
+            0,
+            "size {size}: {off} of {} ground pixels are not 0.5",
+            bottom.len()
+        );
+    }
+}

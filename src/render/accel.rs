@@ -16,7 +16,7 @@
 //! of the scene, and every result is the same as unscaled arithmetic.
 
 use crate::render::bvh8::{self, Bvh8, RayConsts};
-use crate::render::robust::barycentric_point_error;
+use crate::render::robust::{barycentric_point_error, gamma};
 use crate::render::triangle::WatertightRay;
 use glam::{Vec2, Vec3, Vec3A};
 use obvhs::{
@@ -66,6 +66,9 @@ pub struct Hit {
     pub point: Vec3,
     /// Per-component bound on the rounding error of `point`.
     pub point_error: Vec3,
+    /// The triangle's index in the BVH's primitive order, for
+    /// [`Accel::closest_hit_from`] and [`Accel::occluded_from`].
+    primitive: u32,
 }
 
 /// The acceleration structure. An empty scene has no BVH and every ray misses.
@@ -168,10 +171,37 @@ impl Accel {
     /// `direction` must be unit length and finite.
     #[inline]
     pub fn closest_hit(&self, origin: Vec3, direction: Vec3, t_max: f32) -> Option<Hit> {
+        self.closest(origin, direction, t_max, u32::MAX)
+    }
+
+    /// [`Accel::closest_hit`] for a ray leaving the surface at `from`, its
+    /// origin offset from `from.point` to the side `direction` goes
+    /// ([`crate::render::robust::offset_ray_origin`]): `from`'s triangle is
+    /// not tested, as the ray cannot meet it again.
+    #[inline]
+    pub fn closest_hit_from(
+        &self,
+        from: &Hit,
+        origin: Vec3,
+        direction: Vec3,
+        t_max: f32,
+    ) -> Option<Hit> {
+        self.closest(origin, direction, t_max, from.primitive)
+    }
+
+    /// [`Accel::occluded`] for a ray leaving the surface at `from`, as in
+    /// [`Accel::closest_hit_from`].
+    #[inline]
+    pub fn occluded_from(&self, from: &Hit, origin: Vec3, direction: Vec3, t_max: f32) -> bool {
+        self.occluded_leaving(origin, direction, t_max, from.primitive)
+    }
+
+    #[inline]
+    fn closest(&self, origin: Vec3, direction: Vec3, t_max: f32, leaving: u32) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
         let origin = origin * self.scale;
         let t_max = t_max * self.scale;
-        let watertight = WatertightRay::new(origin, direction);
+        let watertight = WatertightRay::new(origin, direction).leaving(leaving);
         let wide = match (&self.bvh8, self.wide) {
             (Some(bvh8), true) => bvh8.closest(
                 &RayConsts::new(origin, direction),
@@ -185,6 +215,9 @@ impl Accel {
             let ray = make_ray(origin, direction, t_max);
             let mut closest = None;
             bvh.ray_traverse(ray, &mut RayHit::none(), |r, id| {
+                if !watertight.tests(id as u32) {
+                    return f32::INFINITY;
+                }
                 match watertight.intersect(&self.vertices[id], r.tmax) {
                     Some(h) => {
                         closest = Some((id, h));
@@ -198,25 +231,45 @@ impl Accel {
         let (id, h) = closest?;
         let v = self.vertices[id].map(Vec3::from);
         let b = h.barycentric;
-        let point = b[0] * v[0] + b[1] * v[1] + b[2] * v[2];
+        // The hit point from the barycentrics, or along the ray, whichever
+        // is known better: interpolating the vertices of a triangle far
+        // larger than the hit's distance (a ground plane of 1e10 seen from
+        // 1 above it) is off by up to γ₇ times their size, while o + t·d is
+        // off by t's error and two roundings.
+        let interpolated = b[0] * v[0] + b[1] * v[1] + b[2] * v[2];
+        let interpolated_error = barycentric_point_error(b, v);
+        let along = origin + h.t * direction;
+        let along_error =
+            direction.abs() * h.t_error + gamma(2) * (origin.abs() + (h.t * direction).abs());
+        let (point, point_error) = if along_error.max_element() < interpolated_error.max_element() {
+            (along, along_error)
+        } else {
+            (interpolated, interpolated_error)
+        };
         Some(Hit {
             t: h.t * self.inv_scale,
             triangle: self.scene_index[id],
             barycentric: Vec2::new(b[1], b[2]),
             point: point * self.inv_scale,
-            point_error: barycentric_point_error(b, v) * self.inv_scale,
+            point_error: point_error * self.inv_scale,
+            primitive: id as u32,
         })
     }
 
     /// Whether anything lies on the segment `origin + t·direction`, `0 < t < t_max`.
     #[inline]
     pub fn occluded(&self, origin: Vec3, direction: Vec3, t_max: f32) -> bool {
+        self.occluded_leaving(origin, direction, t_max, u32::MAX)
+    }
+
+    #[inline]
+    fn occluded_leaving(&self, origin: Vec3, direction: Vec3, t_max: f32, leaving: u32) -> bool {
         let Some(bvh) = self.bvh.as_ref() else {
             return false;
         };
         let origin = origin * self.scale;
         let t_max = t_max * self.scale;
-        let watertight = WatertightRay::new(origin, direction);
+        let watertight = WatertightRay::new(origin, direction).leaving(leaving);
         if let (Some(bvh8), true) = (&self.bvh8, self.wide)
             && let Some(hit) = bvh8.occluded(
                 &RayConsts::new(origin, direction),
@@ -229,6 +282,9 @@ impl Accel {
         }
         let ray = make_ray(origin, direction, t_max);
         !bvh.ray_traverse_miss(ray, |r, id| {
+            if !watertight.tests(id as u32) {
+                return f32::INFINITY;
+            }
             watertight
                 .intersect(&self.vertices[id], r.tmax)
                 .map_or(f32::INFINITY, |h| h.t)
@@ -286,6 +342,70 @@ mod tests {
             .expect("hit");
         assert!((hit.t - 2.0).abs() < 1e-6);
         assert!(accel.occluded(Vec3::ZERO, -Vec3::Z, f32::INFINITY));
+    }
+
+    /// Triangles up to the coordinate limit are hit where they are, by both
+    /// queries (a ground plane of 2e12 was missed once it was kept).
+    #[test]
+    fn huge_triangles_are_hit() {
+        for h in [5e9f32, 1e12] {
+            let accel = Accel::build(&[
+                tri(
+                    Vec3::new(-h, 0.0, h),
+                    Vec3::new(h, 0.0, h),
+                    Vec3::new(h, 0.0, -h),
+                ),
+                tri(
+                    Vec3::new(-h, 0.0, h),
+                    Vec3::new(h, 0.0, -h),
+                    Vec3::new(-h, 0.0, -h),
+                ),
+            ]);
+            let origin = Vec3::new(0.0, 1.0, 0.0);
+            let d = Vec3::new(0.1, -1.0, -0.3).normalize();
+            let hit = accel.closest_hit(origin, d, f32::INFINITY).expect("hit");
+            let p = origin + hit.t * d;
+            assert!(
+                p.y.abs() < 1e-5 && (hit.t - 1.0 / -d.y).abs() < 1e-5,
+                "h {h}: t {} at {p}",
+                hit.t
+            );
+            assert!(accel.occluded(origin, d, f32::INFINITY), "h {h}");
+        }
+    }
+
+    /// A ray leaving a hit does not meet its own triangle again and still
+    /// meets the others: from the floor up to a ceiling, and back down.
+    #[test]
+    fn rays_leaving_a_hit_skip_only_its_triangle() {
+        let floor = tri(
+            Vec3::new(-5.0, 0.0, 5.0),
+            Vec3::new(5.0, 0.0, 5.0),
+            Vec3::new(0.0, 0.0, -5.0),
+        );
+        let ceiling = tri(
+            Vec3::new(-5.0, 2.0, 5.0),
+            Vec3::new(0.0, 2.0, -5.0),
+            Vec3::new(5.0, 2.0, 5.0),
+        );
+        let accel = Accel::build(&[floor, ceiling]);
+        let down = accel
+            .closest_hit(Vec3::new(0.1, 1.0, 0.2), -Vec3::Y, f32::INFINITY)
+            .expect("floor");
+        assert_eq!(down.triangle, 0);
+        let spawn = crate::render::robust::offset_ray_origin(
+            down.point,
+            down.point_error,
+            Vec3::Y,
+            Vec3::Y,
+        );
+        let up = accel
+            .closest_hit_from(&down, spawn, Vec3::Y, f32::INFINITY)
+            .expect("ceiling");
+        assert_eq!(up.triangle, 1);
+        assert!((up.t - 2.0).abs() < 1e-5);
+        assert!(accel.occluded_from(&down, spawn, Vec3::Y, f32::INFINITY));
+        assert!(!accel.occluded_from(&down, spawn, Vec3::Y, 1.9));
     }
 
     #[test]

@@ -351,7 +351,7 @@ mod avx2 {
             // near so that the nearest pops first.
             let mut leaves = by_rank(hits & u32::from(node.leaves), ray.octant);
             while let Some(range) = next_leaf(node, &mut leaves, ray.octant) {
-                for p in range {
+                for p in range.filter(|&p| triangle.tests(p)) {
                     // SAFETY: leaves refer below `bvh.primitives`, and
                     // `prims` is at least that long (checked by the caller).
                     let prim = unsafe { prims.get_unchecked(p as usize) };
@@ -396,7 +396,7 @@ mod avx2 {
             let (entries, hits) = child_hits(node, ray, t_max);
             let mut leaves = by_rank(hits & u32::from(node.leaves), ray.octant);
             while let Some(range) = next_leaf(node, &mut leaves, ray.octant) {
-                for p in range {
+                for p in range.filter(|&p| triangle.tests(p)) {
                     // SAFETY: as in `occluded`.
                     let prim = unsafe { prims.get_unchecked(p as usize) };
                     if let Some(h) = triangle.intersect(prim, t_max) {

@@ -89,6 +89,14 @@ impl Transform {
     }
 }
 
+/// The largest coordinate magnitude a triangle may have (world units); past
+/// it a triangle is dropped and counted. It is the range the tests cover
+/// (ground planes up to 2e12 across, tests/stress_scale.rs). The hit test
+/// falls back to f64 for triangles much larger than their distance to a
+/// ray, and f64 in turn loses a hit on a triangle about 1e14 times larger
+/// than its distance (measured: a plane of 1e15 seen from 1 above).
+pub const MAX_COORDINATE: f32 = 1e12;
+
 impl Geometry {
     /// Adds a material and returns its index.
     pub fn add_material(&mut self, material: Material) -> u32 {
@@ -107,13 +115,23 @@ impl Geometry {
         material: u32,
     ) -> bool {
         let w = v.map(|p| xf.point(p));
-        let face = (w[1] - w[0]).cross(w[2] - w[0]);
+        // The normal in f64: in f32 the cross product's length overflowed
+        // past an edge of about 4e9, which dropped large ground planes.
+        let d = w.map(|p| p.as_dvec3());
+        let face = (d[1] - d[0]).cross(d[2] - d[0]);
         let area2 = face.length();
-        if !w.iter().all(|p| p.is_finite()) || !area2.is_normal() || !(area2 * area2).is_normal() {
+        let in_range = w
+            .iter()
+            .all(|p| p.is_finite() && p.abs().max_element() <= MAX_COORDINATE);
+        // The lower bound is the traversal's: the watertight test multiplies
+        // coordinate differences, which must not underflow f32.
+        // (false for a NaN area)
+        let big_enough = area2 * area2 >= f64::from(f32::MIN_POSITIVE);
+        if !in_range || !big_enough {
             self.dropped += 1;
             return false;
         }
-        let geometric = face / area2;
+        let geometric = (face / area2).as_vec3();
         let shading = normals
             .map(|ns| ns.map(|n| xf.normal(n)))
             .filter(|ns| ns.iter().all(|n| n.is_finite() && n.length_squared() > 0.5))

@@ -216,8 +216,16 @@ impl Tracer<'_> {
         // of the vertex that shot `dir`.
         let mut previous: Option<(Option<Hemisphere>, f32)> = None;
         let mut depth = 0u32;
+        // The surface the current ray leaves from (none for the camera's).
+        let mut leaving = None;
         loop {
-            let Some(hit) = scene.accel.closest_hit(origin, dir, f32::INFINITY) else {
+            let found = match &leaving {
+                Some(from) => scene
+                    .accel
+                    .closest_hit_from(from, origin, dir, f32::INFINITY),
+                None => scene.accel.closest_hit(origin, dir, f32::INFINITY),
+            };
+            let Some(hit) = found else {
                 match previous {
                     None => {
                         st.camera_misses += 1;
@@ -245,7 +253,14 @@ impl Tracer<'_> {
             let w0 = 1.0 - u - v;
             let (v0, v1, v2) = (Vec3::from(tri.v0), Vec3::from(tri.v1), Vec3::from(tri.v2));
             let wo = -dir;
-            let mut ng = (v1 - v0).cross(v2 - v0).normalize();
+            // In f64: the f32 cross product overflows for a triangle with
+            // edges past about 4e9 (a large ground plane), and underflows
+            // below about 1e-19.
+            let mut ng = (v1 - v0)
+                .as_dvec3()
+                .cross((v2 - v0).as_dvec3())
+                .normalize()
+                .as_vec3();
             if ng.dot(wo) < 0.0 {
                 ng = -ng;
             }
@@ -301,7 +316,7 @@ impl Tracer<'_> {
                         continue;
                     }
                     st.shadow_rays += 1;
-                    if !scene.accel.occluded(spawn, wi, f32::INFINITY) {
+                    if !scene.accel.occluded_from(&hit, spawn, wi, f32::INFINITY) {
                         radiance += contribution;
                     }
                 }
@@ -334,6 +349,7 @@ impl Tracer<'_> {
             previous = Some((domain, bs.pdf));
             origin = spawn;
             dir = wi;
+            leaving = Some(hit);
             st.bounce_rays += 1;
         }
         Ok(radiance)

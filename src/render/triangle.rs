@@ -7,10 +7,13 @@
 //! obvhs 0.4 ships, computes each triangle's edges separately and lets rays
 //! slip through the cracks). Edge values that round to zero are recomputed
 //! in f64, and hits closer than the error bound of `t` are rejected, so a
-//! ray leaving an offset origin never re-hits its own triangle.
+//! ray leaving an offset origin never re-hits its own triangle. Where that
+//! bound does not leave the sign of `t` known (a triangle much larger than
+//! its distance to the ray), `t` and the barycentrics are computed again in
+//! f64; each hit carries the error bound of its `t`.
 
 use crate::render::robust::gamma;
-use glam::{DVec2, Vec3, Vec3A};
+use glam::{DVec2, DVec3, Vec3, Vec3A};
 
 /// A ray in the sheared frame of the watertight test, built once per ray.
 #[derive(Clone, Copy, Debug)]
@@ -22,6 +25,9 @@ pub struct WatertightRay {
     /// Shear taking the direction to +z: `(-dx/dz, -dy/dz, 1/dz)` in the
     /// permuted axes.
     shear: Vec3,
+    /// The primitive the ray leaves from, which the traversals do not test
+    /// (`u32::MAX` for none): see [`WatertightRay::leaving`].
+    leaving: u32,
 }
 
 /// A hit: distance along the ray's direction and the barycentric weights
@@ -29,6 +35,8 @@ pub struct WatertightRay {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TriangleHit {
     pub t: f32,
+    /// A bound on the error of `t` (from the rounding of the test).
+    pub t_error: f32,
     pub barycentric: [f32; 3],
 }
 
@@ -46,7 +54,26 @@ impl WatertightRay {
             origin: Vec3A::from(origin),
             kz,
             shear: Vec3::new(-dx / dz, -dy / dz, 1.0 / dz),
+            leaving: u32::MAX,
         }
+    }
+
+    /// The same ray, leaving the surface of primitive `primitive` from an
+    /// origin offset past its hit point's error to the side the ray goes
+    /// ([`crate::render::robust::offset_ray_origin`]). The ray cannot meet
+    /// that (flat) triangle again at t > 0, so it is not tested: its test
+    /// would only find a distance within rounding of 0, which for a large
+    /// triangle (a floor) takes the f64 path every time.
+    #[inline]
+    pub fn leaving(mut self, primitive: u32) -> Self {
+        self.leaving = primitive;
+        self
+    }
+
+    /// Whether the traversals test primitive `p`.
+    #[inline(always)]
+    pub fn tests(&self, p: u32) -> bool {
+        p != self.leaving
     }
 
     /// The vertex translated to the ray origin, permuted to (KX, KY, KZ) and
@@ -112,6 +139,27 @@ impl WatertightRay {
         let sz = self.shear.z;
         let (z0, z1, z2) = (p0.z * sz, p1.z * sz, p2.z * sz);
         let t_scaled = e0 * z0 + e1 * z1 + e2 * z2;
+        // The error bound of t_scaled (PBR 4th ed. §6.8.4's bound on t,
+        // times |det|): bounds on the errors of the transformed z, x, y, of
+        // the edge functions and of their sum with the z's.
+        let max_z = z0.abs().max(z1.abs()).max(z2.abs());
+        let delta_z = gamma(3) * max_z;
+        let max_x = p0.x.abs().max(p1.x.abs()).max(p2.x.abs());
+        let max_y = p0.y.abs().max(p1.y.abs()).max(p2.y.abs());
+        let delta_x = gamma(5) * (max_x + max_z);
+        let delta_y = gamma(5) * (max_y + max_z);
+        let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+        let max_e = e0.abs().max(e1.abs()).max(e2.abs());
+        let delta_scaled = 3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e);
+        // (false for a NaN or an overflow)
+        let sign_known = t_scaled.abs() > delta_scaled;
+        if !sign_known {
+            // The sign of t is not known in f32 (or something overflowed):
+            // a ray near a triangle far larger than its distance to it (a
+            // ground plane of 1e6 seen from 1 above it), or leaving a
+            // surface. Decide it in f64.
+            return self.intersect_precise::<KX, KY, KZ>(v, t_max);
+        }
         // Range test before the division (t = t_scaled / det).
         if det < 0.0 && (t_scaled >= 0.0 || t_scaled < t_max * det) {
             return None;
@@ -124,27 +172,85 @@ impl WatertightRay {
         if t.is_nan() || t >= t_max {
             return None;
         }
-        // Reject t within its own rounding error of 0 (PBR 4th ed. §6.8.4):
-        // bounds on the errors of the transformed z, x, y, of the edge
-        // functions and of t.
-        let max_z = z0.abs().max(z1.abs()).max(z2.abs());
-        let delta_z = gamma(3) * max_z;
-        let max_x = p0.x.abs().max(p1.x.abs()).max(p2.x.abs());
-        let max_y = p0.y.abs().max(p1.y.abs()).max(p2.y.abs());
-        let delta_x = gamma(5) * (max_x + max_z);
-        let delta_y = gamma(5) * (max_y + max_z);
-        let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
-        let max_e = e0.abs().max(e1.abs()).max(e2.abs());
-        let delta_t =
-            3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) * inv_det.abs();
-        if t <= delta_t {
-            return None;
-        }
         Some(TriangleHit {
             t,
+            t_error: delta_scaled * inv_det.abs() + gamma(1) * t,
             barycentric: [e0 * inv_det, e1 * inv_det, e2 * inv_det],
         })
     }
+
+    /// The distance and barycentrics of a triangle that the f32 test found
+    /// around the ray but whose `t` it could not tell the sign of, in f64:
+    /// the same sheared frame and edge functions from the same f32 vertices
+    /// and ray, with f64's error bounds. Whether the ray passes through the
+    /// triangle stays the f32 edge test's decision, which is consistent
+    /// across shared edges (watertightness). A hit within f64's error of 0
+    /// is rejected.
+    #[inline(always)]
+    fn intersect_precise<const KX: usize, const KY: usize, const KZ: usize>(
+        &self,
+        v: &[Vec3A; 3],
+        t_max: f32,
+    ) -> Option<TriangleHit> {
+        // The f32 shear, exactly: the frame of a ray whose direction is the
+        // given one to within the shear's rounding (an ulp), in which the
+        // edge test was decided.
+        let o = Vec3::from(self.origin).as_dvec3().to_array();
+        let shear = self.shear.as_dvec3();
+        let transform = |p: Vec3A| {
+            let p = Vec3::from(p).as_dvec3().to_array();
+            let a = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
+            let z = a[KZ];
+            DVec3::new(a[KX] + shear.x * z, a[KY] + shear.y * z, z)
+        };
+        let (p0, p1, p2) = (transform(v[0]), transform(v[1]), transform(v[2]));
+        let e0 = p1.x * p2.y - p1.y * p2.x;
+        let e1 = p2.x * p0.y - p2.y * p0.x;
+        let e2 = p0.x * p1.y - p0.y * p1.x;
+        let det = e0 + e1 + e2;
+        if det == 0.0 {
+            return None;
+        }
+        let (z0, z1, z2) = (p0.z * shear.z, p1.z * shear.z, p2.z * shear.z);
+        let t_scaled = e0 * z0 + e1 * z1 + e2 * z2;
+        let max_z = z0.abs().max(z1.abs()).max(z2.abs());
+        let delta_z = gamma64(3) * max_z;
+        let max_x = p0.x.abs().max(p1.x.abs()).max(p2.x.abs());
+        let max_y = p0.y.abs().max(p1.y.abs()).max(p2.y.abs());
+        let delta_x = gamma64(5) * (max_x + max_z);
+        let delta_y = gamma64(5) * (max_y + max_z);
+        let delta_e = 2.0 * (gamma64(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+        let max_e = e0.abs().max(e1.abs()).max(e2.abs());
+        let delta_scaled = 3.0 * (gamma64(3) * max_e * max_z + delta_e * max_z + delta_z * max_e);
+        // t > 0 beyond its error, and below t_max.
+        let ahead = t_scaled * det.signum() > delta_scaled;
+        if !ahead {
+            return None;
+        }
+        let inv_det = 1.0 / det;
+        let t = t_scaled * inv_det;
+        // f32 rounds t to nearest; a hit that rounds up to t_max is past it.
+        let t32 = t as f32;
+        let within = t32 > 0.0 && t32 < t_max;
+        if !within {
+            return None;
+        }
+        Some(TriangleHit {
+            t: t32,
+            t_error: (delta_scaled * inv_det.abs()) as f32 + gamma(1) * t32,
+            barycentric: [
+                (e0 * inv_det) as f32,
+                (e1 * inv_det) as f32,
+                (e2 * inv_det) as f32,
+            ],
+        })
+    }
+}
+
+/// γ(n) for f64 roundings.
+const fn gamma64(n: u32) -> f64 {
+    let nu = n as f64 * (f64::EPSILON * 0.5);
+    nu / (1.0 - nu)
 }
 
 #[cfg(test)]
@@ -213,8 +319,78 @@ mod tests {
         }
     }
 
+    /// A ray 1 unit above a triangle 1e10 across, at a shallow angle: the
+    /// f32 test cannot tell the sign of its t (8) and hands it to f64,
+    /// which finds it; the rejection of hits within rounding of 0 still
+    /// holds there (a ray leaving the triangle's plane upwards misses).
+    #[test]
+    fn a_hit_on_a_huge_triangle_is_found_in_f64() {
+        let h = 5e9f32;
+        let big = tri(
+            Vec3::new(-h, 0.0, h),
+            Vec3::new(h, 0.0, h),
+            Vec3::new(0.0, 0.0, -h),
+        );
+        let o = Vec3::new(0.0, 1.0, 0.0);
+        let d = Vec3::new(0.0, -0.125, -1.0).normalize();
+        let hit = WatertightRay::new(o, d)
+            .intersect(&big, f32::INFINITY)
+            .expect("hit");
+        let exact = 1.0 / f64::from(-d.y);
+        assert!((f64::from(hit.t) - exact).abs() < 1e-5, "t {}", hit.t);
+        assert!(f64::from(hit.t_error) >= (f64::from(hit.t) - exact).abs());
+        // Far below the γ₇ · 5e9 ≈ 2e3 of interpolating its vertices.
+        assert!(hit.t_error < 1e-3, "t_error {}", hit.t_error);
+        let up = WatertightRay::new(
+            Vec3::new(0.0, 1e-6, 0.0),
+            Vec3::new(0.0, 0.125, -1.0).normalize(),
+        );
+        assert!(up.intersect(&big, f32::INFINITY).is_none());
+    }
+
+    /// A ray leaving a primitive is not tested against it.
+    #[test]
+    fn leaving_marks_the_one_primitive_not_tested() {
+        let ray = WatertightRay::new(Vec3::ZERO, Vec3::X);
+        assert!(ray.tests(0) && ray.tests(7));
+        let leaving = ray.leaving(7);
+        assert!(leaving.tests(0) && !leaving.tests(7));
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(512))]
+        /// `t_error` bounds the error of a hit's `t` against the exact
+        /// distance to the triangle's plane (in f64, from the same f32
+        /// inputs), at any scale and for triangles up to 1e6 times larger
+        /// than the distance to them: both the f32 and the f64 paths.
+        #[test]
+        fn t_error_bounds_the_error_of_t(
+            exponent in -30i32..30,
+            size in 0i32..20,
+            ax in -1.0f32..1.0, az in -1.0f32..1.0,
+            bx in -1.0f32..1.0, bz in -1.0f32..1.0,
+            cx in -1.0f32..1.0, cz in -1.0f32..1.0,
+            tilt in -0.5f32..0.5,
+            dx in -1.0f32..1.0, dz in -1.0f32..1.0,
+        ) {
+            let k = 2f32.powi(exponent);
+            let s = k * 2f32.powi(size);
+            let corner = |x: f32, z: f32| Vec3::new(x * s, tilt * x * s, z * s);
+            let t3 = tri(corner(ax, az), corner(bx, bz), corner(cx, cz));
+            let o = Vec3::new(0.0, k, 0.0);
+            let d = Vec3::new(dx, -1.0, dz).normalize();
+            if let Some(hit) = WatertightRay::new(o, d).intersect(&t3, f32::INFINITY) {
+                let v: Vec<DVec3> = t3.iter().map(|p| Vec3::from(*p).as_dvec3()).collect();
+                let n = (v[1] - v[0]).cross(v[2] - v[0]);
+                let exact = n.dot(v[0] - o.as_dvec3()) / n.dot(d.as_dvec3());
+                let err = (f64::from(hit.t) - exact).abs();
+                prop_assert!(
+                    err <= f64::from(hit.t_error) + 1e-9 * exact.abs(),
+                    "t {} exact {exact} error {err} > bound {}", hit.t, hit.t_error
+                );
+            }
+        }
+
         /// Watertightness: a ray aimed at a point of the shared edge of two
         /// triangles, at any scale, hits at least one of them.
         #[test]

@@ -285,7 +285,7 @@ impl Scene {
                 })?;
             if report.dropped > 0 {
                 warnings.push(format!(
-                    "{}: dropped {} degenerate or non-finite triangles",
+                    "{}: dropped {} degenerate, non-finite or out-of-range (beyond ±1e12) triangles",
                     file.display(),
                     report.dropped
                 ));
@@ -305,7 +305,7 @@ impl Scene {
             let report = geometry.add_mesh_data(&mesh, &Transform::IDENTITY, material);
             if report.triangles == 0 {
                 warnings.push(format!(
-                    "sphere[{i}]: radius {} leaves no triangle f32 can hold; it is left out",
+                    "sphere[{i}]: radius {} leaves no triangle the renderer can hold (within ±1e12, of an area f32 does not underflow); it is left out",
                     s.radius
                 ));
             }
@@ -326,7 +326,7 @@ impl Scene {
             );
             if report.triangles == 0 {
                 warnings.push(format!(
-                    "plane[{i}]: size {} leaves no triangle f32 can hold; it is left out",
+                    "plane[{i}]: size {} leaves no triangle the renderer can hold (within ±1e12, of an area f32 does not underflow); it is left out",
                     p.size
                 ));
             }
@@ -503,8 +503,8 @@ mod tests {
     /// vanishing from the render unannounced.
     #[test]
     fn a_sphere_or_plane_with_no_triangles_left_is_warned_about() {
-        let text =
-            format!("{MINIMAL}[[plane]]\nsize = 5e9\n").replace("radius = 1\n", "radius = 1e-30\n");
+        let text = format!("{MINIMAL}[[plane]]\nsize = 3e12\n")
+            .replace("radius = 1\n", "radius = 1e-30\n");
         let desc = SceneDesc::parse(&text, Path::new("x.toml")).unwrap();
         let scene = Scene::from_desc(desc, Path::new("x.toml"), Path::new(".")).unwrap();
         let all = scene.warnings.join("\n");
