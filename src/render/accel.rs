@@ -16,7 +16,7 @@
 //! of the scene, and every result is the same as unscaled arithmetic.
 
 use crate::render::bvh8::{self, Bvh8, RayConsts};
-use crate::render::robust::{barycentric_point_error, gamma};
+use crate::render::robust::barycentric_point_error;
 use crate::render::triangle::WatertightRay;
 use glam::{Vec2, Vec3, Vec3A};
 use obvhs::{
@@ -238,9 +238,7 @@ impl Accel {
         // off by t's error and two roundings.
         let interpolated = b[0] * v[0] + b[1] * v[1] + b[2] * v[2];
         let interpolated_error = barycentric_point_error(b, v);
-        let along = origin + h.t * direction;
-        let along_error =
-            direction.abs() * h.t_error + gamma(2) * (origin.abs() + (h.t * direction).abs());
+        let (along, along_error) = h.point_along(origin, direction);
         let (point, point_error) = if along_error.max_element() < interpolated_error.max_element() {
             (along, along_error)
         } else {

@@ -35,9 +35,26 @@ pub struct WatertightRay {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TriangleHit {
     pub t: f32,
-    /// A bound on the error of `t` (from the rounding of the test).
+    /// A bound on the error of `t` along the ray the test works with: the
+    /// given one, its direction within the rounding of the shear.
     pub t_error: f32,
     pub barycentric: [f32; 3],
+}
+
+impl TriangleHit {
+    /// The hit point `origin + t·direction` computed in f32, with a
+    /// per-component bound on its distance from the triangle: t's error,
+    /// the shear's rounding (which tilts the tested ray by up to two
+    /// roundings of each component) and the two roundings of the product
+    /// and sum.
+    #[inline]
+    pub fn point_along(&self, origin: Vec3, direction: Vec3) -> (Vec3, Vec3) {
+        let along = self.t * direction;
+        let point = origin + along;
+        let error = direction.abs() * (self.t_error + gamma(2) * self.t)
+            + gamma(2) * (origin.abs() + along.abs());
+        (point, error)
+    }
 }
 
 impl WatertightRay {
@@ -359,10 +376,11 @@ mod tests {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(512))]
-        /// `t_error` bounds the error of a hit's `t` against the exact
-        /// distance to the triangle's plane (in f64, from the same f32
-        /// inputs), at any scale and for triangles up to 1e6 times larger
-        /// than the distance to them: both the f32 and the f64 paths.
+        /// The point along the ray and its error bound contain a point of
+        /// the triangle's plane (the exact plane of the f32 vertices, in
+        /// f64), at any scale and for triangles up to 1e6 times larger than
+        /// their distance: both the f32 and the f64 paths. The spawn offset
+        /// relies on it.
         #[test]
         fn t_error_bounds_the_error_of_t(
             exponent in -30i32..30,
@@ -381,12 +399,14 @@ mod tests {
             let d = Vec3::new(dx, -1.0, dz).normalize();
             if let Some(hit) = WatertightRay::new(o, d).intersect(&t3, f32::INFINITY) {
                 let v: Vec<DVec3> = t3.iter().map(|p| Vec3::from(*p).as_dvec3()).collect();
-                let n = (v[1] - v[0]).cross(v[2] - v[0]);
-                let exact = n.dot(v[0] - o.as_dvec3()) / n.dot(d.as_dvec3());
-                let err = (f64::from(hit.t) - exact).abs();
+                let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
+                let (point, error) = hit.point_along(o, d);
+                let distance = n.dot(point.as_dvec3() - v[0]).abs();
+                let allowed = n.abs().dot(error.as_dvec3());
                 prop_assert!(
-                    err <= f64::from(hit.t_error) + 1e-9 * exact.abs(),
-                    "t {} exact {exact} error {err} > bound {}", hit.t, hit.t_error
+                    distance <= allowed * (1.0 + 1e-9) + 1e-12 * v[0].length(),
+                    "t {} ± {}: the point is {distance} from the plane, allowed {allowed}",
+                    hit.t, hit.t_error
                 );
             }
         }
