@@ -448,3 +448,30 @@ fn constant_environments_keep_the_direction_contract() {
         assert_eq!(s.eval(d * 7.0), Vec3::splat(2.0));
     }
 }
+
+/// The importance map answers for directions only: a NaN, infinite or zero
+/// vector has no cell and no density (they fell back to cell 0, whose
+/// density they reported).
+#[test]
+fn importance_map_lookups_of_invalid_directions_have_no_cell() {
+    let probe = small_probe();
+    let map = polyomino::importance::ImportanceMap::build_at_depth(&probe, 3);
+    assert!(map.cell_of(Vec3::Y).is_some());
+    assert!(map.density(Vec3::Y) >= 0.0);
+    for d in INVALID {
+        assert_eq!(map.cell_of(d), None, "cell_of({d})");
+        assert_eq!(map.density(d), 0.0, "density({d})");
+    }
+}
+
+/// Every sampler behind the trait object prints a short `Debug` line, so a
+/// `Box<dyn EnvSampler>` can be logged or held in a `Debug` struct.
+#[test]
+fn boxed_samplers_print_a_short_debug_line() {
+    let probe = small_probe();
+    for name in SAMPLER_NAMES {
+        let s: Box<dyn EnvSampler> = build(name, probe.clone()).unwrap();
+        let text = format!("{s:?}");
+        assert!(!text.is_empty() && text.len() < 400, "{name}: {text}");
+    }
+}

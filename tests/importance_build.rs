@@ -79,8 +79,8 @@ fn a_hot_pixel_inside_one_cell_lands_in_that_cell() {
     ] {
         let corners = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (0.5, 0.5)]
             .map(|(a, b)| uv_to_direction((hi as f32 + a) / w as f32, (hj as f32 + b) / h as f32));
-        let cell = m0.cell_of(corners[4]);
-        if corners.iter().any(|&c| m0.cell_of(c) != cell) {
+        let cell = m0.cell_of(corners[4]).expect("a direction");
+        if corners.iter().any(|&c| m0.cell_of(c) != Some(cell)) {
             continue; // straddles a cell edge: not this test's case
         }
         checked += 1;

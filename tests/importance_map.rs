@@ -113,7 +113,7 @@ fn hot_pixel_energy_lands_in_the_cells_it_overlaps() {
         "{excess_total} vs {excess_want}"
     );
     // And the cell containing the pixel centre got a share.
-    let hot_cell = m1.cell_of(centre);
+    let hot_cell = m1.cell_of(centre).expect("a direction");
     assert!(m1.energy(depth, hot_cell) - m0.energy(depth, hot_cell) > 0.0);
 }
 

@@ -33,6 +33,7 @@ fn render_with(scene: &Scene, env: &dyn EnvSampler, settings: RenderSettings) ->
 /// hemisphere (uniform over the sphere when unrestricted), the probe's own
 /// radiance. Not importance sampling, but exact and independent of the
 /// project's samplers, so it can check the integrator on its own.
+#[derive(Debug)]
 struct CosineProbe(Probe);
 
 impl EnvSampler for CosineProbe {

@@ -35,7 +35,7 @@
 pub mod cells;
 mod splat;
 
-use crate::probe::{Probe, healpix_to_world, world_to_healpix};
+use crate::probe::{Probe, healpix_to_world, is_direction, world_to_healpix};
 use glam::{DVec3, Vec3};
 use std::f64::consts::PI;
 
@@ -112,14 +112,18 @@ impl ImportanceMap {
         self.levels[0].iter().sum()
     }
 
-    /// The finest cell containing a world direction.
-    pub fn cell_of(&self, direction: Vec3) -> u64 {
-        cells::hash_vec(self.depth, world_to_healpix(direction))
+    /// The finest cell containing a world direction (any length); `None`
+    /// for a vector that is not a direction (NaN, infinite or zero).
+    pub fn cell_of(&self, direction: Vec3) -> Option<u64> {
+        is_direction(direction).then(|| cells::hash_vec(self.depth, world_to_healpix(direction)))
     }
 
-    /// The mean luminance of the finest cell containing a world direction.
+    /// The mean luminance of the finest cell containing a world direction;
+    /// 0 for a vector that is not a direction.
     pub fn density(&self, direction: Vec3) -> f64 {
-        self.energy(self.depth, self.cell_of(direction)) / cells::cell_solid_angle(self.depth)
+        self.cell_of(direction).map_or(0.0, |cell| {
+            self.energy(self.depth, cell) / cells::cell_solid_angle(self.depth)
+        })
     }
 
     /// The world direction of a cell's centre.

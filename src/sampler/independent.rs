@@ -20,7 +20,7 @@
 use crate::importance::{ImportanceMap, cells, face_xy_to_world, to_healpix};
 use crate::probe::Probe;
 use crate::sampler::warp::HemisphereDraw;
-use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError, is_direction};
+use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use glam::Vec3;
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -249,11 +249,11 @@ impl EnvSampler for IndependentSampler {
     }
 
     fn pdf(&self, direction: Vec3, hemisphere: Option<Hemisphere>) -> f32 {
-        // Not a direction: no cell (`cell_of` would fall back to cell 0).
-        if !is_direction(direction) {
+        // Not a direction: no cell.
+        let Some(cell) = self.map.cell_of(direction) else {
             return 0.0;
-        }
-        let pdf = self.sphere_pdf_of_cell(self.map.cell_of(direction));
+        };
+        let pdf = self.sphere_pdf_of_cell(cell);
         match hemisphere {
             None => pdf as f32,
             Some(h) if h.contains(direction) => {

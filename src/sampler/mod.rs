@@ -114,8 +114,9 @@ impl SampleError {
 }
 
 /// The interface every environment sampler offers to the integrator, the
-/// comparison runs and library users.
-pub trait EnvSampler: Send + Sync {
+/// comparison runs and library users. `Debug` is required so that a boxed
+/// sampler can be printed (a short line, not its tables).
+pub trait EnvSampler: Send + Sync + std::fmt::Debug {
     /// A short lowercase name of this sampler and its configuration:
     /// `independent`, `jitter`, `sobol`, or a polyomino variant such as
     /// `polyomino-systematic` (what the command line's `polyomino` builds)
