@@ -71,7 +71,13 @@ fn sample_unknown_sampler_lists_the_valid_ones() {
     let dir = tempfile::tempdir().unwrap();
     write_small_exr(&dir.path().join("p.exr"));
     let out = polyomino(dir.path(), &["sample", "p.exr", "--sampler", "halton"]);
-    assert_bad_input(&out, &["halton", "independent", "polyomino"]);
+    // A flag's value outside its list: a usage error, as clap words it.
+    assert_usage_error(&out, "halton");
+    let err = stderr_of(&out);
+    assert!(
+        err.contains("independent") && err.contains("polyomino-density"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -174,7 +180,7 @@ fn tiling_and_spectrum_bad_values_are_bad_input() {
         d,
         &["tiling", "--patch", "0", "--level", "99", "--png", "t.png"],
     );
-    assert_bad_input(&out, &["--level", "99"]);
+    assert_usage_error(&out, "99");
     let out = polyomino(
         d,
         &[
@@ -189,7 +195,12 @@ fn tiling_and_spectrum_bad_values_are_bad_input() {
     );
     assert_bad_input(&out, &["/nonexistent/d/t.png"]);
     let out = polyomino(d, &["tiling", "--patch", "100000", "--png", "t.png"]);
-    assert_bad_input(&out, &["--patch 100000", "out of range"]);
+    assert_usage_error(&out, "100000");
+    assert!(
+        stderr_of(&out).contains("seed patches"),
+        "{}",
+        stderr_of(&out)
+    );
     let out = polyomino(
         d,
         &["spectrum", "--source", "white", "-n", "0", "--out", "sp"],

@@ -110,7 +110,7 @@ fn render_bad_sampler_and_unwritable_png_are_bad_input() {
             "o.png",
         ],
     );
-    assert_bad_input(&out, &["halton"]);
+    assert_usage_error(&out, "halton");
     let out = polyomino(d, &["render", "ok.toml", "--png", "/nonexistent/dir/x.png"]);
     assert_bad_input(&out, &["/nonexistent/dir/x.png"]);
     // Control: the same scene renders.

@@ -212,17 +212,28 @@ fn bad_inputs_exit_1_with_a_one_line_cause_before_rendering() {
             "missing.toml",
         ),
         (
+            vec![scene_s, "--out", not_a_dir.to_str().unwrap()],
+            "a-file",
+        ),
+    ];
+    // Values a flag cannot take are usage errors (exit 2), as clap words
+    // them; nothing is rendered either.
+    let usage: Vec<(Vec<&str>, &str)> = vec![
+        (
             vec![scene_s, "--samplers", "polyomino,halton", "--out", out_s],
             "halton",
         ),
         (vec![scene_s, "--spp", "1,0", "--out", out_s], "--spp"),
         (vec![scene_s, "--spp", "4,x", "--out", out_s], "\"x\""),
         (vec![scene_s, "--seeds", "0", "--out", out_s], "--seeds"),
-        (
-            vec![scene_s, "--out", not_a_dir.to_str().unwrap()],
-            "a-file",
-        ),
     ];
+    for (args, cause) in usage {
+        let o = compare(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(cause), "{args:?}: {err}");
+        assert!(!out.join("reference.exr").exists(), "{args:?} rendered");
+    }
     for (args, cause) in cases {
         let o = compare(&args);
         let err = stderr(&o);

@@ -78,11 +78,11 @@ fn bad_arguments_are_clear_errors() {
     let cases: [(&[&str], &str); 4] = [
         (
             &["tiling", "--patch", "99999", "--png", png],
-            "out of range",
+            "not a seed patch",
         ),
         (
             &["tiling", "--patch", "0", "--level", "32", "--png", png],
-            "maximum subdivision level 31",
+            "maximum subdivision level is 31",
         ),
         (
             &["tiling", "--patch", "0", "--level", "9", "--png", png],

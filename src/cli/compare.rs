@@ -24,11 +24,11 @@ pub struct Args {
     /// The scene file (TOML).
     pub scene: PathBuf,
     /// Comma-separated environment samplers to compare.
-    #[arg(long, default_value = "polyomino,jitter,independent,sobol")]
-    pub samplers: String,
+    #[arg(long, default_value = "polyomino,jitter,independent,sobol", value_parser = sampler_list)]
+    pub samplers: SamplerList,
     /// Comma-separated samples per pixel; `a,b,...,c` continues the ratio b/a up to c.
-    #[arg(long, default_value = "1,2,4,...,256")]
-    pub spp: String,
+    #[arg(long, default_value = "1,2,4,...,256", value_parser = spp_list)]
+    pub spp: SppList,
     /// Samples per pixel of the reference (independent sampler, MIS).
     #[arg(long, default_value_t = 4096)]
     pub reference_spp: u32,
@@ -36,7 +36,7 @@ pub struct Args {
     #[arg(long)]
     pub direct_only: bool,
     /// Seeds per (sampler, spp): 0, 1, ..., seeds − 1.
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..))]
     pub seeds: u32,
     /// Output directory (created if missing; default: compare/<scene name>).
     #[arg(long)]
@@ -123,6 +123,24 @@ pub fn parse_spp_list(text: &str) -> anyhow::Result<Vec<u32>> {
         "bad --spp list {text:?}: a value is repeated"
     );
     Ok(sorted)
+}
+
+/// `--samplers`, checked by clap (a bad list is a usage error).
+#[derive(Clone, Debug)]
+pub struct SamplerList(pub Vec<String>);
+
+/// `--spp`, checked by clap.
+#[derive(Clone, Debug)]
+pub struct SppList(pub Vec<u32>);
+
+fn sampler_list(text: &str) -> Result<SamplerList, String> {
+    parse_samplers(text)
+        .map(SamplerList)
+        .map_err(|e| e.to_string())
+}
+
+fn spp_list(text: &str) -> Result<SppList, String> {
+    parse_spp_list(text).map(SppList).map_err(|e| e.to_string())
 }
 
 /// Parses the comma-separated sampler names, refusing unknown and repeated ones.
@@ -283,9 +301,8 @@ fn print_ratios(rows: &[SummaryRow], samplers: &[String]) {
 /// Runs `polyomino compare`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     // Every input and output is checked before anything is rendered.
-    let samplers = parse_samplers(&args.samplers)?;
-    let spps = parse_spp_list(&args.spp)?;
-    ensure!(args.seeds >= 1, "--seeds must be at least 1");
+    let samplers = args.samplers.0.clone();
+    let spps = args.spp.0.clone();
     ensure!(
         args.reference_spp >= 1,
         "--reference-spp must be at least 1"

@@ -6,6 +6,7 @@ use anyhow::Context;
 use polyomino::render::environment::build_sampler_reporting;
 use polyomino::render::integrator::MAX_ENV_SAMPLES;
 use polyomino::render::{RenderSettings, Scene, Strategy, film, render};
+use polyomino::sampler::build::SAMPLER_NAMES;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -23,7 +24,9 @@ pub struct Args {
     /// polyomino-systematic (the same as polyomino), independent, jitter or
     /// sobol; also uniform or cosine for a constant environment (default: the
     /// scene's `render.sampler`).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(
+        SAMPLER_NAMES.iter().chain(&["uniform", "cosine"])
+    ))]
     pub sampler: Option<String>,
     /// Random seed (default: the scene's `render.seed`).
     #[arg(long)]

@@ -6,7 +6,8 @@
 use anyhow::{Context, bail};
 use glam::Vec3;
 use polyomino::probe::{Probe, ProbeOptions, luminance};
-use polyomino::sampler::{EnvSample, Hemisphere, build::build};
+use polyomino::sampler::build::{SAMPLER_NAMES, build};
+use polyomino::sampler::{EnvSample, Hemisphere};
 use rand::SeedableRng;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -24,7 +25,7 @@ pub struct Args {
     /// polyomino-density, polyomino-tabulated, polyomino-hybrid,
     /// polyomino-systematic (the same as polyomino), independent, jitter or
     /// sobol.
-    #[arg(long, default_value = "polyomino")]
+    #[arg(long, default_value = "polyomino", value_parser = clap::builder::PossibleValuesParser::new(SAMPLER_NAMES))]
     pub sampler: String,
     /// Seed of the random number generator.
     #[arg(long, default_value_t = 0)]

@@ -30,7 +30,7 @@ pub enum Colouring {
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Seed patch number (0-based).
-    #[arg(long, required_unless_present = "rules")]
+    #[arg(long, required_unless_present = "rules", value_parser = parse_patch)]
     pub patch: Option<usize>,
     /// Draw the two production rules instead of a patch.
     #[arg(long, conflicts_with_all = ["patch", "level", "color"])]
@@ -59,11 +59,27 @@ pub struct Levels {
     pub last: u8,
 }
 
+fn parse_patch(text: &str) -> Result<usize, String> {
+    let count = seed_patches().len();
+    match text.trim().parse::<usize>() {
+        Ok(k) if k < count => Ok(k),
+        _ => Err(format!(
+            "`{text}` is not a seed patch: there are {count} seed patches (0..={})",
+            count - 1
+        )),
+    }
+}
+
 fn parse_levels(text: &str) -> Result<Levels, String> {
-    let parse = |s: &str| {
-        s.trim()
-            .parse::<u8>()
-            .map_err(|_| format!("`{s}` is not a level (0..={MAX_LEVEL})"))
+    let parse = |s: &str| match s.trim().parse::<u8>() {
+        Ok(l) if l <= MAX_DRAWN_LEVEL => Ok(l),
+        Ok(l) if l <= MAX_LEVEL => Err(format!(
+            "level {l} is too deep to draw (at most {MAX_DRAWN_LEVEL})"
+        )),
+        _ => Err(format!(
+            "`{s}` is not a level: the maximum subdivision level is {MAX_LEVEL} \
+             (and at most {MAX_DRAWN_LEVEL} is drawn)"
+        )),
     };
     let (first, last) = match text.split_once("..=") {
         Some((a, b)) => (parse(a)?, parse(b)?),
@@ -114,18 +130,7 @@ fn draw_patch_levels(args: &Args, k: usize) -> anyhow::Result<Vec<RgbImage>> {
             patches.len() - 1
         );
     };
-    if args.level.last > MAX_LEVEL {
-        bail!(
-            "--level {} is deeper than the maximum subdivision level {MAX_LEVEL}",
-            args.level.last
-        );
-    }
-    if args.level.last > MAX_DRAWN_LEVEL {
-        bail!(
-            "--level {} is too deep to draw (at most {MAX_DRAWN_LEVEL})",
-            args.level.last
-        );
-    }
+    // `parse_levels` keeps levels to MAX_DRAWN_LEVEL.
     let deepest_cells = 10u32 << args.level.last;
     if args.size < deepest_cells {
         bail!(
