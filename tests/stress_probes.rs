@@ -206,12 +206,13 @@ fn huge_dynamic_range() {
     stress("1e-30..1e30", probe);
 }
 
-/// A huge scale overflows finite pixels to +Inf: they must be clamped too.
+/// A huge scale overflows finite pixels to +Inf: they must be clamped too,
+/// and are counted as the scale's overflow, not as the file's bad pixels.
 #[test]
 fn scale_overflow_is_clamped() {
     let probe =
         Probe::from_pixels(8, 4, vec![[1e30; 3]; 32], ProbeOptions::new().scale(1e20)).unwrap();
-    assert_eq!(probe.bad_pixels(), 32);
+    assert_eq!((probe.bad_pixels(), probe.overflowed_pixels()), (0, 32));
     stress("scale overflow", probe);
 }
 

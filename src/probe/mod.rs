@@ -150,6 +150,8 @@ pub struct Probe {
     luminance: Vec<f32>,
     row_solid_angle: Vec<f64>,
     bad_pixels: usize,
+    /// Pixels that overflowed f32 when scaled (set to 0).
+    overflowed_pixels: usize,
     /// Pixels of an OpenEXR display window its data window does not cover.
     uncovered_pixels: usize,
     rotation: RotationY,
@@ -216,11 +218,12 @@ impl Probe {
                 reason: "must be finite",
             });
         }
-        let mut bad_pixels = 0;
+        let (mut bad_pixels, mut overflowed_pixels) = (0, 0);
         for px in &mut rgb {
-            let mut bad = false;
+            let (mut bad, mut overflowed) = (false, false);
             for c in px.iter_mut() {
-                // Clamp before and after scaling: a huge scale can overflow to +Inf.
+                // Clamp before and after scaling: a huge scale can overflow
+                // to +Inf, which is the scale's doing, not the file's.
                 if !(c.is_finite() && *c >= 0.0) {
                     *c = 0.0;
                     bad = true;
@@ -228,10 +231,11 @@ impl Probe {
                 *c *= options.scale;
                 if !c.is_finite() {
                     *c = 0.0;
-                    bad = true;
+                    overflowed = true;
                 }
             }
             bad_pixels += bad as usize;
+            overflowed_pixels += (overflowed && !bad) as usize;
         }
         let luminance = rgb
             .iter()
@@ -253,6 +257,7 @@ impl Probe {
             luminance,
             row_solid_angle,
             bad_pixels,
+            overflowed_pixels,
             uncovered_pixels: 0,
             rotation: RotationY::from_degrees(options.rotation_degrees),
             grid: PixelGrid::new(width, height),
@@ -306,6 +311,12 @@ impl Probe {
         self.bad_pixels
     }
 
+    /// How many of the other pixels overflowed f32 when multiplied by the
+    /// scale option (set to 0).
+    pub fn overflowed_pixels(&self) -> usize {
+        self.overflowed_pixels
+    }
+
     /// How many pixels of an OpenEXR file's display window (the lat-long
     /// frame) its data window does not cover: they are black, as OpenEXR
     /// shows them. 0 for every other probe.
@@ -326,6 +337,12 @@ impl Probe {
             warnings.push(format!(
                 "{name}: {} pixel(s) with negative, NaN or infinite values clamped to 0",
                 self.bad_pixels
+            ));
+        }
+        if self.overflowed_pixels > 0 {
+            warnings.push(format!(
+                "{name}: {} pixel(s) overflow f32 at scale {:e} and were set to 0",
+                self.overflowed_pixels, self.options.scale
             ));
         }
         if self.uncovered_pixels > 0 {
@@ -465,6 +482,7 @@ impl std::fmt::Debug for Probe {
             .field("height", &self.height)
             .field("options", &self.options)
             .field("bad_pixels", &self.bad_pixels)
+            .field("overflowed_pixels", &self.overflowed_pixels)
             .field("path", &self.path)
             .finish_non_exhaustive()
     }
@@ -510,17 +528,27 @@ mod tests {
         assert!(p.luminances().iter().all(|l| l.is_finite() && *l >= 0.0));
     }
 
+    /// A pixel that overflows f32 when scaled is set to 0 and counted as
+    /// such, not blamed on the file (`--scale 3e38` reported the
+    /// courtyard's pixels as "negative, NaN or infinite").
     #[test]
-    fn scale_overflow_counts_as_bad() {
+    fn scale_overflow_is_counted_apart_from_bad_pixels() {
         let p = Probe::from_pixels(
+            2,
             1,
-            1,
-            vec![[1e30, 1.0, 1.0]],
+            vec![[1e30, 1.0, 1.0], [f32::NAN, 1.0, 1.0]],
             ProbeOptions::new().scale(1e10),
         )
         .unwrap();
-        assert_eq!(p.bad_pixels(), 1);
+        assert_eq!((p.bad_pixels(), p.overflowed_pixels()), (1, 1));
         assert_eq!(p.pixel(0, 0).x, 0.0);
+        let warnings = p.load_warnings().join("\n");
+        assert!(
+            warnings.contains("1 pixel(s) with negative, NaN")
+                && warnings.contains("1 pixel(s) overflow")
+                && warnings.contains("scale 1e10"),
+            "{warnings}"
+        );
     }
 
     #[test]
