@@ -69,10 +69,6 @@ fn load_exr(path: &Path) -> Result<RawImage, ProbeError> {
             path: path.to_path_buf(),
             source,
         })?;
-    let too_large = |what: &str, count: usize, limit: usize| ProbeError::UnsupportedFormat {
-        path: path.to_path_buf(),
-        reason: format!("its header claims {what} of {count}, more than the limit of {limit}"),
-    };
     let mut samples = 0usize;
     for header in &meta.headers {
         let windows = [
@@ -98,14 +94,16 @@ fn load_exr(path: &Path) -> Result<RawImage, ProbeError> {
         let pixels = header.layer_size.width() * header.layer_size.height();
         samples = samples.saturating_add(pixels.saturating_mul(header.channels.list.len()));
     }
-    // Every part is decoded: bound what they hold together (four channels of
-    // the largest probe).
-    if samples > 4 * MAX_PROBE_PIXELS {
-        return Err(too_large(
-            "samples in all its parts",
-            samples,
-            4 * MAX_PROBE_PIXELS,
-        ));
+    // Every part is decoded: bound what they hold together (eight channels
+    // of the largest probe, 8 GiB as f32).
+    let max_samples = 8 * MAX_PROBE_PIXELS;
+    if samples > max_samples {
+        return Err(ProbeError::UnsupportedFormat {
+            path: path.to_path_buf(),
+            reason: format!(
+                "its headers claim {samples} samples in all, more than the limit of {max_samples}"
+            ),
+        });
     }
     check_tile_coordinates(path, &meta)?;
     // Pedantic reading, so that a truncated or corrupted file is an error
