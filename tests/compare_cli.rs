@@ -226,6 +226,15 @@ fn bad_inputs_exit_1_with_a_one_line_cause_before_rendering() {
         (vec![scene_s, "--spp", "1,0", "--out", out_s], "--spp"),
         (vec![scene_s, "--spp", "4,x", "--out", out_s], "\"x\""),
         (vec![scene_s, "--seeds", "0", "--out", out_s], "--seeds"),
+        (
+            vec![scene_s, "--reference-spp", "0", "--out", out_s],
+            "--reference-spp",
+        ),
+        (vec![scene_s, "--width", "0", "--out", out_s], "--width"),
+        (
+            vec![scene_s, "--height", "20000", "--out", out_s],
+            "--height",
+        ),
     ];
     for (args, cause) in usage {
         let o = compare(&args);

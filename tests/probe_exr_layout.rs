@@ -156,6 +156,36 @@ fn a_multi_part_exr_takes_the_part_that_holds_the_colour() {
     );
 }
 
+/// A part whose colour is ambiguous (two layers with R, G, B) is refused,
+/// not passed over for another part that has a colour (that part, an
+/// albedo here, was loaded as the environment without a word).
+#[test]
+fn an_ambiguous_part_is_refused_not_passed_over() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("lights.exr");
+    write(
+        &path,
+        vec![
+            layer(
+                "lights",
+                &["fill.B", "fill.G", "fill.R", "key.B", "key.G", "key.R"],
+                (4, 2),
+                (0, 0),
+                1.0,
+            ),
+            layer("albedo", &["B", "G", "R"], (4, 2), (0, 0), 0.5),
+        ],
+        (0, 0, 4, 2),
+    );
+    let err = Probe::load(&path, ProbeOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("lights.exr") && err.contains("key") && err.contains("fill"),
+        "{err}"
+    );
+}
+
 /// A luminance/chroma file (Y with RY and BY, as OpenEXR's RgbaYca writes)
 /// is refused with its cause rather than loaded as its grey Y.
 #[test]

@@ -30,7 +30,7 @@ pub struct Args {
     #[arg(long, default_value = "1,2,4,...,256", value_parser = spp_list)]
     pub spp: SppList,
     /// Samples per pixel of the reference (independent sampler, MIS).
-    #[arg(long, default_value_t = 4096)]
+    #[arg(long, default_value_t = 4096, value_parser = clap::value_parser!(u32).range(1..))]
     pub reference_spp: u32,
     /// One bounce, environment light only.
     #[arg(long)]
@@ -42,10 +42,10 @@ pub struct Args {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Film width (default: the scene's; the height follows the aspect unless given).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=16_384))]
     pub width: Option<u32>,
     /// Film height (default: the scene's, or the aspect ratio of --width).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=16_384))]
     pub height: Option<u32>,
     /// Environment samples per path vertex, 1 to 1024 (default: the scene's
     /// `render.env_samples`).
@@ -303,18 +303,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // Every input and output is checked before anything is rendered.
     let samplers = args.samplers.0.clone();
     let spps = args.spp.0.clone();
-    ensure!(
-        args.reference_spp >= 1,
-        "--reference-spp must be at least 1"
-    );
-    for (flag, value) in [("--width", args.width), ("--height", args.height)] {
-        if let Some(v) = value {
-            ensure!(
-                (1..=16_384).contains(&v),
-                "{flag} {v} must lie in 1..=16384"
-            );
-        }
-    }
     let mut scene = Scene::load(&args.scene)?;
     for warning in &scene.warnings {
         eprintln!("polyomino: warning: {warning}");

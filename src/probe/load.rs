@@ -233,7 +233,13 @@ fn choose_part<'a, C>(
     for (i, channels) in parts.iter().enumerate() {
         match colour_channels(channels) {
             Ok((layer, colour)) => found.push((i, layer, colour)),
-            Err(reason) => failures.push((i, reason)),
+            // A part that could be the colour in two ways is not passed
+            // over for another part: the choice is refused, as in one part.
+            Err(NoColour::Ambiguous(reason)) if parts.len() == 1 => return Err(reason),
+            Err(NoColour::Ambiguous(reason)) => {
+                return Err(format!("OpenEXR part {}: {reason}", names[i]));
+            }
+            Err(NoColour::Missing(reason)) => failures.push((i, reason)),
         }
     }
     match (found.len(), parts.len()) {
@@ -312,7 +318,7 @@ enum Colour<'a, C> {
 /// than guessed.
 fn colour_channels<'a, C>(
     channels: &'a [(String, &'a C)],
-) -> Result<(&'a str, Colour<'a, C>), String> {
+) -> Result<(&'a str, Colour<'a, C>), NoColour> {
     let get = |layer: &str, name: &str| {
         channels
             .iter()
@@ -353,19 +359,26 @@ fn colour_channels<'a, C>(
             1 => return Ok(found.remove(0)),
             _ => {
                 let names: Vec<&str> = found.iter().map(|(layer, _)| *layer).collect();
-                return Err(format!(
+                return Err(NoColour::Ambiguous(format!(
                     "OpenEXR with several layers that could be the colour ({}); \
                      give a file whose colour is unprefixed R, G, B or in one layer",
                     names.join(", ")
-                ));
+                )));
             }
         }
     }
     let names: Vec<&str> = channels.iter().map(|(full, _)| full.as_str()).collect();
-    Err(format!(
+    Err(NoColour::Missing(format!(
         "OpenEXR without full-resolution R, G, B or Y channels (found: {})",
         names.join(", ")
-    ))
+    )))
+}
+
+/// Why [`colour_channels`] found no colour: none is there, or two layers
+/// could each be it.
+enum NoColour {
+    Missing(String),
+    Ambiguous(String),
 }
 
 /// exr 1.74 trusts the coordinates each tile chunk claims: a tile of a level

@@ -253,14 +253,12 @@ impl Tracer<'_> {
             let w0 = 1.0 - u - v;
             let (v0, v1, v2) = (Vec3::from(tri.v0), Vec3::from(tri.v1), Vec3::from(tri.v2));
             let wo = -dir;
-            // In f64: the f32 cross product overflows for a triangle with
-            // edges past about 4e9 (a large ground plane), and underflows
-            // below about 1e-19.
-            let mut ng = (v1 - v0)
-                .as_dvec3()
-                .cross((v2 - v0).as_dvec3())
-                .normalize()
-                .as_vec3();
+            // In f64, edges included: the f32 cross product overflows for a
+            // triangle with edges past about 4e9 (a large ground plane),
+            // underflows below about 1e-19, and f32 edges of a thin
+            // triangle the loader kept (by its f64 area) can be parallel.
+            let (d0, d1, d2) = (v0.as_dvec3(), v1.as_dvec3(), v2.as_dvec3());
+            let mut ng = (d1 - d0).cross(d2 - d0).normalize().as_vec3();
             if ng.dot(wo) < 0.0 {
                 ng = -ng;
             }
