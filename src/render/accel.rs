@@ -176,8 +176,11 @@ impl Accel {
 
     /// [`Accel::closest_hit`] for a ray leaving the surface at `from`, its
     /// origin offset from `from.point` to the side `direction` goes
-    /// ([`crate::render::robust::offset_ray_origin`]): `from`'s triangle is
-    /// not tested, as the ray cannot meet it again.
+    /// ([`crate::render::robust::offset_ray_origin`]): the BVH slot `from`
+    /// was found in is not tested, as the ray cannot meet that triangle
+    /// again. A copy of the triangle that the spatial pre-splits put in
+    /// another leaf is still tested, and rejected by its error bound as
+    /// any self-hit is.
     #[inline]
     pub fn closest_hit_from(
         &self,
@@ -404,6 +407,21 @@ mod tests {
         assert!((up.t - 2.0).abs() < 1e-5);
         assert!(accel.occluded_from(&down, spawn, Vec3::Y, f32::INFINITY));
         assert!(!accel.occluded_from(&down, spawn, Vec3::Y, 1.9));
+        // The skip is what passes the floor, not the error bound: from below
+        // the floor, a plain ray hits it, and one marked as leaving it goes
+        // through to the ceiling.
+        let below = Vec3::new(0.1, -1.0, 0.2);
+        let plain = accel
+            .closest_hit(below, Vec3::Y, f32::INFINITY)
+            .expect("floor");
+        assert_eq!(plain.triangle, 0);
+        let through = accel
+            .closest_hit_from(&down, below, Vec3::Y, f32::INFINITY)
+            .expect("ceiling");
+        assert_eq!(through.triangle, 1);
+        assert!((through.t - 3.0).abs() < 1e-5);
+        assert!(accel.occluded(below, Vec3::Y, 0.5 * (1.0 + 3.0)));
+        assert!(!accel.occluded_from(&down, below, Vec3::Y, 0.5 * (1.0 + 3.0)));
     }
 
     #[test]

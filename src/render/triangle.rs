@@ -80,7 +80,8 @@ impl WatertightRay {
     /// ([`crate::render::robust::offset_ray_origin`]). The ray cannot meet
     /// that (flat) triangle again at t > 0, so it is not tested: its test
     /// would only find a distance within rounding of 0, which for a large
-    /// triangle (a floor) takes the f64 path every time.
+    /// triangle (a floor) takes the f64 path every time. `primitive` is a
+    /// BVH slot; copies of the triangle in other slots are still tested.
     #[inline]
     pub fn leaving(mut self, primitive: u32) -> Self {
         self.leaving = primitive;
@@ -403,8 +404,11 @@ mod tests {
                 let (point, error) = hit.point_along(o, d);
                 let distance = n.dot(point.as_dvec3() - v[0]).abs();
                 let allowed = n.abs().dot(error.as_dvec3());
+                // The slack is the f64 rounding of this check itself: the
+                // normal and the dot product, a few ulps of |point - v0|.
+                let slack = 8.0 * f64::EPSILON * (point.as_dvec3() - v[0]).length();
                 prop_assert!(
-                    distance <= allowed * (1.0 + 1e-9) + 1e-12 * v[0].length(),
+                    distance <= allowed * (1.0 + 1e-9) + slack,
                     "t {} ± {}: the point is {distance} from the plane, allowed {allowed}",
                     hit.t, hit.t_error
                 );
