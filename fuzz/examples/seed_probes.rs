@@ -1,7 +1,9 @@
 //! Writes the probe loader's seed corpus: tiny (4×2) lat-long probes in
 //! every form the loader reads, so the fuzzer starts from valid files
 //! rather than from scratch: OpenEXR RGB as f32 and f16 under several
-//! compressions, a luminance-only `Y` EXR, and a Radiance HDR.
+//! compressions, a luminance-only `Y` EXR, a data window smaller than its
+//! display window, a two-part file (the colour in one part, a depth in the
+//! other), and a Radiance HDR.
 //! Usage: `seed_probes DIR`.
 
 use exr::prelude::*;
@@ -64,6 +66,19 @@ fn main() {
         .write()
         .to_file(dir.join("seed-y.exr"))
         .expect("writing the Y seed");
+    write_layers(
+        &dir.join("seed-window.exr"),
+        vec![float_layer("probe", &["B", "G", "R"], (3, 2), (2, 1))],
+        (1, 0, 8, 4),
+    );
+    write_layers(
+        &dir.join("seed-parts.exr"),
+        vec![
+            float_layer("depth", &["Z"], (4, 2), (0, 0)),
+            float_layer("beauty", &["B", "G", "R"], (4, 2), (0, 0)),
+        ],
+        (0, 0, 4, 2),
+    );
     let rgb: Vec<image::Rgb<f32>> = (0..8)
         .map(|i| {
             let (r, g, b) = pixel(i % 4, i / 4);
@@ -74,4 +89,51 @@ fn main() {
     image::codecs::hdr::HdrEncoder::new(std::io::BufWriter::new(file))
         .encode(&rgb, 4, 2)
         .expect("writing the HDR seed");
+}
+
+/// A float layer of the seed pattern, `size` pixels at `position` in the
+/// display window.
+fn float_layer(
+    name: &str,
+    names: &[&str],
+    size: (usize, usize),
+    position: (i32, i32),
+) -> Layer<AnyChannels<FlatSamples>> {
+    let channels = names
+        .iter()
+        .enumerate()
+        .map(|(c, n)| {
+            let values = (0..size.0 * size.1)
+                .map(|k| {
+                    let (r, g, b) = pixel(k % size.0, k / size.0);
+                    [b, g, r][c % 3]
+                })
+                .collect();
+            AnyChannel::new(*n, FlatSamples::F32(values))
+        })
+        .collect();
+    let mut attributes = LayerAttributes::named(name);
+    attributes.layer_position = Vec2(position.0, position.1);
+    Layer::new(
+        size,
+        attributes,
+        Encoding::FAST_LOSSLESS,
+        AnyChannels::sort(channels),
+    )
+}
+
+/// Writes `layers` as one file (several parts if more than one) whose
+/// display window is `(x, y, width, height)`.
+fn write_layers(
+    path: &Path,
+    layers: Vec<Layer<AnyChannels<FlatSamples>>>,
+    (x, y, width, height): (i32, i32, usize, usize),
+) {
+    let bounds = IntegerBounds::new((x, y), (width, height));
+    let mut image = Image::from_layers(ImageAttributes::new(bounds), layers);
+    image.attributes.display_window = bounds;
+    image
+        .write()
+        .to_file(path)
+        .unwrap_or_else(|e| panic!("writing {}: {e}", path.display()));
 }
