@@ -32,7 +32,14 @@ fn probe_seeds_load_with_the_pattern_they_were_written_with() {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let probe = Probe::load(&path, ProbeOptions::new())
             .unwrap_or_else(|e| panic!("seed {name} does not load: {e}"));
-        assert_eq!((probe.width(), probe.height()), (4, 2), "{name}");
+        // seed-window.exr: a 3×2 data window at (2, 1) of an 8×4 display
+        // window whose origin is (1, 0); the rest is black.
+        let window = name == "seed-window.exr";
+        let size = if window { (8, 4) } else { (4, 2) };
+        assert_eq!((probe.width(), probe.height()), size, "{name}");
+        if window {
+            assert_eq!(probe.uncovered_pixels(), 8 * 4 - 3 * 2, "{name}");
+        }
         // B44 is lossy on halves: the black pixel may come back slightly
         // negative, which the loader clamps and counts.
         let lossy = name.contains("f16-b44");
@@ -51,9 +58,18 @@ fn probe_seeds_load_with_the_pattern_they_were_written_with() {
         } else {
             1e-6
         };
-        for y in 0..2 {
-            for x in 0..4 {
-                let mut want = seed_pixel(x, y);
+        for y in 0..size.1 {
+            for x in 0..size.0 {
+                let mut want = if window {
+                    let (dx, dy) = (x as i32 + 1 - 2, y as i32 - 1);
+                    if (0..3).contains(&dx) && (0..2).contains(&dy) {
+                        seed_pixel(dx as usize, dy as usize)
+                    } else {
+                        Vec3::ZERO
+                    }
+                } else {
+                    seed_pixel(x, y)
+                };
                 if name == "seed-y.exr" {
                     want = Vec3::splat(want.y);
                 }
@@ -67,7 +83,7 @@ fn probe_seeds_load_with_the_pattern_they_were_written_with() {
         }
         seen += 1;
     }
-    assert!(seen >= 14, "only {seen} seeds in {}", dir.display());
+    assert!(seen >= 16, "only {seen} seeds in {}", dir.display());
 }
 
 #[test]
@@ -147,4 +163,23 @@ fn a_valid_tiled_exr_still_loads() {
             assert_eq!(probe.pixel(x, y), seed_pixel(x, y), "({x},{y})");
         }
     }
+}
+
+/// Found by the probe_loader fuzzer (a timeout): a 510-byte tiled EXR whose
+/// display window claims 5×33554431 pixels around a 4×2 data window. Within
+/// the loader's limit it is a valid, mostly black probe (11 s and 3.7 GB to
+/// load); under a caller's lower `max_pixels`, as the fuzzer now sets, it is
+/// refused from its header, naming the window and the limit.
+#[test]
+fn exr_display_window_past_a_callers_limit_is_refused_from_the_header() {
+    let path = repo("fuzz/regressions/probe_loader/exr-huge-display-window.exr");
+    let err = Probe::load(&path, ProbeOptions::new().max_pixels(1 << 20)).unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        msg.contains("exr-huge-display-window.exr")
+            && msg.contains("display window")
+            && msg.contains("5×33554431")
+            && msg.contains(&(1usize << 20).to_string()),
+        "{msg}"
+    );
 }

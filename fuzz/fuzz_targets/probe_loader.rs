@@ -2,7 +2,10 @@
 //! decoder by magic bytes, then the exr or image crate reads the file), so
 //! each input is written to one file in a per-process temporary directory
 //! and loaded with `Probe::load`. Only errors are allowed, never a panic, an
-//! abort or an allocation beyond libFuzzer's limit.
+//! abort or an allocation beyond libFuzzer's limit. Probes are limited to
+//! 2^20 pixels (`ProbeOptions::max_pixels`): at the loader's own limit of
+//! 2^28 a few hundred bytes of header legitimately claim gigabytes of
+//! black display window, and the fuzzer would spend its time allocating.
 
 #![no_main]
 
@@ -25,7 +28,7 @@ fn input_path() -> &'static PathBuf {
 fuzz_target!(|data: &[u8]| {
     let path = input_path();
     std::fs::write(path, data).expect("writing the input file");
-    if let Ok(probe) = Probe::load(path, ProbeOptions::new()) {
+    if let Ok(probe) = Probe::load(path, ProbeOptions::new().max_pixels(1 << 20)) {
         // What loads must be usable: finite, non-negative luminance.
         let total = probe.integral_luminance();
         assert!(total.is_finite() && total >= 0.0, "integral {total}");

@@ -21,8 +21,9 @@ pub(crate) struct RawImage {
 
 const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
 
-/// Decodes `path`, picking the decoder by magic bytes.
-pub(crate) fn load_raw(path: &Path) -> Result<RawImage, ProbeError> {
+/// Decodes `path`, picking the decoder by magic bytes; a header claiming
+/// more than `max_pixels` pixels is refused before anything is allocated.
+pub(crate) fn load_raw(path: &Path, max_pixels: usize) -> Result<RawImage, ProbeError> {
     let mut head = [0u8; 4];
     let mut file = std::fs::File::open(path).map_err(|source| ProbeError::Io {
         path: path.to_path_buf(),
@@ -34,9 +35,9 @@ pub(crate) fn load_raw(path: &Path) -> Result<RawImage, ProbeError> {
     })?;
     drop(file);
     if got == 4 && head == EXR_MAGIC {
-        load_exr(path)
+        load_exr(path, max_pixels)
     } else if got >= 2 && &head[..2] == b"#?" {
-        load_hdr(path)
+        load_hdr(path, max_pixels)
     } else {
         Err(ProbeError::UnsupportedFormat {
             path: path.to_path_buf(),
@@ -57,10 +58,11 @@ fn read_up_to(reader: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> 
 }
 
 /// The largest probe accepted, in pixels (16384 × 16384): a header claiming
-/// more is refused before anything is allocated for it.
+/// more is refused before anything is allocated for it. A caller may set a
+/// lower limit ([`crate::probe::ProbeOptions::max_pixels`]).
 pub const MAX_PROBE_PIXELS: usize = 1 << 28;
 
-fn load_exr(path: &Path) -> Result<RawImage, ProbeError> {
+fn load_exr(path: &Path, max_pixels: usize) -> Result<RawImage, ProbeError> {
     use exr::prelude::*;
     // The decoder allocates every channel at the header's size up front, so a
     // corrupt or hostile header would abort the process; read it first.
@@ -80,11 +82,11 @@ fn load_exr(path: &Path) -> Result<RawImage, ProbeError> {
         ];
         for (what, size) in windows {
             let pixels = size.width().saturating_mul(size.height());
-            if pixels > MAX_PROBE_PIXELS {
+            if pixels > max_pixels {
                 return Err(ProbeError::UnsupportedFormat {
                     path: path.to_path_buf(),
                     reason: format!(
-                        "its header claims a {what} of {}×{} pixels, more than the limit of {MAX_PROBE_PIXELS}",
+                        "its header claims a {what} of {}×{} pixels, more than the limit of {max_pixels}",
                         size.width(),
                         size.height()
                     ),
@@ -95,8 +97,8 @@ fn load_exr(path: &Path) -> Result<RawImage, ProbeError> {
         samples = samples.saturating_add(pixels.saturating_mul(header.channels.list.len()));
     }
     // Every part is decoded: bound what they hold together (eight channels
-    // of the largest probe, 8 GiB as f32).
-    let max_samples = 8 * MAX_PROBE_PIXELS;
+    // of the largest probe, 8 GiB as f32 at the default limit).
+    let max_samples = 8 * max_pixels;
     if samples > max_samples {
         return Err(ProbeError::UnsupportedFormat {
             path: path.to_path_buf(),
@@ -442,7 +444,7 @@ fn truncated(path: &Path, expected: usize) -> ProbeError {
     }
 }
 
-fn load_hdr(path: &Path) -> Result<RawImage, ProbeError> {
+fn load_hdr(path: &Path, max_pixels: usize) -> Result<RawImage, ProbeError> {
     let hdr_err = |source| ProbeError::Hdr {
         path: path.to_path_buf(),
         source,
@@ -457,20 +459,20 @@ fn load_hdr(path: &Path) -> Result<RawImage, ProbeError> {
     };
     // The header first, so that a size past our limit is named as such.
     let (width, height) = open()?.into_dimensions().map_err(hdr_err)?;
-    if u64::from(width) * u64::from(height) > MAX_PROBE_PIXELS as u64 {
+    if u64::from(width) * u64::from(height) > max_pixels as u64 {
         return Err(ProbeError::UnsupportedFormat {
             path: path.to_path_buf(),
             reason: format!(
-                "its header claims {width}×{height} pixels, more than the limit of {MAX_PROBE_PIXELS}"
+                "its header claims {width}×{height} pixels, more than the limit of {max_pixels}"
             ),
         });
     }
     // The image crate's default limit (512 MiB) refused probes well inside
-    // ours (an 11000×5500 one); allow what MAX_PROBE_PIXELS f32 RGBA pixels
+    // ours (an 11000×5500 one); allow what `max_pixels` f32 RGBA pixels
     // take, so that our own limit is the one that applies.
     let mut reader = open()?;
     let mut limits = image::Limits::default();
-    limits.max_alloc = Some(MAX_PROBE_PIXELS as u64 * 16);
+    limits.max_alloc = Some(max_pixels as u64 * 16);
     reader.limits(limits);
     let decoded = reader.decode().map_err(hdr_err)?.into_rgb32f();
     let (width, height) = (decoded.width() as usize, decoded.height() as usize);

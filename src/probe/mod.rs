@@ -43,13 +43,20 @@ pub fn luminance(rgb: Vec3) -> f32 {
     0.2126 * rgb.x + 0.7152 * rgb.y + 0.0722 * rgb.z
 }
 
-/// How a probe is placed in the world: rotation about +Y and a radiance scale.
+/// How a probe is placed in the world (rotation about +Y and a radiance
+/// scale), and how large a probe may be.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ProbeOptions {
     /// Right-handed rotation about world +Y, in degrees.
     pub rotation_degrees: f64,
     /// Multiplies every pixel; must be finite and ≥ 0.
     pub scale: f32,
+    /// The most pixels a probe may have (an OpenEXR's display and data
+    /// windows each): a file whose header claims more is refused before
+    /// anything is allocated for it. [`MAX_PROBE_PIXELS`] by default, and
+    /// never more; lower it to load untrusted files, where a few hundred
+    /// bytes can claim a display window of 2^28 black pixels (gigabytes).
+    pub max_pixels: usize,
 }
 
 impl Default for ProbeOptions {
@@ -57,6 +64,7 @@ impl Default for ProbeOptions {
         Self {
             rotation_degrees: 0.0,
             scale: 1.0,
+            max_pixels: MAX_PROBE_PIXELS,
         }
     }
 }
@@ -77,6 +85,19 @@ impl ProbeOptions {
     pub fn scale(mut self, scale: f32) -> Self {
         self.scale = scale;
         self
+    }
+
+    /// Sets the most pixels a probe may have, at most [`MAX_PROBE_PIXELS`]
+    /// (a larger value is clamped to it).
+    pub fn max_pixels(mut self, pixels: usize) -> Self {
+        self.max_pixels = pixels.min(MAX_PROBE_PIXELS);
+        self
+    }
+
+    /// The limit that applies: `max_pixels`, never past [`MAX_PROBE_PIXELS`]
+    /// (the field is public and may have been set directly).
+    pub(crate) fn pixel_limit(&self) -> usize {
+        self.max_pixels.min(MAX_PROBE_PIXELS)
     }
 }
 
@@ -165,7 +186,7 @@ impl Probe {
     /// Loads a lat-long probe from an OpenEXR or Radiance `.hdr` file.
     pub fn load(path: impl AsRef<Path>, options: ProbeOptions) -> Result<Self, ProbeError> {
         let path = path.as_ref();
-        let raw = load::load_raw(path)?;
+        let raw = load::load_raw(path, options.pixel_limit())?;
         let mut probe = Self::from_pixels(raw.width, raw.height, raw.rgb, options).map_err(
             |err| match err {
                 ProbeError::EmptyImage { width, height, .. } => ProbeError::EmptyImage {
@@ -195,7 +216,7 @@ impl Probe {
         mut rgb: Vec<[f32; 3]>,
         options: ProbeOptions,
     ) -> Result<Self, ProbeError> {
-        let expected = checked_pixel_count(width, height)?;
+        let expected = checked_pixel_count(width, height, options.pixel_limit())?;
         if rgb.len() != expected {
             return Err(ProbeError::PixelCount {
                 width,
@@ -271,7 +292,7 @@ impl Probe {
     /// of [`Probe::from_pixels`]: `EmptyImage` for a zero side, `TooLarge`
     /// past [`MAX_PROBE_PIXELS`].
     pub fn constant(width: usize, height: usize, rgb: Vec3) -> Result<Self, ProbeError> {
-        let pixels = checked_pixel_count(width, height)?;
+        let pixels = checked_pixel_count(width, height, MAX_PROBE_PIXELS)?;
         Self::from_pixels(
             width,
             height,
@@ -489,8 +510,9 @@ impl std::fmt::Debug for Probe {
 }
 
 /// `width · height` for a probe of that size: `EmptyImage` for a zero
-/// side, `TooLarge` when it overflows or exceeds [`MAX_PROBE_PIXELS`].
-fn checked_pixel_count(width: usize, height: usize) -> Result<usize, ProbeError> {
+/// side, `TooLarge` when it overflows or exceeds `max` (at most
+/// [`MAX_PROBE_PIXELS`]).
+fn checked_pixel_count(width: usize, height: usize, max: usize) -> Result<usize, ProbeError> {
     if width == 0 || height == 0 {
         return Err(ProbeError::EmptyImage {
             path: PathBuf::from("<pixels>"),
@@ -500,12 +522,8 @@ fn checked_pixel_count(width: usize, height: usize) -> Result<usize, ProbeError>
     }
     width
         .checked_mul(height)
-        .filter(|&n| n <= MAX_PROBE_PIXELS)
-        .ok_or(ProbeError::TooLarge {
-            width,
-            height,
-            max: MAX_PROBE_PIXELS,
-        })
+        .filter(|&n| n <= max)
+        .ok_or(ProbeError::TooLarge { width, height, max })
 }
 
 #[cfg(test)]

@@ -1,0 +1,102 @@
+//! `ProbeOptions::max_pixels`: a caller loading files it does not trust (a
+//! fuzzer, a service) bounds what a load may allocate below the loader's own
+//! limit. A 600-byte OpenEXR whose display window claims 5×33554431 pixels
+//! took 11 s and 3.7 GB to load as a mostly black probe, which is within
+//! `MAX_PROBE_PIXELS` and so accepted; with a lower limit it is refused from
+//! its header, before anything is allocated.
+
+use exr::prelude::*;
+use polyomino::probe::{MAX_PROBE_PIXELS, Probe, ProbeError, ProbeOptions};
+
+/// A 4×2 RGB data window at the origin of a `display` display window.
+fn write_exr(path: &std::path::Path, display: (usize, usize)) {
+    let channels = ["B", "G", "R"]
+        .iter()
+        .map(|n| AnyChannel::new(*n, FlatSamples::F32(vec![1.0; 8])))
+        .collect();
+    let layer = Layer::new(
+        (4, 2),
+        LayerAttributes::named("probe"),
+        Encoding::FAST_LOSSLESS,
+        AnyChannels::sort(channels),
+    );
+    let bounds = IntegerBounds::new((0, 0), display);
+    let mut image = Image::from_layer(layer);
+    image.attributes = ImageAttributes::new(bounds);
+    image.attributes.display_window = bounds;
+    image.write().to_file(path).unwrap();
+}
+
+#[test]
+fn the_default_limit_is_the_loaders_and_a_higher_one_is_clamped_to_it() {
+    assert_eq!(ProbeOptions::default().max_pixels, MAX_PROBE_PIXELS);
+    assert_eq!(
+        ProbeOptions::new().max_pixels(usize::MAX).max_pixels,
+        MAX_PROBE_PIXELS
+    );
+    assert_eq!(ProbeOptions::new().max_pixels(64).max_pixels, 64);
+}
+
+#[test]
+fn a_display_window_past_the_callers_limit_is_refused_from_the_header() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("wide.exr");
+    write_exr(&path, (512, 256));
+    // The loader's own limit takes it: the data is placed, the rest black.
+    let p = Probe::load(&path, ProbeOptions::default()).unwrap();
+    assert_eq!((p.width(), p.height()), (512, 256));
+    assert_eq!(p.uncovered_pixels(), 512 * 256 - 8);
+    // At its exact size it still loads; one pixel less and it is refused.
+    Probe::load(&path, ProbeOptions::new().max_pixels(512 * 256)).unwrap();
+    let err = Probe::load(&path, ProbeOptions::new().max_pixels(512 * 256 - 1)).unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        matches!(err, ProbeError::UnsupportedFormat { .. }),
+        "{err:?}"
+    );
+    assert!(
+        msg.contains("wide.exr")
+            && msg.contains("display window")
+            && msg.contains("512×256")
+            && msg.contains(&(512 * 256 - 1).to_string()),
+        "{msg}"
+    );
+}
+
+#[test]
+fn a_radiance_hdr_past_the_callers_limit_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("probe.hdr");
+    let pixels = vec![image::Rgb([0.5f32, 0.5, 0.5]); 64 * 32];
+    let file = std::fs::File::create(&path).unwrap();
+    image::codecs::hdr::HdrEncoder::new(std::io::BufWriter::new(file))
+        .encode(&pixels, 64, 32)
+        .unwrap();
+    Probe::load(&path, ProbeOptions::new().max_pixels(64 * 32)).unwrap();
+    let msg = Probe::load(&path, ProbeOptions::new().max_pixels(64 * 31))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("probe.hdr") && msg.contains("64×32") && msg.contains("1984"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn from_pixels_keeps_the_same_limit() {
+    let rgb = vec![[1.0f32; 3]; 8 * 4];
+    let err =
+        Probe::from_pixels(8, 4, rgb.clone(), ProbeOptions::new().max_pixels(31)).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            ProbeError::TooLarge {
+                width: 8,
+                height: 4,
+                max: 31
+            }
+        ),
+        "{err:?}"
+    );
+    Probe::from_pixels(8, 4, rgb, ProbeOptions::new().max_pixels(32)).unwrap();
+}
