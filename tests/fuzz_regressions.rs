@@ -183,3 +183,64 @@ fn exr_display_window_past_a_callers_limit_is_refused_from_the_header() {
         "{msg}"
     );
 }
+
+/// Found by the probe_loader fuzzer (out of memory): a 491-byte tiled EXR
+/// of a few pixels whose tiles claim 128×16777216 pixels. exr sizes a
+/// chunk's buffer by the tile, so reading the one chunk allocated 2 GB
+/// before failing. A tile larger than both its image and 2^20 pixels is now
+/// refused from the header, whatever the caller's limit.
+#[test]
+fn exr_tile_far_larger_than_its_image_is_refused_from_the_header() {
+    let path = repo("fuzz/regressions/probe_loader/exr-huge-tile.exr");
+    let msg = Probe::load(&path, ProbeOptions::new())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("exr-huge-tile.exr") && msg.contains("128×16777216"),
+        "{msg}"
+    );
+}
+
+/// A header whose blocks need a longer offset table than the whole file (a
+/// 16384² data window in 1×1 tiles, 2^28 chunks, in a file of a few hundred
+/// bytes) is refused as truncated before any per-chunk table is built (the
+/// tile check's set of the header's tiles would have taken gigabytes).
+#[test]
+fn exr_claiming_more_chunks_than_its_file_can_hold_is_refused() {
+    use exr::prelude::*;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("chunks.exr");
+    let encoding = Encoding {
+        blocks: Blocks::Tiles(Vec2(1, 1)),
+        ..Encoding::UNCOMPRESSED
+    };
+    let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
+        let p = seed_pixel(x, y);
+        (p.x, p.y, p.z)
+    });
+    Image::from_encoded_channels((4, 2), encoding, channels)
+        .write()
+        .to_file(&path)
+        .unwrap();
+    // As written, it loads.
+    Probe::load(&path, ProbeOptions::new()).unwrap();
+    // The data window's maximum corner, patched to (16383, 16383).
+    let mut bytes = std::fs::read(&path).unwrap();
+    let key = b"dataWindow\0box2i\0\x10\0\0\0";
+    let at = bytes
+        .windows(key.len())
+        .position(|w| w == key)
+        .expect("a dataWindow attribute")
+        + key.len();
+    for corner in [at + 8, at + 12] {
+        bytes[corner..corner + 4].copy_from_slice(&16383i32.to_le_bytes());
+    }
+    std::fs::write(&path, &bytes).unwrap();
+    let msg = Probe::load(&path, ProbeOptions::new())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("chunks.exr") && msg.contains("268435456 chunks"),
+        "{msg}"
+    );
+}

@@ -62,6 +62,10 @@ fn read_up_to(reader: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> 
 /// lower limit ([`crate::probe::ProbeOptions::max_pixels`]).
 pub const MAX_PROBE_PIXELS: usize = 1 << 28;
 
+/// The largest OpenEXR tile accepted when it is larger than its image, in
+/// pixels (1024²).
+const MAX_TILE_PIXELS: usize = 1 << 20;
+
 fn load_exr(path: &Path, max_pixels: usize) -> Result<RawImage, ProbeError> {
     use exr::prelude::*;
     // The decoder allocates every channel at the header's size up front, so a
@@ -71,7 +75,7 @@ fn load_exr(path: &Path, max_pixels: usize) -> Result<RawImage, ProbeError> {
             path: path.to_path_buf(),
             source,
         })?;
-    let mut samples = 0usize;
+    let (mut samples, mut chunks) = (0usize, 0usize);
     for header in &meta.headers {
         let windows = [
             ("data window", header.layer_size),
@@ -95,6 +99,43 @@ fn load_exr(path: &Path, max_pixels: usize) -> Result<RawImage, ProbeError> {
         }
         let pixels = header.layer_size.width() * header.layer_size.height();
         samples = samples.saturating_add(pixels.saturating_mul(header.channels.list.len()));
+        // exr sizes each chunk's buffer by the header's tile size before
+        // reading the chunk, so a tile claimed far larger than its image
+        // would allocate gigabytes from a few bytes of file. Real tiles are
+        // at most 1024² or the image's size. (Scan-line blocks are a fixed
+        // number of rows of the compression, at most 256.)
+        if let exr::meta::BlockDescription::Tiles(tiles) = header.blocks
+            && tiles.tile_size.area() > pixels.max(MAX_TILE_PIXELS)
+        {
+            return Err(ProbeError::UnsupportedFormat {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "corrupt OpenEXR: its header claims tiles of {}×{} pixels for a {}×{} image",
+                    tiles.tile_size.width(),
+                    tiles.tile_size.height(),
+                    header.layer_size.width(),
+                    header.layer_size.height()
+                ),
+            });
+        }
+        chunks = chunks.saturating_add(header.chunk_count);
+    }
+    // Each chunk has an 8-byte entry in the offset table: a header claiming
+    // more chunks than the file has room for is truncated or corrupt, and is
+    // refused before any per-chunk table is built for it.
+    let file_len = std::fs::metadata(path)
+        .map_err(|source| ProbeError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?
+        .len();
+    if (chunks as u64).saturating_mul(8) > file_len {
+        return Err(ProbeError::UnsupportedFormat {
+            path: path.to_path_buf(),
+            reason: format!(
+                "truncated or corrupt OpenEXR: its headers claim {chunks} chunks, whose offset tables alone need more than the file's {file_len} bytes"
+            ),
+        });
     }
     // Every part is decoded: bound what they hold together (eight channels
     // of the largest probe, 8 GiB as f32 at the default limit).
