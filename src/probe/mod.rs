@@ -21,14 +21,18 @@
 //! solid angle [`Probe::pixel_solid_angle`].
 
 pub mod convention;
+mod error;
 mod integral;
 mod load;
 mod locate;
+mod options;
 
 pub use convention::{
     direction_to_uv, healpix_to_world, is_direction, uv_to_direction, world_to_healpix,
 };
+pub use error::ProbeError;
 pub use load::MAX_PROBE_PIXELS;
+pub use options::ProbeOptions;
 
 use convention::RotationY;
 use glam::Vec3;
@@ -41,122 +45,6 @@ use std::path::{Path, PathBuf};
 /// Rec. 709 / sRGB luminance `Y = 0.2126 R + 0.7152 G + 0.0722 B`.
 pub fn luminance(rgb: Vec3) -> f32 {
     0.2126 * rgb.x + 0.7152 * rgb.y + 0.0722 * rgb.z
-}
-
-/// How a probe is placed in the world (rotation about +Y and a radiance
-/// scale), and how large a probe may be.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ProbeOptions {
-    /// Right-handed rotation about world +Y, in degrees.
-    pub rotation_degrees: f64,
-    /// Multiplies every pixel; must be finite and ≥ 0.
-    pub scale: f32,
-    /// The most pixels a probe may have (an OpenEXR's display and data
-    /// windows each): a file whose header claims more is refused before
-    /// anything is allocated for it. [`MAX_PROBE_PIXELS`] by default, and
-    /// never more; lower it to load untrusted files, where a few hundred
-    /// bytes can claim a display window of 2^28 black pixels (gigabytes).
-    pub max_pixels: usize,
-}
-
-impl Default for ProbeOptions {
-    fn default() -> Self {
-        Self {
-            rotation_degrees: 0.0,
-            scale: 1.0,
-            max_pixels: MAX_PROBE_PIXELS,
-        }
-    }
-}
-
-impl ProbeOptions {
-    /// The identity placement.
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// Sets the rotation about +Y, in degrees.
-    pub fn rotation_degrees(mut self, degrees: f64) -> Self {
-        self.rotation_degrees = degrees;
-        self
-    }
-
-    /// Sets the radiance scale.
-    pub fn scale(mut self, scale: f32) -> Self {
-        self.scale = scale;
-        self
-    }
-
-    /// Sets the most pixels a probe may have, at most [`MAX_PROBE_PIXELS`]
-    /// (a larger value is clamped to it).
-    pub fn max_pixels(mut self, pixels: usize) -> Self {
-        self.max_pixels = pixels.min(MAX_PROBE_PIXELS);
-        self
-    }
-
-    /// The limit that applies: `max_pixels`, never past [`MAX_PROBE_PIXELS`]
-    /// (the field is public and may have been set directly).
-    pub(crate) fn pixel_limit(&self) -> usize {
-        self.max_pixels.min(MAX_PROBE_PIXELS)
-    }
-}
-
-/// Why a probe could not be loaded or built. Every variant that concerns a
-/// file names it.
-#[derive(Debug, thiserror::Error)]
-pub enum ProbeError {
-    /// The file could not be opened or read.
-    #[error("cannot read probe {path}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    /// The OpenEXR decoder refused the file (truncated, corrupted, unsupported).
-    #[error("cannot decode OpenEXR probe {path}")]
-    Exr {
-        path: PathBuf,
-        source: exr::error::Error,
-    },
-    /// The Radiance HDR decoder refused the file.
-    #[error("cannot decode Radiance HDR probe {path}")]
-    Hdr {
-        path: PathBuf,
-        source: image::ImageError,
-    },
-    /// The file is not a format or layout this loader understands.
-    #[error("unsupported probe {path}: {reason}")]
-    UnsupportedFormat { path: PathBuf, reason: String },
-    /// The image has no pixels.
-    #[error("probe {path} is empty ({width}×{height})")]
-    EmptyImage {
-        path: PathBuf,
-        width: usize,
-        height: usize,
-    },
-    /// The size's pixel count overflows `usize` or exceeds
-    /// [`MAX_PROBE_PIXELS`], the limit file loads have too: refused before
-    /// anything is allocated for it.
-    #[error("probe of {width}×{height} pixels is larger than the limit of {max} pixels")]
-    TooLarge {
-        width: usize,
-        height: usize,
-        max: usize,
-    },
-    /// `from_pixels` got a pixel count that does not match its size.
-    #[error("probe of {width}×{height} needs {expected} pixels, got {got}")]
-    PixelCount {
-        width: usize,
-        height: usize,
-        expected: usize,
-        got: usize,
-    },
-    /// An option is out of range.
-    #[error("probe option {name} = {value} is invalid: {reason}")]
-    InvalidOption {
-        name: &'static str,
-        value: String,
-        reason: &'static str,
-    },
 }
 
 /// A lat-long HDR environment, clamped, scaled and placed in the world.
