@@ -185,20 +185,138 @@ fn exr_display_window_past_a_callers_limit_is_refused_from_the_header() {
 }
 
 /// Found by the probe_loader fuzzer (out of memory): a 491-byte tiled EXR
-/// of a few pixels whose tiles claim 128×16777216 pixels. exr sizes a
-/// chunk's buffer by the tile, so reading the one chunk allocated 2 GB
-/// before failing. A tile larger than both its image and 2^20 pixels is now
-/// refused from the header, whatever the caller's limit.
+/// of a few pixels whose tiles claim 128×16777216 pixels and whose one
+/// chunk claims 2023489609 bytes. exr fills a buffer of the claimed size,
+/// capped only by the tile's, before reading it: 2 GB. Every chunk's claim
+/// is now checked against the bytes the file has left, before exr reads.
 #[test]
-fn exr_tile_far_larger_than_its_image_is_refused_from_the_header() {
+fn exr_chunk_claiming_more_than_its_file_holds_is_refused_before_reading() {
     let path = repo("fuzz/regressions/probe_loader/exr-huge-tile.exr");
     let msg = Probe::load(&path, ProbeOptions::new())
         .unwrap_err()
         .to_string();
     assert!(
-        msg.contains("exr-huge-tile.exr") && msg.contains("128×16777216"),
+        msg.contains("exr-huge-tile.exr") && msg.contains("claims 2023489609 bytes"),
         "{msg}"
     );
+}
+
+/// The same for scan lines (a review found the tile-size check it replaced
+/// let them through): one ZIP16 block of a 4096×1 image may hold 16 rows,
+/// so exr's cap is 16 × 4096 × 12 bytes, and a chunk claiming 2^31 − 1
+/// bytes of a file of a few kB is refused naming its claim.
+#[test]
+fn exr_scan_line_chunk_claiming_more_than_its_file_holds_is_refused() {
+    use exr::prelude::*;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("wide.exr");
+    let encoding = Encoding {
+        compression: Compression::ZIP16,
+        blocks: Blocks::ScanLines,
+        line_order: LineOrder::Increasing,
+    };
+    let channels = SpecificChannels::rgb(|Vec2(x, _): Vec2<usize>| (x as f32, 0.5f32, 0.25f32));
+    Image::from_encoded_channels((4096, 1), encoding, channels)
+        .write()
+        .to_file(&path)
+        .unwrap();
+    Probe::load(&path, ProbeOptions::new()).expect("as written, it loads");
+    // One chunk in one part: the offset table's one entry points just past
+    // itself, and the chunk is its row y (i32) and its size (i32).
+    let mut bytes = std::fs::read(&path).unwrap();
+    let entry = (8..bytes.len() - 8)
+        .find(|&p| u64::from_le_bytes(bytes[p..p + 8].try_into().unwrap()) == p as u64 + 8)
+        .expect("the offset table");
+    let size_at = entry + 8 + 4;
+    bytes[size_at..size_at + 4].copy_from_slice(&i32::MAX.to_le_bytes());
+    std::fs::write(&path, &bytes).unwrap();
+    let msg = Probe::load(&path, ProbeOptions::new())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("wide.exr") && msg.contains("claims 2147483647 bytes"),
+        "{msg}"
+    );
+}
+
+/// The chunk check reads the offset tables and every chunk's header itself:
+/// files whose chunks are laid out otherwise than one level of small tiles
+/// must still load, with their pixels: mip- and rip-mapped tiles (several
+/// levels; the largest is read), and a tile far larger than its image
+/// (valid OpenEXR, which the tile-size check this replaced refused).
+#[test]
+fn tiled_exrs_with_levels_or_large_tiles_still_load() {
+    use exr::image::RipMaps;
+    use exr::math::RoundingMode;
+    use exr::prelude::*;
+    let (w, h) = (8usize, 4usize);
+    // Level 0 holds the seed pattern (channel c of B, G, R), smaller levels 0.5.
+    let level = |c: usize, (lw, lh): (usize, usize)| {
+        FlatSamples::F32(
+            (0..lw * lh)
+                .map(|k| {
+                    if (lw, lh) == (w, h) {
+                        let p = seed_pixel((k % w) % 4, (k / w) % 2);
+                        [p.z, p.y, p.x][c]
+                    } else {
+                        0.5
+                    }
+                })
+                .collect(),
+        )
+    };
+    let mip: Vec<(usize, usize)> = (0..4).map(|l| ((w >> l).max(1), (h >> l).max(1))).collect();
+    let rip: Vec<(usize, usize)> = (0..3)
+        .flat_map(|ly| (0..4).map(move |lx| ((w >> lx).max(1), (h >> ly).max(1))))
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    for (name, tile) in [("mip.exr", 2), ("rip.exr", 2), ("big-tile.exr", 2048)] {
+        let path = dir.path().join(name);
+        let channels = ["B", "G", "R"]
+            .iter()
+            .enumerate()
+            .map(|(c, n)| {
+                let samples = match name {
+                    "mip.exr" => Levels::Mip {
+                        rounding_mode: RoundingMode::Down,
+                        level_data: mip.iter().map(|&size| level(c, size)).collect(),
+                    },
+                    "rip.exr" => Levels::Rip {
+                        rounding_mode: RoundingMode::Down,
+                        level_data: RipMaps {
+                            map_data: rip.iter().map(|&size| level(c, size)).collect(),
+                            level_count: Vec2(4, 3),
+                        },
+                    },
+                    _ => Levels::Singular(level(c, (w, h))),
+                };
+                AnyChannel::new(*n, samples)
+            })
+            .collect();
+        let encoding = Encoding {
+            blocks: Blocks::Tiles(Vec2(tile, tile)),
+            ..Encoding::FAST_LOSSLESS
+        };
+        let layer = Layer::new(
+            (w, h),
+            LayerAttributes::named("probe"),
+            encoding,
+            AnyChannels::sort(channels),
+        );
+        Image::from_layer(layer).write().to_file(&path).unwrap();
+        let probe = Probe::load(&path, ProbeOptions::new())
+            .unwrap_or_else(|e| panic!("{name} does not load: {e}"));
+        assert_eq!((probe.width(), probe.height()), (w, h), "{name}");
+        for y in 0..h {
+            for x in 0..w {
+                assert_eq!(
+                    probe.pixel(x, y),
+                    seed_pixel(x % 4, y % 2),
+                    "{name} ({x},{y})"
+                );
+            }
+        }
+    }
 }
 
 /// A header whose blocks need a longer offset table than the whole file (a

@@ -179,8 +179,13 @@ fn missing_garbage_and_truncated_files_are_errors_naming_the_file() {
     let truncated = dir.path().join("truncated.exr");
     std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
     let err = Probe::load(&truncated, ProbeOptions::default()).unwrap_err();
-    assert!(matches!(err, ProbeError::Exr { .. }), "{err}");
-    assert!(err.to_string().contains("truncated.exr"), "{err}");
+    // Found before exr reads the chunks: the first chunk past the cut claims
+    // more bytes than the file has left.
+    assert!(matches!(err, ProbeError::UnsupportedFormat { .. }), "{err}");
+    assert!(
+        err.to_string().contains("truncated.exr") && err.to_string().contains("truncated"),
+        "{err}"
+    );
 
     let header_only = dir.path().join("header_only.exr");
     std::fs::write(&header_only, &bytes[..200]).unwrap();

@@ -63,6 +63,51 @@ fn a_display_window_past_the_callers_limit_is_refused_from_the_header() {
     );
 }
 
+/// The data window is held to the limit too, when it is the larger window
+/// (its pixels outside the display window are decoded, then dropped).
+#[test]
+fn a_data_window_past_the_callers_limit_is_refused_from_the_header() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cropped.exr");
+    let channels = ["B", "G", "R"]
+        .iter()
+        .map(|n| AnyChannel::new(*n, FlatSamples::F32(vec![1.0; 64 * 32])))
+        .collect();
+    let layer = Layer::new(
+        (64, 32),
+        LayerAttributes::named("probe"),
+        Encoding::FAST_LOSSLESS,
+        AnyChannels::sort(channels),
+    );
+    let mut image = Image::from_layer(layer);
+    image.attributes.display_window = IntegerBounds::new((0, 0), (4, 2));
+    image.write().to_file(&path).unwrap();
+    let p = Probe::load(&path, ProbeOptions::new().max_pixels(64 * 32)).unwrap();
+    assert_eq!((p.width(), p.height()), (4, 2));
+    let msg = Probe::load(&path, ProbeOptions::new().max_pixels(64 * 32 - 1))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("cropped.exr") && msg.contains("data window") && msg.contains("64×32"),
+        "{msg}"
+    );
+}
+
+/// The field is public: a value set past `MAX_PROBE_PIXELS` directly still
+/// means `MAX_PROBE_PIXELS`.
+#[test]
+fn a_limit_set_directly_past_the_loaders_is_the_loaders() {
+    let options = ProbeOptions {
+        max_pixels: usize::MAX,
+        ..ProbeOptions::default()
+    };
+    let err = Probe::from_pixels(MAX_PROBE_PIXELS + 1, 1, Vec::new(), options).unwrap_err();
+    assert!(
+        matches!(err, ProbeError::TooLarge { max, .. } if max == MAX_PROBE_PIXELS),
+        "{err:?}"
+    );
+}
+
 #[test]
 fn a_radiance_hdr_past_the_callers_limit_is_refused() {
     let dir = tempfile::tempdir().unwrap();

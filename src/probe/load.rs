@@ -7,6 +7,7 @@
 //! frame. No clamping happens here; see [`super::Probe`].
 
 use super::ProbeError;
+use super::exr_structure;
 use std::io::Read;
 use std::path::Path;
 
@@ -62,10 +63,6 @@ fn read_up_to(reader: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> 
 /// lower limit ([`crate::probe::ProbeOptions::max_pixels`]).
 pub const MAX_PROBE_PIXELS: usize = 1 << 28;
 
-/// The largest OpenEXR tile accepted when it is larger than its image, in
-/// pixels (1024²).
-const MAX_TILE_PIXELS: usize = 1 << 20;
-
 fn load_exr(path: &Path, max_pixels: usize) -> Result<RawImage, ProbeError> {
     use exr::prelude::*;
     // The decoder allocates every channel at the header's size up front, so a
@@ -75,80 +72,7 @@ fn load_exr(path: &Path, max_pixels: usize) -> Result<RawImage, ProbeError> {
             path: path.to_path_buf(),
             source,
         })?;
-    let (mut samples, mut chunks) = (0usize, 0usize);
-    for header in &meta.headers {
-        let windows = [
-            ("data window", header.layer_size),
-            (
-                "display window",
-                header.shared_attributes.display_window.size,
-            ),
-        ];
-        for (what, size) in windows {
-            let pixels = size.width().saturating_mul(size.height());
-            if pixels > max_pixels {
-                return Err(ProbeError::UnsupportedFormat {
-                    path: path.to_path_buf(),
-                    reason: format!(
-                        "its header claims a {what} of {}×{} pixels, more than the limit of {max_pixels}",
-                        size.width(),
-                        size.height()
-                    ),
-                });
-            }
-        }
-        let pixels = header.layer_size.width() * header.layer_size.height();
-        samples = samples.saturating_add(pixels.saturating_mul(header.channels.list.len()));
-        // exr sizes each chunk's buffer by the header's tile size before
-        // reading the chunk, so a tile claimed far larger than its image
-        // would allocate gigabytes from a few bytes of file. Real tiles are
-        // at most 1024² or the image's size. (Scan-line blocks are a fixed
-        // number of rows of the compression, at most 256.)
-        if let exr::meta::BlockDescription::Tiles(tiles) = header.blocks
-            && tiles.tile_size.area() > pixels.max(MAX_TILE_PIXELS)
-        {
-            return Err(ProbeError::UnsupportedFormat {
-                path: path.to_path_buf(),
-                reason: format!(
-                    "corrupt OpenEXR: its header claims tiles of {}×{} pixels for a {}×{} image",
-                    tiles.tile_size.width(),
-                    tiles.tile_size.height(),
-                    header.layer_size.width(),
-                    header.layer_size.height()
-                ),
-            });
-        }
-        chunks = chunks.saturating_add(header.chunk_count);
-    }
-    // Each chunk has an 8-byte entry in the offset table: a header claiming
-    // more chunks than the file has room for is truncated or corrupt, and is
-    // refused before any per-chunk table is built for it.
-    let file_len = std::fs::metadata(path)
-        .map_err(|source| ProbeError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?
-        .len();
-    if (chunks as u64).saturating_mul(8) > file_len {
-        return Err(ProbeError::UnsupportedFormat {
-            path: path.to_path_buf(),
-            reason: format!(
-                "truncated or corrupt OpenEXR: its headers claim {chunks} chunks, whose offset tables alone need more than the file's {file_len} bytes"
-            ),
-        });
-    }
-    // Every part is decoded: bound what they hold together (eight channels
-    // of the largest probe, 8 GiB as f32 at the default limit).
-    let max_samples = 8 * max_pixels;
-    if samples > max_samples {
-        return Err(ProbeError::UnsupportedFormat {
-            path: path.to_path_buf(),
-            reason: format!(
-                "its headers claim {samples} samples in all, more than the limit of {max_samples}"
-            ),
-        });
-    }
-    check_tile_coordinates(path, &meta)?;
+    exr_structure::check(path, &meta, max_pixels)?;
     // Pedantic reading, so that a truncated or corrupted file is an error
     // rather than an image with silently missing blocks.
     let image = read()
@@ -422,60 +346,6 @@ fn colour_channels<'a, C>(
 enum NoColour {
     Missing(String),
     Ambiguous(String),
-}
-
-/// exr 1.74 trusts the coordinates each tile chunk claims: a tile of a level
-/// or at a position its header does not have is decoded into the wrong
-/// place (and trips a `debug_assert` in exr's debug builds; found by
-/// fuzzing, tests/fuzz_regressions.rs). Every tile chunk is checked against
-/// the tiles its header lists. Only tiled files pay for this pass over the
-/// chunks (probes are nearly always scan-line files).
-fn check_tile_coordinates(path: &Path, meta: &exr::meta::MetaData) -> Result<(), ProbeError> {
-    use exr::block::chunk::CompressedBlock;
-    use exr::meta::BlockDescription;
-    use std::collections::HashSet;
-    if !meta
-        .headers
-        .iter()
-        .any(|h| matches!(h.blocks, BlockDescription::Tiles(_)))
-    {
-        return Ok(());
-    }
-    let exr_err = |source| ProbeError::Exr {
-        path: path.to_path_buf(),
-        source,
-    };
-    let file = std::fs::File::open(path).map_err(|source| ProbeError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let reader = exr::block::read(std::io::BufReader::new(file), true).map_err(exr_err)?;
-    let valid: Vec<HashSet<_>> = reader
-        .headers()
-        .iter()
-        .map(|h| h.blocks_increasing_y_order().map(|t| t.location).collect())
-        .collect();
-    for chunk in reader.all_chunks(true).map_err(exr_err)? {
-        let chunk = chunk.map_err(exr_err)?;
-        let coordinates = match &chunk.compressed_block {
-            CompressedBlock::Tile(t) => t.coordinates,
-            CompressedBlock::DeepTile(t) => t.coordinates,
-            _ => continue,
-        };
-        let known = valid
-            .get(chunk.layer_index)
-            .is_some_and(|tiles| tiles.contains(&coordinates));
-        if !known {
-            return Err(ProbeError::UnsupportedFormat {
-                path: path.to_path_buf(),
-                reason: format!(
-                    "corrupt OpenEXR: a tile chunk claims tile {:?} of level {:?} of layer {}, which its header does not have",
-                    coordinates.tile_index, coordinates.level_index, chunk.layer_index
-                ),
-            });
-        }
-    }
-    Ok(())
 }
 
 fn truncated(path: &Path, expected: usize) -> ProbeError {

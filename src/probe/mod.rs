@@ -22,6 +22,7 @@
 
 pub mod convention;
 mod error;
+mod exr_structure;
 mod integral;
 mod load;
 mod locate;
