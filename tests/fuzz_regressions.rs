@@ -23,6 +23,19 @@ fn seed_pixel(x: usize, y: usize) -> Vec3 {
     }
 }
 
+/// Writes the 4×2 seed pattern as an RGB f32 OpenEXR with `encoding`.
+fn write_seed_exr(path: &Path, encoding: exr::prelude::Encoding) {
+    use exr::prelude::*;
+    let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
+        let p = seed_pixel(x, y);
+        (p.x, p.y, p.z)
+    });
+    Image::from_encoded_channels((4, 2), encoding, channels)
+        .write()
+        .to_file(path)
+        .unwrap();
+}
+
 #[test]
 fn probe_seeds_load_with_the_pattern_they_were_written_with() {
     let dir = repo("fuzz/seeds/probe_loader");
@@ -149,14 +162,7 @@ fn a_valid_tiled_exr_still_loads() {
         blocks: Blocks::Tiles(Vec2(2, 2)),
         ..Encoding::FAST_LOSSLESS
     };
-    let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
-        let p = seed_pixel(x, y);
-        (p.x, p.y, p.z)
-    });
-    Image::from_encoded_channels((4, 2), encoding, channels)
-        .write()
-        .to_file(&path)
-        .unwrap();
+    write_seed_exr(&path, encoding);
     let probe = Probe::load(&path, ProbeOptions::new()).expect("a good tiled EXR loads");
     for y in 0..2 {
         for x in 0..4 {
@@ -332,14 +338,7 @@ fn exr_claiming_more_chunks_than_its_file_can_hold_is_refused() {
         blocks: Blocks::Tiles(Vec2(1, 1)),
         ..Encoding::UNCOMPRESSED
     };
-    let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
-        let p = seed_pixel(x, y);
-        (p.x, p.y, p.z)
-    });
-    Image::from_encoded_channels((4, 2), encoding, channels)
-        .write()
-        .to_file(&path)
-        .unwrap();
+    write_seed_exr(&path, encoding);
     // As written, it loads.
     Probe::load(&path, ProbeOptions::new()).unwrap();
     // The data window's maximum corner, patched to (16383, 16383).

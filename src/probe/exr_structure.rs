@@ -7,7 +7,10 @@
 //! tiles its header has. exr 1.74 trusts each of these.
 
 use super::ProbeError;
+use exr::block::chunk::TileCoordinates;
+use exr::math::Vec2;
 use exr::meta::{BlockDescription, MetaData};
+use std::collections::HashSet;
 use std::fs::File;
 use std::io::{BufReader, Read, Seek};
 use std::path::Path;
@@ -25,8 +28,7 @@ pub(super) fn check(path: &Path, meta: &MetaData, max_pixels: usize) -> Result<(
     check_sizes(meta, max_pixels).map_err(corrupt)?;
     let mut file = BufReader::new(File::open(path).map_err(io)?);
     let file_len = file.get_ref().metadata().map_err(io)?.len();
-    check_chunk_sizes(&mut file, meta, file_len).map_err(corrupt)?;
-    check_tile_coordinates(path, meta)
+    check_chunks(&mut file, meta, file_len).map_err(corrupt)
 }
 
 /// The decoder allocates every channel at the header's size up front: each
@@ -65,19 +67,22 @@ fn check_sizes(meta: &MetaData, max_pixels: usize) -> Result<(), String> {
     Ok(())
 }
 
-/// exr sizes a chunk's buffer by the size the chunk claims, capped only by
-/// the header's largest block (256 rows of the data window for DWAB, or a
-/// whole tile), and fills it before reading: a chunk of a few bytes claiming
-/// 2 GB allocated 2 GB (found by fuzzing, tests/fuzz_regressions.rs). So
-/// the offset tables are read here, and every chunk's claimed size checked
-/// against the bytes the file has after it. A header claiming more chunks
-/// than its file has room for in offset tables (8 bytes each) is refused
-/// before they are read.
-fn check_chunk_sizes(
-    file: &mut BufReader<File>,
-    meta: &MetaData,
-    file_len: u64,
-) -> Result<(), String> {
+/// Reads the offset tables and the start of every chunk they point to, and
+/// checks two things exr 1.74 trusts (both found by fuzzing,
+/// tests/fuzz_regressions.rs):
+///
+/// - the chunk's claimed size, against the bytes the file has after it: exr
+///   sizes a chunk's buffer by the claim, capped only by the header's
+///   largest block (256 rows of the data window for DWAB, or a whole tile),
+///   and fills it before reading, so a chunk of a few bytes claiming 2 GB
+///   allocated 2 GB;
+/// - a tile chunk's coordinates, against the tiles its header has: a tile
+///   of a level or at a position the header does not have was decoded into
+///   the wrong place (and tripped a `debug_assert` in exr's debug builds).
+///
+/// A header claiming more chunks than its file has room for in offset
+/// tables (8 bytes each) is refused before they are read.
+fn check_chunks(file: &mut BufReader<File>, meta: &MetaData, file_len: u64) -> Result<(), String> {
     let chunks: usize = meta
         .headers
         .iter()
@@ -102,13 +107,22 @@ fn check_chunk_sizes(
         }
     }
     offsets.sort_unstable();
+    // The tiles each tiled part has, at every level.
+    let tiles: Vec<Option<HashSet<TileCoordinates>>> = meta
+        .headers
+        .iter()
+        .map(|h| {
+            matches!(h.blocks, BlockDescription::Tiles(_))
+                .then(|| h.blocks_increasing_y_order().map(|t| t.location).collect())
+        })
+        .collect();
     let mut position = tables_start + 8 * chunks as u64;
     for (index, &(offset, part)) in offsets.iter().enumerate() {
         let header = &meta.headers[part];
-        let tiled = matches!(header.blocks, BlockDescription::Tiles(_));
+        let part_tiles = tiles[part].as_ref();
         // The part number (multi-part files), then the block's y or its
         // tile's four coordinates.
-        let prefix = u64::from(multipart) * 4 + if tiled { 16 } else { 4 };
+        let prefix = u64::from(multipart) * 4 + if part_tiles.is_some() { 16 } else { 4 };
         let past_end = || {
             format!(
                 "truncated or corrupt OpenEXR: chunk {index} of {chunks} (part {part}) starts at byte {offset}, past the end of the file ({file_len} bytes)"
@@ -119,18 +133,29 @@ fn check_chunk_sizes(
         }
         let delta = i64::try_from(offset as i128 - position as i128).map_err(|_| past_end())?;
         file.seek_relative(delta).map_err(|_| past_end())?;
-        let mut skip = vec![0u8; prefix as usize];
-        file.read_exact(&mut skip).map_err(|_| past_end())?;
+        let mut fields = [0i32; 5];
+        for field in &mut fields[..prefix as usize / 4] {
+            *field = read_i32(file).map_err(|_| past_end())?;
+        }
+        let (chunk_part, coordinates) = fields.split_at(usize::from(multipart));
+        if chunk_part.first().is_some_and(|&p| p as usize != part) {
+            return Err(format!(
+                "corrupt OpenEXR: chunk {index} is in part {part}'s offset table but claims part {}",
+                chunk_part[0]
+            ));
+        }
+        if let Some(part_tiles) = part_tiles {
+            check_tile(coordinates, part_tiles, part)?;
+        }
         // Deep blocks give their packed offset table and sample data sizes
         // (u64) and then the unpacked size; flat blocks one i32.
         let (claimed, size_bytes) = if header.deep {
-            let a = read_u64(file).map_err(|_| past_end())?;
-            let b = read_u64(file).map_err(|_| past_end())?;
-            (a.saturating_add(b), 24)
+            let offset_table = read_u64(file).map_err(|_| past_end())?;
+            let samples = read_u64(file).map_err(|_| past_end())?;
+            let _unpacked = read_u64(file).map_err(|_| past_end())?;
+            (offset_table.saturating_add(samples), 24)
         } else {
-            let mut size = [0u8; 4];
-            file.read_exact(&mut size).map_err(|_| past_end())?;
-            let size = i32::from_le_bytes(size);
+            let size = read_i32(file).map_err(|_| past_end())?;
             let size = u64::try_from(size).map_err(|_| {
                 format!("corrupt OpenEXR: chunk {index} (part {part}) claims {size} bytes")
             })?;
@@ -146,6 +171,36 @@ fn check_chunk_sizes(
         position = data_start;
     }
     Ok(())
+}
+
+/// Whether a tile chunk's coordinates (tile x, y, level x, y) name a tile
+/// its part's header has.
+fn check_tile(
+    coordinates: &[i32],
+    tiles: &HashSet<TileCoordinates>,
+    part: usize,
+) -> Result<(), String> {
+    let index = |i: usize| usize::try_from(coordinates[i]).ok();
+    let known = match (index(0), index(1), index(2), index(3)) {
+        (Some(x), Some(y), Some(lx), Some(ly)) => tiles.contains(&TileCoordinates {
+            tile_index: Vec2(x, y),
+            level_index: Vec2(lx, ly),
+        }),
+        _ => false,
+    };
+    if known {
+        return Ok(());
+    }
+    Err(format!(
+        "corrupt OpenEXR: a tile chunk claims tile ({}, {}) of level ({}, {}) of part {part}, which its header does not have",
+        coordinates[0], coordinates[1], coordinates[2], coordinates[3]
+    ))
+}
+
+fn read_i32(file: &mut impl Read) -> std::io::Result<i32> {
+    let mut bytes = [0u8; 4];
+    file.read_exact(&mut bytes)?;
+    Ok(i32::from_le_bytes(bytes))
 }
 
 fn read_u64(file: &mut impl Read) -> std::io::Result<u64> {
@@ -201,57 +256,4 @@ fn skip_string(file: &mut impl Read) -> std::io::Result<u64> {
             return Err(std::io::ErrorKind::InvalidData.into());
         }
     }
-}
-
-/// exr 1.74 trusts the coordinates each tile chunk claims: a tile of a level
-/// or at a position its header does not have is decoded into the wrong
-/// place (and trips a `debug_assert` in exr's debug builds; found by
-/// fuzzing, tests/fuzz_regressions.rs). Every tile chunk is checked against
-/// the tiles its header lists. Only tiled files pay for this pass over the
-/// chunks (probes are nearly always scan-line files).
-fn check_tile_coordinates(path: &Path, meta: &MetaData) -> Result<(), ProbeError> {
-    use exr::block::chunk::CompressedBlock;
-    use std::collections::HashSet;
-    if !meta
-        .headers
-        .iter()
-        .any(|h| matches!(h.blocks, BlockDescription::Tiles(_)))
-    {
-        return Ok(());
-    }
-    let exr_err = |source| ProbeError::Exr {
-        path: path.to_path_buf(),
-        source,
-    };
-    let file = File::open(path).map_err(|source| ProbeError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let reader = exr::block::read(BufReader::new(file), true).map_err(exr_err)?;
-    let valid: Vec<HashSet<_>> = reader
-        .headers()
-        .iter()
-        .map(|h| h.blocks_increasing_y_order().map(|t| t.location).collect())
-        .collect();
-    for chunk in reader.all_chunks(true).map_err(exr_err)? {
-        let chunk = chunk.map_err(exr_err)?;
-        let coordinates = match &chunk.compressed_block {
-            CompressedBlock::Tile(t) => t.coordinates,
-            CompressedBlock::DeepTile(t) => t.coordinates,
-            _ => continue,
-        };
-        let known = valid
-            .get(chunk.layer_index)
-            .is_some_and(|tiles| tiles.contains(&coordinates));
-        if !known {
-            return Err(ProbeError::UnsupportedFormat {
-                path: path.to_path_buf(),
-                reason: format!(
-                    "corrupt OpenEXR: a tile chunk claims tile {:?} of level {:?} of layer {}, which its header does not have",
-                    coordinates.tile_index, coordinates.level_index, chunk.layer_index
-                ),
-            });
-        }
-    }
-    Ok(())
 }
