@@ -41,13 +41,37 @@ fn erfc(x: f64) -> f64 {
     if x >= 0.0 { r } else { 2.0 - r }
 }
 
+/// [`SHIPPED_PROBES`] is every probe file in `scenes/probes`, so that the
+/// tests over it cannot miss one added later.
+#[test]
+fn the_shipped_probe_list_names_every_probe_file() {
+    let dir = format!("{}/scenes/probes", env!("CARGO_MANIFEST_DIR"));
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .expect("scenes/probes is readable")
+        .map(|e| {
+            e.expect("a directory entry")
+                .file_name()
+                .to_string_lossy()
+                .into_owned()
+        })
+        .filter(|name| name.ends_with(".exr") || name.ends_with(".hdr"))
+        .collect();
+    files.sort();
+    let mut listed: Vec<String> = SHIPPED_PROBES.iter().map(|s| s.to_string()).collect();
+    listed.sort();
+    assert_eq!(files, listed);
+}
+
+/// Both acceptance rules, with the randomisation on, on every shipped probe.
 #[test]
 fn histogram_over_depth3_cells_passes_chi_square_for_every_probe() {
     let depth = 3u8;
-    let runs = PROBES
-        .iter()
-        .map(|&name| (name, Acceptance::Threshold))
-        .chain([("courtyard.exr", Acceptance::Systematic)]);
+    let runs = SHIPPED_PROBES.iter().flat_map(|&name| {
+        [
+            (name, Acceptance::Threshold),
+            (name, Acceptance::Systematic),
+        ]
+    });
     for (name, acceptance) in runs {
         let probe = load(name);
         let (s, map) = sampler_with(&probe, Placement::Density, acceptance);

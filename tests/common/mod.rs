@@ -14,6 +14,17 @@ use std::sync::Arc;
 
 pub const PROBES: [&str; 3] = ["courtyard.exr", "sunset.exr", "studio.exr"];
 
+/// Every probe shipped in `scenes/probes`: [`PROBES`], the studio in its
+/// original float DWAB encoding, and the courtyard as a 512×256 Radiance
+/// file (a coarser importance map).
+pub const SHIPPED_PROBES: [&str; 5] = [
+    "courtyard.exr",
+    "sunset.exr",
+    "studio.exr",
+    "studio-dwab.exr",
+    "courtyard-512.hdr",
+];
+
 pub fn load(name: &str) -> Arc<Probe> {
     let path = format!("{}/scenes/probes/{name}", env!("CARGO_MANIFEST_DIR"));
     Arc::new(Probe::load(&path, ProbeOptions::new()).expect("shipped probe loads"))
