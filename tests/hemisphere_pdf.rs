@@ -77,7 +77,7 @@ fn pdf_integrates_to_one_over_sphere_and_hemisphere() {
     // (0, −1, 0.01) on the studio probe, 0.57° from the grid's node
     // (0, −1, 0), integrated to 0.975 when the whole map was interpolated
     // on the grid of normals: a softbox on its horizon.
-    for name in PROBES {
+    for name in SHIPPED_PROBES {
         let (whole, halves) = pdf_integrals(name);
         assert!((whole - 1.0).abs() < 1e-4, "{name}: {whole}");
         for (normal, half) in halves {
@@ -104,7 +104,7 @@ fn hemisphere_normaliser_matches_brute_force_over_random_normals() {
     // centres (3.1 M at depth 9). When the whole map was interpolated on the
     // grid of normals, 14 % of the studio's normals were off by more than
     // 0.5 %, and one by 13 %.
-    for name in PROBES {
+    for name in SHIPPED_PROBES {
         let probe = load(name);
         let (s, map) = sampler(&probe, Placement::Density);
         let depth = s.tables().depth();
