@@ -53,11 +53,9 @@ struct Interval {
 
 /// One benchmark's last run.
 struct Run {
-    /// Time per iteration as criterion reports it (the slope, else the
-    /// mean), with its 95 % interval, in ns.
-    mean_ns: f64,
-    low_ns: f64,
-    high_ns: f64,
+    /// Time per iteration in ns as criterion reports it (the slope, else
+    /// the mean), with its 95 % interval.
+    time: Estimate,
     /// Elements per iteration, where the bench declared them.
     elements: Option<u64>,
     /// When criterion wrote the estimate.
@@ -66,7 +64,8 @@ struct Run {
 
 impl Run {
     fn per_second(&self) -> Option<f64> {
-        self.elements.map(|n| n as f64 / (self.mean_ns * 1e-9))
+        self.elements
+            .map(|n| n as f64 / (self.time.point_estimate * 1e-9))
     }
 }
 
@@ -110,13 +109,10 @@ fn read_run(new: &Path) -> Result<Option<(String, Run)>> {
     let estimates: Estimates = serde_json::from_str(&read(&estimates_path)?)
         .with_context(|| format!("parsing {}", estimates_path.display()))?;
     let measured = std::fs::metadata(&estimates_path)?.modified()?;
-    let estimate = estimates.slope.unwrap_or(estimates.mean);
     Ok(Some((
         id.full_id,
         Run {
-            mean_ns: estimate.point_estimate,
-            low_ns: estimate.confidence_interval.lower_bound,
-            high_ns: estimate.confidence_interval.upper_bound,
+            time: estimates.slope.unwrap_or(estimates.mean),
             elements: id
                 .throughput
                 .as_ref()
@@ -173,9 +169,9 @@ fn main() -> Result<()> {
     for (id, run) in &runs {
         println!(
             "| {id} | {} ({} – {}) | {} |",
-            time(run.mean_ns),
-            time(run.low_ns),
-            time(run.high_ns),
+            time(run.time.point_estimate),
+            time(run.time.confidence_interval.lower_bound),
+            time(run.time.confidence_interval.upper_bound),
             run.per_second().map_or_else(String::new, rate)
         );
     }
@@ -205,11 +201,11 @@ fn main() -> Result<()> {
         get("sample/independent/hemisphere/n16"),
     ) {
         (Some(p), Some(a)) => {
-            let ratio = p.mean_ns / a.mean_ns;
+            let ratio = p.time.point_estimate / a.time.point_estimate;
             println!(
                 "- n = 16 in a hemisphere: {} per call, {ratio:.3}× the alias table's {}; goal ≤ 1.5×, {} ({})",
-                time(p.mean_ns),
-                time(a.mean_ns),
+                time(p.time.point_estimate),
+                time(a.time.point_estimate),
                 if ratio <= 1.5 { "met" } else { "not met" },
                 apart(p, a)
             );
@@ -252,9 +248,9 @@ fn main() -> Result<()> {
         match get(id) {
             Some(r) => println!(
                 "- {label}: {}; goal {}, {}",
-                time(r.mean_ns),
+                time(r.time.point_estimate),
                 time(goal_ns),
-                if r.mean_ns <= goal_ns {
+                if r.time.point_estimate <= goal_ns {
                     "met"
                 } else {
                     "not met"

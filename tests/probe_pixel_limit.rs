@@ -8,22 +8,21 @@
 use exr::prelude::*;
 use polyomino::probe::{MAX_PROBE_PIXELS, Probe, ProbeError, ProbeOptions};
 
-/// A 4×2 RGB data window at the origin of a `display` display window.
-fn write_exr(path: &std::path::Path, display: (usize, usize)) {
+/// An RGB image of `data` pixels (all 1) at the origin of a `display`
+/// display window.
+fn write_exr(path: &std::path::Path, data: (usize, usize), display: (usize, usize)) {
     let channels = ["B", "G", "R"]
         .iter()
-        .map(|n| AnyChannel::new(*n, FlatSamples::F32(vec![1.0; 8])))
+        .map(|n| AnyChannel::new(*n, FlatSamples::F32(vec![1.0; data.0 * data.1])))
         .collect();
     let layer = Layer::new(
-        (4, 2),
+        data,
         LayerAttributes::named("probe"),
         Encoding::FAST_LOSSLESS,
         AnyChannels::sort(channels),
     );
-    let bounds = IntegerBounds::new((0, 0), display);
     let mut image = Image::from_layer(layer);
-    image.attributes = ImageAttributes::new(bounds);
-    image.attributes.display_window = bounds;
+    image.attributes.display_window = IntegerBounds::new((0, 0), display);
     image.write().to_file(path).unwrap();
 }
 
@@ -41,7 +40,7 @@ fn the_default_limit_is_the_loaders_and_a_higher_one_is_clamped_to_it() {
 fn a_display_window_past_the_callers_limit_is_refused_from_the_header() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("wide.exr");
-    write_exr(&path, (512, 256));
+    write_exr(&path, (4, 2), (512, 256));
     // The loader's own limit takes it: the data is placed, the rest black.
     let p = Probe::load(&path, ProbeOptions::default()).unwrap();
     assert_eq!((p.width(), p.height()), (512, 256));
@@ -69,19 +68,7 @@ fn a_display_window_past_the_callers_limit_is_refused_from_the_header() {
 fn a_data_window_past_the_callers_limit_is_refused_from_the_header() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("cropped.exr");
-    let channels = ["B", "G", "R"]
-        .iter()
-        .map(|n| AnyChannel::new(*n, FlatSamples::F32(vec![1.0; 64 * 32])))
-        .collect();
-    let layer = Layer::new(
-        (64, 32),
-        LayerAttributes::named("probe"),
-        Encoding::FAST_LOSSLESS,
-        AnyChannels::sort(channels),
-    );
-    let mut image = Image::from_layer(layer);
-    image.attributes.display_window = IntegerBounds::new((0, 0), (4, 2));
-    image.write().to_file(&path).unwrap();
+    write_exr(&path, (64, 32), (4, 2));
     let p = Probe::load(&path, ProbeOptions::new().max_pixels(64 * 32)).unwrap();
     assert_eq!((p.width(), p.height()), (4, 2));
     let msg = Probe::load(&path, ProbeOptions::new().max_pixels(64 * 32 - 1))
