@@ -4,6 +4,12 @@
 //! renderer's per-shading-point workload). Adding a
 //! sampler is one more name in `SAMPLERS` (built through `sampler::build::build`).
 //! Criterion reports time per call; the throughput line gives samples/s.
+//!
+//! Every row runs on one thread, as the goals count: the polyomino
+//! sampler splits calls over the sphere of 4096 samples or more by face
+//! across rayon's threads, so those rows run in a one-thread pool. The
+//! `sphere-2threads/n65536` rows are the same polyomino calls in a pool of
+//! two.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
@@ -22,7 +28,15 @@ const SAMPLERS: &[&str] = &[
     "sobol",
 ];
 
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("a rayon pool")
+}
+
 fn samplers(c: &mut Criterion) {
+    let (one_thread, two_threads) = (pool(1), pool(2));
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/probes/courtyard.exr");
     let probe = Arc::new(Probe::load(path, ProbeOptions::default()).unwrap());
     let hemisphere = Hemisphere::new(Vec3::new(0.3, 1.0, -0.2)).unwrap();
@@ -34,12 +48,26 @@ fn samplers(c: &mut Criterion) {
             if n > 1000 {
                 group.sample_size(20);
             }
-            for (label, h) in [("sphere", None), ("hemisphere", Some(hemisphere))] {
+            let mut rows = vec![
+                ("sphere", None, &one_thread),
+                ("hemisphere", Some(hemisphere), &one_thread),
+            ];
+            if n > 1000 && name.starts_with("polyomino") {
+                rows.push(("sphere-2threads", None, &two_threads));
+            }
+            for (label, h, pool) in rows {
                 let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
                 let mut out: Vec<EnvSample> = Vec::with_capacity(n);
                 group.bench_function(format!("{label}/n{n}"), |b| {
                     b.iter(|| {
-                        sampler.sample(n, h, &mut rng, &mut out).unwrap();
+                        // (Handing a call of n = 16 to the pool would cost
+                        // about as much as the call; those never split.)
+                        if n > 1000 {
+                            pool.install(|| sampler.sample(n, h, &mut rng, &mut out))
+                        } else {
+                            sampler.sample(n, h, &mut rng, &mut out)
+                        }
+                        .unwrap();
                         black_box(out.len())
                     })
                 });

@@ -75,14 +75,25 @@ fn histogram_over_depth3_cells_passes_chi_square_for_every_probe() {
     for (name, acceptance) in runs {
         let probe = load(name);
         let (s, map) = sampler_with(&probe, Placement::Density, acceptance);
-        let n = 4096usize;
+        // Every other call one sample short of SPLIT_BY_FACE_MIN, so that
+        // both the calls walked on one thread and those split by face are
+        // in the histogram.
+        let split = polyomino::sampler::polyomino::SPLIT_BY_FACE_MIN;
+        let n_of = |c: usize| {
+            if c.is_multiple_of(2) {
+                split
+            } else {
+                split - 1
+            }
+        };
         let calls = 256usize; // 10^6 samples
+        let requested: usize = (0..calls).map(n_of).sum();
         let counts = (0..calls)
             .into_par_iter()
             .map(|c| {
                 let mut rng = Pcg64Mcg::seed_from_u64(c as u64);
                 let mut out = Vec::new();
-                s.sample(n, None, &mut rng, &mut out).unwrap();
+                s.sample(n_of(c), None, &mut rng, &mut out).unwrap();
                 let mut h = vec![0u64; healpix::n_cells(depth) as usize];
                 for e in &out {
                     let v = polyomino::probe::world_to_healpix(e.direction);
@@ -97,7 +108,7 @@ fn histogram_over_depth3_cells_passes_chi_square_for_every_probe() {
         let total = map.total();
         let (mut chi2, mut dof) = (0.0, 0.0);
         for (i, &o) in counts.iter().enumerate() {
-            let expect = (n * calls) as f64 * map.energy(depth, i as u64) / total;
+            let expect = requested as f64 * map.energy(depth, i as u64) / total;
             if expect > 0.0 {
                 chi2 += (o as f64 - expect).powi(2) / expect;
                 dof += 1.0;
@@ -307,6 +318,57 @@ fn tabulated_positions_lower_the_variance_and_hybrid_keeps_the_bias_small() {
         bias_t.is_finite() && bias_t.abs() < 0.1,
         "tabulated bias {bias_t}"
     );
+}
+
+/// Calls over the sphere of `SPLIT_BY_FACE_MIN` samples or more are split
+/// by face across rayon's threads: with 1 and with 2 threads they return the
+/// same samples, bit for bit, every one of them sane; systematic acceptance
+/// still returns exactly `n`; and another seed gives other samples.
+#[test]
+fn calls_split_by_face_do_not_depend_on_the_thread_count() {
+    use polyomino::sampler::polyomino::SPLIT_BY_FACE_MIN;
+    let probe = load("courtyard.exr");
+    for acceptance in [Acceptance::Threshold, Acceptance::Systematic] {
+        let (s, _) = sampler_with(&probe, Placement::Density, acceptance);
+        let run = |threads: usize, n: usize, seed: u64| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut out = Vec::new();
+                s.sample(n, None, &mut Pcg64Mcg::seed_from_u64(seed), &mut out)
+                    .unwrap();
+                out
+            })
+        };
+        for (n, seed) in [(SPLIT_BY_FACE_MIN, 1u64), (65536, 2), (100_000, 3)] {
+            let one = run(1, n, seed);
+            let two = run(2, n, seed);
+            assert!(
+                one == two,
+                "{acceptance:?}, n = {n}: 1 and 2 threads differ"
+            );
+            if acceptance == Acceptance::Systematic {
+                assert_eq!(one.len(), n, "systematic, n = {n}");
+            } else {
+                let (len, n) = (one.len() as f64, n as f64);
+                assert!(
+                    (len - n).abs() < 6.0 * n.sqrt(),
+                    "thresholds: {len} for {n}"
+                );
+            }
+            for e in &one {
+                assert!((e.direction.length() - 1.0).abs() < 1e-5, "{e:?}");
+                assert!(e.pdf.is_finite() && e.pdf > 0.0, "{e:?}");
+                assert!(e.weight.is_finite() && e.weight > 0.0, "{e:?}");
+            }
+            assert!(
+                run(2, n, seed + 100) != one,
+                "{acceptance:?}, n = {n}: seed ignored"
+            );
+        }
+    }
 }
 
 /// The count of samples a call returns, over `calls` randomised calls: mean

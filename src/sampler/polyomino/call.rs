@@ -142,6 +142,16 @@ impl<'a> Call<'a> {
         }
     }
 
+    /// The same call with its systematic cursor at `start` instead of at
+    /// the shift (a face of a call split by face, [`super::bulk`]); `None`,
+    /// or a call under the thresholds, leaves it as it is.
+    pub(super) fn starting_at(mut self, start: Option<Systematic>) -> Self {
+        if let (Some(cursor), Some(start)) = (self.systematic.as_mut(), start) {
+            *cursor.get_mut() = start;
+        }
+        self
+    }
+
     /// The expected sample count of a region of energy `energy`.
     #[inline]
     pub(super) fn count(&self, energy: f64) -> f64 {

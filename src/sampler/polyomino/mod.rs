@@ -36,8 +36,13 @@
 //! Pieces straddling the horizon of a hemisphere-restricted call always use
 //! density placement, and a point that lands below the horizon is dropped,
 //! which keeps the estimator unbiased.
+//!
+//! A call over the whole sphere of [`SPLIT_BY_FACE_MIN`] samples or more is
+//! split by face across rayon's threads (`bulk.rs`); its samples depend on
+//! the caller's generator, not on the number of threads.
 
 mod acceptance;
+mod bulk;
 mod call;
 mod cell_alias;
 mod choice;
@@ -58,6 +63,7 @@ use crate::probe::{Probe, world_to_healpix};
 use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use crate::tiling::{SeedPatch, Symmetry, UNITS_PER_LEVEL0_CELL, seed_patches};
 pub use acceptance::Acceptance;
+pub use bulk::SPLIT_BY_FACE_MIN;
 use call::{Call, PointBatch, RadianceBatch};
 use cell_alias::LatticeCellAlias;
 use face_sat::{FaceSat, positive};
@@ -487,6 +493,10 @@ impl EnvSampler for PolyominoSampler {
             Acceptance::Threshold => std::array::from_fn(|f| f as u8),
         };
         let choices = choice::patch_choices(self.patches.len(), randomise, rng);
+        if hemisphere.is_none() && n >= SPLIT_BY_FACE_MIN {
+            let streams = rng.next_u64();
+            return self.sample_split_by_face(n, normaliser, shift, faces, choices, streams, out);
+        }
         self.prefetch_roots(&call, &faces, &choices);
         call::with_stack(|stack| {
             for (face, (patch, symmetry)) in faces.into_iter().zip(choices) {

@@ -1,0 +1,151 @@
+//! Bulk calls over the whole sphere, split by base face across rayon's
+//! threads. The 12 faces' walks share nothing but the call's choices: each
+//! face gets its seed patch and symmetry and the threshold shift as a
+//! sequential call would, its own random stream (seeded from one draw of
+//! the caller's generator and the face's index), and, under systematic
+//! acceptance, its own cursor, started where the sequential cursor would
+//! stand after the faces before it had laid their whole mass
+//! (`frac(s + Σ v_face)`). Each face's cursor start is then uniform like
+//! `s`, so every terminal piece is still accepted with probability exactly
+//! its `v`, and the faces' stretches still meet end to end, so a call still
+//! returns `n` samples over the sphere (up to the round-off between a face's
+//! mass and the sum of its pieces', as before). The samples come out in the
+//! faces' order, each face's in its walk's order; they depend on the
+//! caller's generator and not on the number of threads.
+//!
+//! Hemisphere-restricted calls are never split: their cursor moves only
+//! over the pieces above the horizon's caps, so a face's start is not known
+//! before the faces before it are walked, and their `n` is small.
+
+use super::call::{self, Call, PointBatch, RadianceBatch};
+use super::face_sat::positive;
+use super::frame::PatchFrame;
+use super::{Acceptance, PolyominoSampler};
+use crate::sampler::{EnvSample, SampleError};
+use crate::tiling::Symmetry;
+use rand::SeedableRng;
+use rayon::prelude::*;
+
+/// From this many samples a call over the sphere is split by face: about
+/// 2 ms of work on one core, against tens of microseconds to spread 12
+/// tasks. Below it a call runs on the caller's thread with the caller's
+/// generator, as it always did.
+pub const SPLIT_BY_FACE_MIN: usize = 4096;
+
+/// The seed of face `face`'s random stream, from the call's draw `streams`
+/// (distinct odd multipliers keep the 12 seeds apart; the generator's own
+/// seeding mixes them further).
+fn face_seed(streams: u64, face: u8) -> u64 {
+    streams ^ (u64::from(face) + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+}
+
+impl PolyominoSampler {
+    /// The call of [`crate::sampler::EnvSampler::sample`] over the whole
+    /// sphere for `n ≥ SPLIT_BY_FACE_MIN`: the faces in `faces`' order with
+    /// their `choices`, the call's `shift`, and `streams` for the faces'
+    /// generators; appends to `out` (empty on entry).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn sample_split_by_face(
+        &self,
+        n: usize,
+        normaliser: f64,
+        shift: u64,
+        faces: [u8; 12],
+        choices: [(usize, Symmetry); 12],
+        streams: u64,
+        out: &mut Vec<EnvSample>,
+    ) -> Result<(), SampleError> {
+        let layout = Call::new(self, n, normaliser, shift, None);
+        // Each face's cursor start, from the masses of the faces before it.
+        let starts: [_; 12] = {
+            let mut cursor = layout.with_cursor(|c| *c);
+            std::array::from_fn(|k| {
+                let start = cursor;
+                let v = layout.count(self.sat.face_total(usize::from(faces[k])));
+                if let Some(c) = cursor.as_mut().filter(|_| positive(v)) {
+                    c.accept(v);
+                }
+                start
+            })
+        };
+        // The heaviest faces first, one task each, so that the last task
+        // to start is a light one (on the courtyard probe the sky's faces
+        // hold most of the samples).
+        let mut order: Vec<usize> = (0..12).collect();
+        order.sort_by(|&a, &b| {
+            let mass = |k: usize| self.sat.face_total(usize::from(faces[k]));
+            mass(b).total_cmp(&mass(a))
+        });
+        let mut per_face: Vec<(usize, Vec<EnvSample>)> = order
+            .into_par_iter()
+            .with_max_len(1)
+            .map(|k| {
+                let face = faces[k];
+                let face_total = self.sat.face_total(usize::from(face));
+                let mut local = Vec::new();
+                if !positive(face_total) {
+                    return Ok((k, local));
+                }
+                let call = Call::new(self, n, normaliser, shift, None).starting_at(starts[k]);
+                if call.with_cursor(|c| c.skip(call.count(face_total))) == Some(true) {
+                    return Ok((k, local));
+                }
+                let ranks = call.threshold_root_ranks(face);
+                if ranks == Some(0) {
+                    return Ok((k, local));
+                }
+                let v = call.count(face_total);
+                // The face's expected count and room for the thresholds'
+                // spread (the sequential call reserves n + n/4 + 4 in all).
+                let room = (v + v / 4.0 + 4.0).min(n as f64) as usize;
+                SampleError::reserve(&mut local, room, n)?;
+                let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(face_seed(streams, face));
+                let mut radiance = RadianceBatch::new();
+                let mut points = PointBatch::new();
+                let (patch, symmetry) = choices[k];
+                call::with_stack(|stack| {
+                    call.sample_face(
+                        PatchFrame { face, symmetry },
+                        self.roots(patch, symmetry, face),
+                        ranks,
+                        stack,
+                        &mut rng,
+                        &mut |locating| {
+                            points.push(&call, face, locating, &mut local, &mut radiance)
+                        },
+                    )
+                });
+                points.flush(&call, &mut local, &mut radiance);
+                radiance.flush(&self.probe, &mut local);
+                Ok((k, local))
+            })
+            .collect::<Result<_, SampleError>>()?;
+        per_face.sort_unstable_by_key(|&(k, _)| k);
+        let total = per_face.iter().map(|(_, samples)| samples.len()).sum();
+        SampleError::reserve(out, total, n)?;
+        for (_, samples) in per_face {
+            out.extend_from_slice(&samples);
+        }
+        debug_assert!(
+            self.options.acceptance != Acceptance::Systematic || out.len().abs_diff(n) <= 1,
+            "{} samples for n = {n}",
+            out.len()
+        );
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn face_seeds_are_distinct() {
+        for streams in [0u64, 1, u64::MAX, 0x9E37_79B9_7F4A_7C15] {
+            let mut seeds: Vec<u64> = (0..12).map(|f| face_seed(streams, f)).collect();
+            seeds.sort_unstable();
+            seeds.dedup();
+            assert_eq!(seeds.len(), 12, "streams {streams:#x}");
+        }
+    }
+}
