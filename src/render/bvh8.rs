@@ -220,7 +220,7 @@ const ROBUST_EXIT: f32 = 1.0 + 2.0 * gamma(5);
 const STACK: usize = 256;
 
 /// A stack of pending nodes with their entry distances, `N` of them in
-/// place and the rest on the heap; it starts with the root. The in-place
+/// place and the rest on the heap; it starts empty. The in-place
 /// part is left uninitialised (zeroing it would cost more than most
 /// traversals do): entries below `top` are always written first.
 struct Pending<const N: usize> {
@@ -230,15 +230,15 @@ struct Pending<const N: usize> {
 }
 
 impl<const N: usize> Pending<N> {
+    /// No entry: a traversal starts at the root without a trip through
+    /// the stack.
     #[inline]
-    fn new() -> Self {
-        let mut pending = Self {
+    fn empty() -> Self {
+        Self {
             top: 0,
             stack: [const { std::mem::MaybeUninit::uninit() }; N],
             spill: Vec::new(),
-        };
-        pending.push((0, 0.0));
-        pending
+        }
     }
 
     #[inline]
@@ -341,14 +341,15 @@ mod avx2 {
         prims: &[[Vec3A; 3]],
         t_max: f32,
     ) -> bool {
-        let mut pending = Pending::<N>::new();
-        while let Some((index, _)) = pending.pop() {
+        let mut pending = Pending::<N>::empty();
+        let mut index = 0; // the root
+        loop {
             // SAFETY: `index` is the root or an inner slot's child, which
             // the conversion checked is within `nodes`.
             let node = unsafe { bvh.nodes.get_unchecked(index as usize) };
             let (_, hits) = child_hits(node, ray, t_max);
-            // Leaves nearest first, then the inner children pushed far to
-            // near so that the nearest pops first.
+            // Leaves nearest first, then the nearest inner child, the others
+            // pushed far to near so that the nearest of them pops first.
             let mut leaves = by_rank(hits & u32::from(node.leaves), ray.octant);
             while let Some(range) = next_leaf(node, &mut leaves, ray.octant) {
                 for p in range.filter(|&p| triangle.tests(p)) {
@@ -361,13 +362,24 @@ mod avx2 {
                 }
             }
             let mut children = by_rank(hits & u32::from(node.inner), ray.octant);
-            while children != 0 {
-                let rank = children.trailing_zeros();
-                children &= children - 1;
-                pending.push((node.child[(rank ^ ray.octant) as usize], 0.0));
+            if children != 0 {
+                // Visited next without a trip through the stack: the order
+                // is the one pushing it last and popping it would give.
+                let nearest = 31 - children.leading_zeros();
+                children &= !(1 << nearest);
+                while children != 0 {
+                    let rank = children.trailing_zeros();
+                    children &= children - 1;
+                    pending.push((node.child[(rank ^ ray.octant) as usize], 0.0));
+                }
+                index = node.child[(nearest ^ ray.octant) as usize];
+                continue;
+            }
+            match pending.pop() {
+                Some((next, _)) => index = next,
+                None => return false,
             }
         }
-        false
     }
 
     /// The nearest hit of `triangle` with the triangles `prims` below
@@ -385,8 +397,9 @@ mod avx2 {
         mut t_max: f32,
     ) -> Option<(usize, TriangleHit)> {
         let mut best = None;
-        let mut pending = Pending::<N>::new();
-        while let Some((index, entry)) = pending.pop() {
+        let mut pending = Pending::<N>::empty();
+        let mut next = Some((0, 0.0)); // the root
+        while let Some((index, entry)) = next.take().or_else(|| pending.pop()) {
             if entry > t_max * ROBUST_EXIT {
                 continue; // entered only past the nearest hit so far
             }
@@ -410,12 +423,19 @@ mod avx2 {
                 let mut entry = [0.0f32; 8];
                 // SAFETY: `entry` has room for 8 f32s.
                 unsafe { _mm256_storeu_ps(entry.as_mut_ptr(), entries) };
+                // The nearest is taken next without a trip through the stack
+                // (the order pushing it last and popping it would give), its
+                // entry checked against the nearest hit the same way.
+                let nearest = 31 - children.leading_zeros();
+                children &= !(1 << nearest);
                 while children != 0 {
                     let rank = children.trailing_zeros();
                     children &= children - 1;
                     let slot = (rank ^ ray.octant) as usize;
                     pending.push((node.child[slot], entry[slot]));
                 }
+                let slot = (nearest ^ ray.octant) as usize;
+                next = Some((node.child[slot], entry[slot]));
             }
         }
         best
