@@ -6,10 +6,10 @@
 //! Criterion reports time per call; the throughput line gives samples/s.
 //!
 //! Every row runs on one thread, as the goals count: the polyomino
-//! sampler splits calls over the sphere of 4096 samples or more by face
-//! across rayon's threads, so those rows run in a one-thread pool. The
-//! `sphere-2threads/n65536` rows are the same polyomino calls in a pool of
-//! two.
+//! sampler splits calls of 4096 samples or more by face across rayon's
+//! threads, so those rows run in a one-thread pool. The
+//! `{sphere,hemisphere}-2threads/n65536` rows are the same polyomino calls
+//! in a pool of two.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
@@ -54,6 +54,7 @@ fn samplers(c: &mut Criterion) {
             ];
             if n > 1000 && name.starts_with("polyomino") {
                 rows.push(("sphere-2threads", None, &two_threads));
+                rows.push(("hemisphere-2threads", Some(hemisphere), &two_threads));
             }
             for (label, h, pool) in rows {
                 let mut rng = rand_pcg::Pcg64::seed_from_u64(1);

@@ -163,6 +163,25 @@ fn hemisphere_restricted_samples_stay_above_and_stay_unbiased() {
         bias.abs() < 0.005 && (mean - truth).abs() < 4.0 * se,
         "{mean} vs {truth} ± {se}"
     );
+    // Calls split by face (n = SPLIT_BY_FACE_MIN), under both rules.
+    let n = polyomino::sampler::polyomino::SPLIT_BY_FACE_MIN;
+    for acceptance in [Acceptance::Threshold, Acceptance::Systematic] {
+        let (s, _) = sampler_with(&probe, Placement::Density, acceptance);
+        let (mean, se) = estimate(&s, n, Some(h), 300, &|e| {
+            assert!(e.direction.dot(normal) > 0.0);
+            polyomino::probe::luminance(e.radiance) as f64 * e.direction.dot(normal) as f64
+        });
+        let bias = (mean - truth) / truth;
+        println!(
+            "n = {n} ({acceptance:?}), split by face: bias {:+.4}% ± {:.4}%",
+            100.0 * bias,
+            100.0 * se / truth
+        );
+        assert!(
+            bias.abs() < 0.005 && (mean - truth).abs() < 4.0 * se,
+            "{acceptance:?}: {mean} vs {truth} ± {se}"
+        );
+    }
 }
 
 #[test]
@@ -320,28 +339,42 @@ fn tabulated_positions_lower_the_variance_and_hybrid_keeps_the_bias_small() {
     );
 }
 
-/// Calls over the sphere of `SPLIT_BY_FACE_MIN` samples or more are split
-/// by face across rayon's threads: with 1 and with 2 threads they return the
-/// same samples, bit for bit, every one of them sane; systematic acceptance
-/// still returns exactly `n`; and another seed gives other samples.
+/// Calls of `SPLIT_BY_FACE_MIN` samples or more are split by face across
+/// rayon's threads: with 1 and with 2 threads they return the same samples,
+/// bit for bit, over the sphere and in a hemisphere, every one of them sane;
+/// systematic acceptance still returns exactly `n` over the sphere; and
+/// another seed gives other samples.
 #[test]
 fn calls_split_by_face_do_not_depend_on_the_thread_count() {
     use polyomino::sampler::polyomino::SPLIT_BY_FACE_MIN;
     let probe = load("courtyard.exr");
     for acceptance in [Acceptance::Threshold, Acceptance::Systematic] {
         let (s, _) = sampler_with(&probe, Placement::Density, acceptance);
-        let run = |threads: usize, n: usize, seed: u64| {
+        let run_in = |h: Option<Hemisphere>, threads: usize, n: usize, seed: u64| {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
                 .unwrap();
             pool.install(|| {
                 let mut out = Vec::new();
-                s.sample(n, None, &mut Pcg64Mcg::seed_from_u64(seed), &mut out)
+                s.sample(n, h, &mut Pcg64Mcg::seed_from_u64(seed), &mut out)
                     .unwrap();
                 out
             })
         };
+        let run = |threads, n, seed| run_in(None, threads, n, seed);
+        // In a hemisphere too (there the count varies).
+        let h = Hemisphere::new(Vec3::new(0.3, 1.0, -0.2)).unwrap();
+        let one = run_in(Some(h), 1, 65536, 4);
+        assert!(
+            one == run_in(Some(h), 2, 65536, 4),
+            "{acceptance:?}: hemisphere"
+        );
+        assert!(
+            one.iter().all(|e| h.contains(e.direction)),
+            "{acceptance:?}"
+        );
+        assert!((one.len() as f64 - 65536.0).abs() < 2000.0, "{}", one.len());
         for (n, seed) in [(SPLIT_BY_FACE_MIN, 1u64), (65536, 2), (100_000, 3)] {
             let one = run(1, n, seed);
             let two = run(2, n, seed);

@@ -1,32 +1,31 @@
-//! Bulk calls over the whole sphere, split by base face across rayon's
-//! threads. The 12 faces' walks share nothing but the call's choices: each
-//! face gets its seed patch and symmetry and the threshold shift as a
-//! sequential call would, its own random stream (seeded from one draw of
-//! the caller's generator and the face's index), and, under systematic
-//! acceptance, its own cursor, started where the sequential cursor would
-//! stand after the faces before it had laid their whole mass
-//! (`frac(s + Σ v_face)`). Each face's cursor start is then uniform like
-//! `s`, so every terminal piece is still accepted with probability exactly
-//! its `v`, and the faces' stretches still meet end to end, so a call still
-//! returns `n` samples over the sphere (up to the round-off between a face's
-//! mass and the sum of its pieces', as before). The samples come out in the
-//! faces' order, each face's in its walk's order; they depend on the
-//! caller's generator and not on the number of threads.
-//!
-//! Hemisphere-restricted calls are never split: their cursor moves only
-//! over the pieces above the horizon's caps, so a face's start is not known
-//! before the faces before it are walked, and their `n` is small.
+//! Bulk calls, split by base face across rayon's threads. The 12 faces'
+//! walks share nothing but the call's choices: each face gets its seed
+//! patch and symmetry and the threshold shift as a sequential call would,
+//! its own random stream (seeded from one draw of the caller's generator and
+//! the face's index), and, under systematic acceptance, its own cursor,
+//! started where the sequential cursor would stand after the faces before
+//! it had laid their whole mass (`frac(s + Σ v_face)`). Each face's cursor
+//! start is then uniform like `s`, so every terminal piece is still
+//! accepted with probability exactly its `v`. Over the sphere the faces'
+//! stretches still meet end to end, so a call still returns `n` samples (up
+//! to the round-off between a face's mass and the sum of its pieces', as
+//! before). In a hemisphere a face's walk lays only part of its mass (a
+//! subdivided root below the horizon lays none), so the stretches overlap
+//! or leave gaps at the faces' seams: the count, which varies there anyway,
+//! varies a little more, and every piece keeps its probability. The samples
+//! come out in the faces' order, each face's in its walk's order; they
+//! depend on the caller's generator and not on the number of threads.
 
 use super::call::{self, Call, PointBatch, RadianceBatch};
 use super::face_sat::positive;
 use super::frame::PatchFrame;
 use super::{Acceptance, PolyominoSampler};
-use crate::sampler::{EnvSample, SampleError};
+use crate::sampler::{EnvSample, Hemisphere, SampleError};
 use crate::tiling::Symmetry;
 use rand::SeedableRng;
 use rayon::prelude::*;
 
-/// From this many samples a call over the sphere is split by face: about
+/// From this many samples a call is split by face: about
 /// 2 ms of work on one core, against tens of microseconds to spread 12
 /// tasks. Below it a call runs on the caller's thread with the caller's
 /// generator, as it always did.
@@ -40,22 +39,23 @@ fn face_seed(streams: u64, face: u8) -> u64 {
 }
 
 impl PolyominoSampler {
-    /// The call of [`crate::sampler::EnvSampler::sample`] over the whole
-    /// sphere for `n ≥ SPLIT_BY_FACE_MIN`: the faces in `faces`' order with
-    /// their `choices`, the call's `shift`, and `streams` for the faces'
-    /// generators; appends to `out` (empty on entry).
+    /// The call of [`crate::sampler::EnvSampler::sample`] for
+    /// `n ≥ SPLIT_BY_FACE_MIN`: the faces in `faces`' order with their
+    /// `choices`, the call's `shift` and `hemisphere`, and `streams` for the
+    /// faces' generators; appends to `out` (empty on entry).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn sample_split_by_face(
         &self,
         n: usize,
         normaliser: f64,
         shift: u64,
+        hemisphere: Option<Hemisphere>,
         faces: [u8; 12],
         choices: [(usize, Symmetry); 12],
         streams: u64,
         out: &mut Vec<EnvSample>,
     ) -> Result<(), SampleError> {
-        let layout = Call::new(self, n, normaliser, shift, None);
+        let layout = Call::new(self, n, normaliser, shift, hemisphere);
         // Each face's cursor start, from the masses of the faces before it.
         let starts: [_; 12] = {
             let mut cursor = layout.with_cursor(|c| *c);
@@ -86,7 +86,7 @@ impl PolyominoSampler {
                 if !positive(face_total) {
                     return Ok((k, local));
                 }
-                let call = Call::new(self, n, normaliser, shift, None).starting_at(starts[k]);
+                let call = Call::new(self, n, normaliser, shift, hemisphere).starting_at(starts[k]);
                 if call.with_cursor(|c| c.skip(call.count(face_total))) == Some(true) {
                     return Ok((k, local));
                 }
@@ -127,7 +127,9 @@ impl PolyominoSampler {
             out.extend_from_slice(&samples);
         }
         debug_assert!(
-            self.options.acceptance != Acceptance::Systematic || out.len().abs_diff(n) <= 1,
+            hemisphere.is_some()
+                || self.options.acceptance != Acceptance::Systematic
+                || out.len().abs_diff(n) <= 1,
             "{} samples for n = {n}",
             out.len()
         );

@@ -37,9 +37,9 @@
 //! density placement, and a point that lands below the horizon is dropped,
 //! which keeps the estimator unbiased.
 //!
-//! A call over the whole sphere of [`SPLIT_BY_FACE_MIN`] samples or more is
-//! split by face across rayon's threads (`bulk.rs`); its samples depend on
-//! the caller's generator, not on the number of threads.
+//! A call of [`SPLIT_BY_FACE_MIN`] samples or more is split by face across
+//! rayon's threads (`bulk.rs`); its samples depend on the caller's
+//! generator, not on the number of threads.
 
 mod acceptance;
 mod bulk;
@@ -493,9 +493,11 @@ impl EnvSampler for PolyominoSampler {
             Acceptance::Threshold => std::array::from_fn(|f| f as u8),
         };
         let choices = choice::patch_choices(self.patches.len(), randomise, rng);
-        if hemisphere.is_none() && n >= SPLIT_BY_FACE_MIN {
+        if n >= SPLIT_BY_FACE_MIN {
             let streams = rng.next_u64();
-            return self.sample_split_by_face(n, normaliser, shift, faces, choices, streams, out);
+            return self.sample_split_by_face(
+                n, normaliser, shift, hemisphere, faces, choices, streams, out,
+            );
         }
         self.prefetch_roots(&call, &faces, &choices);
         call::with_stack(|stack| {
