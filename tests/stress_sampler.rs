@@ -1,5 +1,5 @@
 //! Stress tests of the `EnvSampler` contract for every sampler in the factory
-//! (issue 8): n = 0 and n = 1, hemispheres along ±Y, a HEALPix face corner
+//! (issue 8): n = 0, n = 1 and n = 2^24, hemispheres along ±Y, a HEALPix face corner
 //! and the polar-cap boundary, degenerate normals refused, huge counts
 //! refused, unbiased hemisphere estimates, and determinism for a given seed.
 
@@ -179,6 +179,63 @@ fn extreme_but_valid_normals_are_accepted() {
             h.normal().distance(expected) < 1e-5,
             "{normal}: {}",
             h.normal()
+        );
+    }
+}
+
+/// Issue 8's largest count, 2^24 directions in one call over the sphere, for
+/// the command line's samplers and the library's default: every sample
+/// sane, the count n (exactly, where the sampler promises it), and
+/// Σ w·L within 0.5 % of ∫ L dω. The polyomino samplers also at the largest
+/// count a call is split by face for.
+#[test]
+fn sixteen_million_samples_in_one_call() {
+    use polyomino::sampler::polyomino::SPLIT_BY_FACE_MAX;
+    let probe = test_probe();
+    let truth = probe.integral_luminance_weighted(|_| 1.0);
+    let mut out = Vec::new();
+    let runs = [
+        ("polyomino", 1usize << 24),
+        ("polyomino", SPLIT_BY_FACE_MAX),
+        ("polyomino-density", 1 << 24),
+        ("polyomino-density", SPLIT_BY_FACE_MAX),
+        ("independent", 1 << 24),
+        ("jitter", 1 << 24),
+        ("sobol", 1 << 24),
+    ];
+    for (k, (name, n)) in runs.into_iter().enumerate() {
+        let sampler = build(name, probe.clone()).unwrap();
+        let mut rng = Pcg64Mcg::seed_from_u64(40 + k as u64);
+        sampler.sample(n, None, &mut rng, &mut out).unwrap();
+        let exact = name != "polyomino-density";
+        if exact {
+            assert_eq!(out.len(), n, "{name}");
+        } else {
+            let sd = (n as f64).sqrt();
+            assert!(
+                (out.len() as f64 - n as f64).abs() < 6.0 * sd,
+                "{name}: {}",
+                out.len()
+            );
+        }
+        let mut estimate = 0.0f64;
+        for s in &out {
+            assert!(
+                s.pdf.is_finite() && s.pdf > 0.0 && s.weight.is_finite() && s.weight > 0.0,
+                "{name}: {s:?}"
+            );
+            assert!((s.direction.length() - 1.0).abs() < 1e-4, "{name}: {s:?}");
+            estimate += f64::from(s.weight) * f64::from(luminance(s.radiance));
+        }
+        let error = (estimate - truth) / truth;
+        println!(
+            "{name}, n = {n}: {} samples, Σ w·L off by {:+.4} %",
+            out.len(),
+            100.0 * error
+        );
+        assert!(
+            error.abs() < 0.005,
+            "{name}, n = {n}: {estimate} against {truth}"
         );
     }
 }

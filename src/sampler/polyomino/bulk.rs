@@ -8,8 +8,8 @@
 //! start is then uniform like `s`, so every terminal piece is still
 //! accepted with probability exactly its `v`. Over the sphere the faces'
 //! stretches still meet end to end, so a call still returns `n` samples (up
-//! to the round-off between a face's mass and the sum of its pieces', as
-//! before). In a hemisphere a face's walk lays only part of its mass (a
+//! to the round-off between a face's mass and the sum of its pieces', at
+//! each of the 11 seams where the one-thread walk had one). In a hemisphere a face's walk lays only part of its mass (a
 //! subdivided root below the horizon lays none), so the stretches overlap
 //! or leave gaps at the faces' seams: the count, which varies there anyway,
 //! varies a little more, and every piece keeps its probability. The samples
@@ -28,8 +28,16 @@ use rayon::prelude::*;
 /// From this many samples a call is split by face: about
 /// 2 ms of work on one core, against tens of microseconds to spread 12
 /// tasks. Below it a call runs on the caller's thread with the caller's
-/// generator, as it always did.
+/// generator, as it always did. The call waits on rayon tasks, so it must
+/// not be made while holding a lock that other rayon tasks may wait on
+/// (see [`crate::sampler::EnvSampler::prepare`]).
 pub const SPLIT_BY_FACE_MIN: usize = 4096;
+
+/// Up to this many samples a call is split by face. The faces' samples are
+/// gathered apart and then copied out in order, which takes about twice
+/// the memory of the samples (at this size 2 × 134 MB); past it a call runs
+/// on the caller's thread (about 2 s of work), in one buffer.
+pub const SPLIT_BY_FACE_MAX: usize = 1 << 22;
 
 /// The seed of face `face`'s random stream, from the call's draw `streams`
 /// (distinct odd multipliers keep the 12 seeds apart; the generator's own
@@ -62,15 +70,20 @@ impl PolyominoSampler {
             std::array::from_fn(|k| {
                 let start = cursor;
                 let v = layout.count(self.sat.face_total(usize::from(faces[k])));
+                // Only its fraction moves the start (whole counts do not),
+                // and it keeps the sum below 2, where a fraction keeps its
+                // precision (`accept(v)` would round the start to ulp(v)).
                 if let Some(c) = cursor.as_mut().filter(|_| positive(v)) {
-                    c.accept(v);
+                    c.accept(v.fract());
                 }
                 start
             })
         };
-        // The heaviest faces first, one task each, so that the last task
-        // to start is a light one (on the courtyard probe the sky's faces
-        // hold most of the samples).
+        // One task per face, the heaviest listed first: the calling thread
+        // starts with it while the others take the rest whole (rayon's
+        // stealing does not keep the list's order, so this is a tendency,
+        // not a schedule). On the courtyard probe the sky's faces hold most
+        // of the samples.
         let mut order: Vec<usize> = (0..12).collect();
         order.sort_by(|&a, &b| {
             let mass = |k: usize| self.sat.face_total(usize::from(faces[k]));
@@ -97,7 +110,9 @@ impl PolyominoSampler {
                 let v = call.count(face_total);
                 // The face's expected count and room for the thresholds'
                 // spread (the sequential call reserves n + n/4 + 4 in all).
-                let room = (v + v / 4.0 + 4.0).min(n as f64) as usize;
+                // (In a hemisphere `v` counts the face's mass below the
+                // horizon too, whose points are dropped: hence the cap.)
+                let room = (v + v / 4.0 + 4.0).min((n + n / 4 + 4) as f64) as usize;
                 SampleError::reserve(&mut local, room, n)?;
                 let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(face_seed(streams, face));
                 let mut radiance = RadianceBatch::new();

@@ -37,9 +37,11 @@
 //! density placement, and a point that lands below the horizon is dropped,
 //! which keeps the estimator unbiased.
 //!
-//! A call of [`SPLIT_BY_FACE_MIN`] samples or more is split by face across
-//! rayon's threads (`bulk.rs`); its samples depend on the caller's
-//! generator, not on the number of threads.
+//! A call of [`SPLIT_BY_FACE_MIN`] to [`SPLIT_BY_FACE_MAX`] samples is split
+//! by face across rayon's threads (`bulk.rs`); its samples depend on the
+//! caller's generator, not on the number of threads. Such a call waits on
+//! rayon tasks, so, as for [`EnvSampler::prepare`], it must not be made
+//! while holding a lock that other rayon tasks may wait on.
 
 mod acceptance;
 mod bulk;
@@ -63,7 +65,7 @@ use crate::probe::{Probe, world_to_healpix};
 use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use crate::tiling::{SeedPatch, Symmetry, UNITS_PER_LEVEL0_CELL, seed_patches};
 pub use acceptance::Acceptance;
-pub use bulk::SPLIT_BY_FACE_MIN;
+pub use bulk::{SPLIT_BY_FACE_MAX, SPLIT_BY_FACE_MIN};
 use call::{Call, PointBatch, RadianceBatch};
 use cell_alias::LatticeCellAlias;
 use face_sat::{FaceSat, positive};
@@ -484,21 +486,21 @@ impl EnvSampler for PolyominoSampler {
         }
         let randomise = self.options.randomise;
         let shift = if randomise { rng.next_u64() } else { 0 };
-        let call = Call::new(self, n, normaliser, shift, hemisphere);
-        SampleError::reserve(out, n + n / 4 + 4, n)?;
-        let mut radiance = RadianceBatch::new();
-        let mut points = PointBatch::new();
         let faces: [u8; 12] = match self.options.acceptance {
             Acceptance::Systematic => FACE_PATH,
             Acceptance::Threshold => std::array::from_fn(|f| f as u8),
         };
         let choices = choice::patch_choices(self.patches.len(), randomise, rng);
-        if n >= SPLIT_BY_FACE_MIN {
+        if (SPLIT_BY_FACE_MIN..=SPLIT_BY_FACE_MAX).contains(&n) {
             let streams = rng.next_u64();
             return self.sample_split_by_face(
                 n, normaliser, shift, hemisphere, faces, choices, streams, out,
             );
         }
+        let call = Call::new(self, n, normaliser, shift, hemisphere);
+        SampleError::reserve(out, n + n / 4 + 4, n)?;
+        let mut radiance = RadianceBatch::new();
+        let mut points = PointBatch::new();
         self.prefetch_roots(&call, &faces, &choices);
         call::with_stack(|stack| {
             for (face, (patch, symmetry)) in faces.into_iter().zip(choices) {
