@@ -107,3 +107,14 @@ fn every_truncation_is_bad_input() {
         }
     }
 }
+
+/// An EXR whose compression exr cannot decode (HTJ2K) is a bad input whose
+/// message names the file and the compression.
+#[test]
+fn sample_an_htj2k_probe_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_exr_claiming_compression(&d.join("htj2k.exr"), 10);
+    let out = polyomino(d, &["sample", "htj2k.exr", "-n", "4"]);
+    assert_bad_input(&out, &["htj2k.exr", "j2k"]);
+}

@@ -5,6 +5,8 @@ use exr::prelude::*;
 use polyomino::probe::{Probe, ProbeError, ProbeOptions};
 use std::path::{Path, PathBuf};
 
+mod cli;
+
 fn probe_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenes/probes")
@@ -341,5 +343,36 @@ fn the_weighted_integral_resolves_a_horizon_inside_pixels() {
             (got - want).abs() < 2e-3 * want,
             "normal {normal}: {got} against {want}"
         );
+    }
+}
+
+/// An EXR compressed with a method exr does not decode (HTJ2K, OpenEXR
+/// 3.4's compressions 10 and 11) is refused with an error that names the
+/// file, and whose source names the compression.
+#[test]
+fn an_exr_compression_exr_cannot_decode_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let zip = dir.path().join("zip.exr");
+    cli::write_exr_claiming_compression(&zip, 3);
+    assert!(
+        Probe::load(&zip, ProbeOptions::default()).is_ok(),
+        "ZIP16 as written"
+    );
+    for (code, name) in [(10u8, "HTJ2K256"), (11, "HTJ2K32")] {
+        let path = dir.path().join(format!("{name}.exr"));
+        cli::write_exr_claiming_compression(&path, code);
+        let err = Probe::load(&path, ProbeOptions::default()).unwrap_err();
+        // The message names the file, its source the cause (the chain the
+        // command line prints).
+        let mut text = err.to_string();
+        let mut cause = std::error::Error::source(&err);
+        while let Some(c) = cause {
+            text += &format!(": {c}");
+            cause = c.source();
+        }
+        println!("{text}");
+        assert!(matches!(err, ProbeError::Exr { .. }), "{err:?}");
+        assert!(err.to_string().contains(&format!("{name}.exr")), "{err}");
+        assert!(text.to_lowercase().contains("j2k"), "{text}");
     }
 }

@@ -102,3 +102,42 @@ pub fn patch_exr_size(bytes: &mut [u8], w: i32, h: i32) {
         }
     }
 }
+
+/// Writes a 64×32 RGB EXR compressed with ZIP16 (compression 3), then sets
+/// its header's compression byte to `code`: 10 and 11 are OpenEXR 3.4's
+/// HTJ2K, which exr reads in the header but cannot decompress. The chunks
+/// are smaller than their raw pixels, so a reader must decompress them (a
+/// chunk as large as its raw pixels is stored raw whatever the compression,
+/// and would load).
+pub fn write_exr_claiming_compression(path: &Path, code: u8) {
+    use exr::prelude::*;
+    let (w, h) = (64usize, 32usize);
+    let ramp = |scale: f32| FlatSamples::F32((0..w * h).map(|k| scale * (k / w) as f32).collect());
+    let channels = [("B", 0.25), ("G", 0.5), ("R", 1.0)]
+        .map(|(name, scale)| AnyChannel::new(name, ramp(scale)));
+    let layer = Layer::new(
+        (w, h),
+        LayerAttributes::named("probe"),
+        Encoding {
+            compression: Compression::ZIP16,
+            ..Encoding::default()
+        },
+        AnyChannels::sort(channels.into_iter().collect()),
+    );
+    Image::from_layer(layer).write().to_file(path).unwrap();
+    let mut bytes = std::fs::read(path).unwrap();
+    assert!(
+        bytes.len() < w * h * 12 / 2,
+        "compressed: {} bytes",
+        bytes.len()
+    );
+    let attribute = b"compression\0compression\0\x01\0\0\0";
+    let at = bytes
+        .windows(attribute.len())
+        .position(|w| w == attribute)
+        .expect("the header's compression attribute")
+        + attribute.len();
+    assert_eq!(bytes[at], 3, "ZIP16 is compression 3");
+    bytes[at] = code;
+    std::fs::write(path, &bytes).unwrap();
+}
