@@ -345,3 +345,56 @@ fn out_of_range_counts_are_usage_errors_in_render_and_compare() {
         assert_usage_error(&out, flag);
     }
 }
+
+/// Directories that refuse new files, for the read-only output tests: a
+/// temporary directory made read-only (skipped when this process may write
+/// it anyway, as root may), and `/sys`, which refuses a new file even to
+/// root. Each is checked to refuse one first; at least one must be found.
+fn read_only_dirs(scratch: &std::path::Path) -> Vec<std::path::PathBuf> {
+    use std::os::unix::fs::PermissionsExt;
+    let locked = scratch.join("locked");
+    std::fs::create_dir(&locked).unwrap();
+    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o555)).unwrap();
+    let refuses = |dir: &std::path::Path| {
+        let probe = dir.join("polyomino-write-probe");
+        let refused = std::fs::File::create(&probe).is_err();
+        if !refused {
+            let _ = std::fs::remove_file(&probe);
+        }
+        refused
+    };
+    let dirs: Vec<_> = [locked, "/sys".into()]
+        .into_iter()
+        .filter(|d| d.is_dir() && refuses(d))
+        .collect();
+    assert!(!dirs.is_empty(), "no read-only directory to test with");
+    dirs
+}
+
+/// An output in a read-only directory is a bad input named before anything
+/// is rendered (the scene is broken too, and its error must not come
+/// first), for `render`'s EXR and PNG and `sample`'s CSV and PNG.
+#[test]
+fn outputs_in_read_only_directories_fail_before_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_small_exr(&d.join("p.exr"));
+    for ro in read_only_dirs(d) {
+        for (flag, file) in [("--out", "x.exr"), ("--png", "x.png")] {
+            let target = ro.join(file).display().to_string();
+            let out = polyomino(d, &["render", "no-such-scene.toml", flag, &target]);
+            assert_bad_input(&out, &[&target]);
+        }
+        for (flag, file) in [("--csv", "x.csv"), ("--png", "x.png")] {
+            let target = ro.join(file).display().to_string();
+            let out = polyomino(
+                d,
+                &["sample", "p.exr", "-n", "100000000000000", flag, &target],
+            );
+            assert_bad_input(&out, &[&target]);
+        }
+    }
+    // Let the temporary directory be removed.
+    use std::os::unix::fs::PermissionsExt;
+    let _ = std::fs::set_permissions(d.join("locked"), std::fs::Permissions::from_mode(0o755));
+}
