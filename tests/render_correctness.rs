@@ -333,20 +333,18 @@ fn image_mean(image: &Image) -> f64 {
 /// Environment-only, BSDF-only and MIS estimate the same direct light: their
 /// mean pixel values agree within 4 standard errors, the standard errors
 /// measured from independent renders (different seeds) of each strategy.
-/// The test-only cosine sampler runs hemisphere-restricted; the
-/// `independent` baseline runs over the whole sphere (its hemisphere
-/// restriction costs about a millisecond per call, too slow for this test).
+/// The test-only cosine sampler and the renderer's default, `polyomino`,
+/// run hemisphere-restricted; the `independent` baseline runs over the
+/// whole sphere (its hemisphere restriction costs about a millisecond per
+/// call, too slow for this test).
 #[test]
 fn env_bsdf_and_mis_estimators_agree() {
     let scene = scene_from(MIS_SCENE);
     agree_for(&scene, &CosineProbe(courtyard()), true);
-    agree_for(
-        &scene,
-        build_sampler(&scene.environment, "independent")
-            .unwrap()
-            .as_ref(),
-        false,
-    );
+    for (name, env_hemisphere) in [("polyomino", true), ("independent", false)] {
+        let env = build_sampler(&scene.environment, name).unwrap();
+        agree_for(&scene, env.as_ref(), env_hemisphere);
+    }
 }
 
 fn agree_for(scene: &Scene, env: &dyn EnvSampler, env_hemisphere: bool) {
@@ -397,11 +395,21 @@ fn agree_for(scene: &Scene, env: &dyn EnvSampler, env_hemisphere: bool) {
 }
 
 /// The same seed gives a bit-identical image, and EXR file, on 1 and on 2
-/// threads (full path tracing, Russian roulette included).
+/// threads (full path tracing, Russian roulette included), with the
+/// test-only cosine sampler and with the renderer's default, `polyomino`
+/// (whose calls keep per-thread state: a traversal stack and a memo of the
+/// hemisphere energies), built afresh for each render so that its lazily
+/// built tables are built during it.
 #[test]
 fn image_is_identical_for_any_thread_count() {
     let scene = scene_from(MIS_SCENE);
-    let env = CosineProbe(courtyard());
+    identical_for_any_thread_count(&scene, &|| Box::new(CosineProbe(courtyard())));
+    identical_for_any_thread_count(&scene, &|| {
+        build_sampler(&scene.environment, "polyomino").unwrap()
+    });
+}
+
+fn identical_for_any_thread_count(scene: &Scene, make: &dyn Fn() -> Box<dyn EnvSampler>) {
     let settings = RenderSettings {
         spp: 4,
         max_depth: 6,
@@ -413,7 +421,8 @@ fn image_is_identical_for_any_thread_count() {
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| render_with(&scene, &env, settings))
+        let env = make();
+        pool.install(|| render_with(scene, env.as_ref(), settings))
     };
     let one = on(1);
     let two = on(2);
@@ -437,8 +446,8 @@ fn image_is_identical_for_any_thread_count() {
     );
     // And a different seed gives a different image (the seed is used).
     let other = render_with(
-        &scene,
-        &env,
+        scene,
+        make().as_ref(),
         RenderSettings {
             seed: 43,
             ..settings
@@ -455,4 +464,68 @@ fn probe_environment_is_resolved_relative_to_the_scene() {
         Environment::Probe { path, .. } => assert!(path.ends_with("probes/courtyard.exr")),
         other => panic!("unexpected environment {other:?}"),
     }
+}
+
+/// An open box of albedo 1 under a constant sky of 1 (the white furnace with
+/// interreflection): radiance 1 solves the rendering equation everywhere,
+/// so every pixel, inside the box or not, renders 1 in expectation, once
+/// paths may bounce often enough; Russian roulette (from the third vertex,
+/// 5 % here) must keep that unbiased. With two vertices the box's inside
+/// renders darker, which shows the test sees missing bounces.
+#[test]
+fn open_white_box_under_a_white_sky_renders_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let obj = dir.path().join("box.obj");
+    // Floor y = 0 and four walls up to y = 1 around [-1, 1]², open on top.
+    let v = |x: f32, y: f32, z: f32| format!("v {x} {y} {z}\n");
+    let mut text = String::new();
+    for (x, z) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+        text += &v(x, 0.0, z);
+        text += &v(x, 1.0, z);
+    }
+    // Vertices 2k + 1 (bottom) and 2k + 2 (top) at corner k.
+    text += "f 1 3 5\nf 1 5 7\n";
+    for k in 0..4 {
+        let (b0, t0, b1, t1) = (
+            2 * k + 1,
+            2 * k + 2,
+            (2 * k + 2) % 8 + 1,
+            (2 * k + 3) % 8 + 1,
+        );
+        text += &format!("f {b0} {b1} {t1}\nf {b0} {t1} {t0}\n");
+    }
+    std::fs::write(&obj, text).unwrap();
+    let scene = scene_from(&format!(
+        "[camera]\neye = [0.3, 2.6, 0.5]\ntarget = [0, 0, 0]\nfov = 45\n\
+         [film]\nwidth = 24\nheight = 24\n\
+         [environment]\nconstant = [1, 1, 1]\n\
+         [[mesh]]\nobj = \"{}\"\nalbedo = [1, 1, 1]\n",
+        obj.display()
+    ));
+    let env = build_sampler(&scene.environment, "polyomino").unwrap();
+    let mean_over_seeds = |max_depth: u32| {
+        let means: Vec<f64> = (0..4)
+            .map(|seed| {
+                let settings = RenderSettings {
+                    spp: 16,
+                    max_depth,
+                    seed,
+                    ..RenderSettings::default()
+                };
+                image_mean(&render_with(&scene, env.as_ref(), settings))
+            })
+            .collect();
+        let mean = means.iter().sum::<f64>() / 4.0;
+        let var = means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / 3.0;
+        (mean, (var / 4.0).sqrt())
+    };
+    let (mean, se) = mean_over_seeds(500);
+    let (short, _) = mean_over_seeds(2);
+    eprintln!("open white box: mean {mean:.5} ± {se:.5}; with 2 vertices {short:.5}");
+    assert!(se < 0.005, "standard error {se}");
+    assert!(
+        (mean - 1.0).abs() < 0.01_f64.max(4.0 * se),
+        "mean {mean} ± {se}"
+    );
+    assert!(short < 0.97, "two vertices: {short}");
 }
