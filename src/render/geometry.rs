@@ -403,6 +403,34 @@ mod tests {
         assert!((g.shading[0].normals[0] - Vec3::X).length() < 1e-5);
     }
 
+    /// Smooth shading: each corner keeps its own OBJ normal (unit, in the
+    /// corner's order), turned by the transform like the geometry.
+    #[test]
+    fn obj_vertex_normals_are_kept_per_corner_and_transformed() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("smooth.obj");
+        std::fs::write(
+            &path,
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 1 0 1\nvn 0 2 2\nvn 0 0 3\nf 1//1 2//2 3//3\n",
+        )
+        .unwrap();
+        let want =
+            [Vec3::new(1.0, 0.0, 1.0), Vec3::new(0.0, 1.0, 1.0), Vec3::Z].map(Vec3::normalize);
+        let mut g = Geometry::default();
+        g.add_obj(&path, &Transform::IDENTITY, None).unwrap();
+        for (got, want) in g.shading[0].normals.iter().zip(want) {
+            assert!((*got - want).length() < 1e-6, "{got} against {want}");
+        }
+        // Rotated 90° about +Y, as in the test above: +Z goes to +X, +X to −Z.
+        let turn = |v: Vec3| Vec3::new(v.z, v.y, -v.x);
+        let mut g = Geometry::default();
+        let xf = Transform::scale_rotate_translate(2.0, 90.0, Vec3::new(0.0, 1.0, 0.0));
+        g.add_obj(&path, &xf, None).unwrap();
+        for (got, want) in g.shading[0].normals.iter().zip(want.map(turn)) {
+            assert!((*got - want).length() < 1e-5, "{got} against {want}");
+        }
+    }
+
     #[test]
     fn missing_obj_names_the_file() {
         let mut g = Geometry::default();
