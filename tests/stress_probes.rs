@@ -81,18 +81,18 @@ fn stress(case: &str, probe: Probe) {
                     // The density the sampler reports for its own sample must
                     // agree with its pdf() (MIS depends on it).
                     // Near the poles the lat-long warps lose f32 precision in
-                    // the direction (pdf ∝ 1/sin θ), so allow 2 % there. A
-                    // direction rounded into a neighbouring pixel is a known
-                    // bug, tested by `warp_samples_stay_in_their_pixel`.
+                    // the direction (pdf ∝ 1/sin θ), so allow 2 % there. (A
+                    // direction rounded into a neighbouring pixel was a bug
+                    // of the warps, fixed; `warp_samples_stay_in_their_pixel`
+                    // is its regression test.)
                     let pdf = sampler.pdf(s.direction, h);
                     let tol = if s.direction.y.abs() > 0.999 {
                         2e-2
                     } else {
                         1e-3
                     };
-                    let known_bug = pdf == 0.0 && matches!(name, "jitter" | "sobol");
                     assert!(
-                        known_bug || (pdf - s.pdf).abs() <= tol * s.pdf,
+                        (pdf - s.pdf).abs() <= tol * s.pdf,
                         "{case} / {name} / {h:?}: sample pdf {} vs pdf() {pdf} at {}",
                         s.pdf,
                         s.direction
