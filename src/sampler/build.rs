@@ -8,7 +8,9 @@ use crate::probe::Probe;
 use crate::sampler::EnvSampler;
 use crate::sampler::independent::IndependentSampler;
 use crate::sampler::jitter::JitterSampler;
-use crate::sampler::polyomino::{Acceptance, Placement, PolyominoOptions, PolyominoSampler};
+use crate::sampler::polyomino::{
+    Acceptance, MAX_TABLE_DEPTH, Placement, PolyominoOptions, PolyominoSampler,
+};
 use crate::sampler::sobol::SobolSampler;
 use std::sync::Arc;
 
@@ -32,6 +34,15 @@ pub enum BuildError {
     UnknownSampler { name: String, valid: String },
 }
 
+/// The importance map's depth for a polyomino sampler: the depth rule's
+/// ([`crate::importance::depth_for_resolution`]), but no finer than the
+/// sampler's summed-area tables read ([`MAX_TABLE_DEPTH`]), so that a probe
+/// of 4096×2048 or more does not build a depth-10 map (12.6 M cells, 100 MB)
+/// only to sum it to depth 9. (The alias table keeps depth 10 there.)
+pub fn polyomino_map_depth(probe: &Probe) -> u8 {
+    crate::importance::depth_for_resolution(probe.width(), probe.height()).min(MAX_TABLE_DEPTH)
+}
+
 /// A sampler by name, for `probe`.
 pub fn build(name: &str, probe: Arc<Probe>) -> Result<Box<dyn EnvSampler>, BuildError> {
     match name {
@@ -50,7 +61,7 @@ pub fn build(name: &str, probe: Arc<Probe>) -> Result<Box<dyn EnvSampler>, Build
                 "polyomino-hybrid" => Placement::Hybrid,
                 _ => Placement::default(),
             };
-            let map = ImportanceMap::build(&probe);
+            let map = ImportanceMap::build_at_depth(&probe, polyomino_map_depth(&probe));
             Ok(Box::new(PolyominoSampler::new(
                 probe,
                 &map,
@@ -81,6 +92,17 @@ pub fn build(name: &str, probe: Arc<Probe>) -> Result<Box<dyn EnvSampler>, Build
 mod tests {
     use super::*;
     use glam::Vec3;
+
+    /// The polyomino samplers' map stops at the depth their tables read:
+    /// the depth rule's 8 and 9 below 4096×2048, 9 (not 10) from there.
+    #[test]
+    fn polyomino_maps_stop_at_the_tables_depth() {
+        for ((w, h), want) in [((1024, 512), 8), ((2048, 1024), 9), ((4096, 2048), 9)] {
+            let probe = Probe::constant(w, h, Vec3::ONE).unwrap();
+            assert_eq!(polyomino_map_depth(&probe), want, "{w}x{h}");
+        }
+        assert_eq!(crate::importance::depth_for_resolution(4096, 2048), 10);
+    }
 
     #[test]
     fn builds_every_name_and_refuses_others() {
