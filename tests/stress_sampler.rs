@@ -34,9 +34,11 @@ fn samplers(probe: &Arc<Probe>) -> Vec<Box<dyn EnvSampler>> {
         .collect()
 }
 
-/// The normals of issue 8: ±Y, the face corner (1,1,1)/√3, and the world
-/// direction of HEALPix z = 2/3 at φ = 0 (where the equatorial and polar
-/// faces meet).
+/// The normals of issue 8: ±Y (the HEALPix poles, where the 4 polar faces
+/// meet), the world direction of HEALPix z = 2/3 at φ = 0 (a base-face
+/// corner, where two polar and two equatorial faces meet), and (1,1,1)/√3,
+/// a direction off the world's axes (a cube's corner, inside a polar face,
+/// not a HEALPix corner).
 fn test_normals() -> Vec<Vec3> {
     let z = 2.0f64 / 3.0;
     let cap = healpix_to_world(DVec3::new((1.0 - z * z).sqrt(), 0.0, z));
