@@ -113,7 +113,7 @@ impl LatticeCellAlias {
     /// tables either way). The sampler's lazy build inside a `OnceLock` is
     /// serial: it often runs from a rayon task, where a rayon join would let
     /// the waiting worker steal a task that re-enters the same lock (see
-    /// [`HemisphereEnergy::build`](super::hemisphere::HemisphereEnergy::build)).
+    /// [`HemisphereEnergy::prepare`](super::hemisphere::HemisphereEnergy::prepare)).
     pub fn new(sat: &FaceSat, level: u8, parallel: bool) -> Self {
         let side = sat.side();
         let lattice = PATCH_SIDE as usize * (1usize << level);
@@ -219,7 +219,7 @@ impl LatticeCellAlias {
         Some(self.finish(sat, &draw, cell))
     }
 
-    /// [`LatticeCellAlias::sample`] up to its read of the alias table, which
+    /// `LatticeCellAlias::sample` (the tests' one-step draw) up to its read of the alias table, which
     /// is started here ([`prefetch`]) and made by
     /// [`LatticeCellAlias::cell_of`]: a caller placing several points
     /// draws them all first, so that their reads, each a likely miss to
@@ -278,7 +278,7 @@ impl LatticeCellAlias {
     }
 }
 
-/// A point of [`LatticeCellAlias::sample`] drawn but not yet placed: its
+/// A point of [`LatticeCellAlias::draw`] drawn but not yet placed: its
 /// lattice cell, its alias-table column and the fraction that decides
 /// between the column's cell and its alias, and the two numbers that
 /// place it inside the chosen cell.

@@ -190,7 +190,7 @@ pub struct PolyominoSampler {
     lattice_cell_energy: Vec<[f64; 256]>,
     /// Each face's sum of its 100 lattice cells' energies.
     lattice_face_energy: [f64; 12],
-    /// Each face's bound on any root's energy ([`root_energy_bound`]), by
+    /// Each face's bound on any root's energy ([`roots::root_energy_bound`]), by
     /// which the thresholds pass over the roots they cannot keep.
     root_energy_bound: [f64; 12],
     /// Hilbert order of each patch's roots under each symmetry, with their

@@ -16,7 +16,7 @@ use std::f64::consts::FRAC_PI_3;
 impl<'a> Call<'a> {
     /// Where the point of an accepted pentomino goes, in face coordinates,
     /// and its estimator weight (steradians per sample). `context` is its
-    /// [`Pending::context`].
+    /// [`Pending::context`](super::Pending::context).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn locate(
         &self,
@@ -63,7 +63,7 @@ impl<'a> Call<'a> {
     }
 
     /// The tabulated position of an accepted pentomino (expected count `v`,
-    /// [`Pending::context`] `context`), with its weight. Never inlined: in
+    /// [`Pending::context`](super::Pending::context) `context`), with its weight. Never inlined: in
     /// the caller, the compiler evaluated this path's logarithm (for the
     /// table column) ahead of the placement choice, for every point.
     #[inline(never)]
