@@ -9,12 +9,13 @@
 //! accepted with probability exactly its `v`. Over the sphere the faces'
 //! stretches still meet end to end, so a call still returns `n` samples (up
 //! to the round-off between a face's mass and the sum of its pieces', at
-//! each of the 11 seams where the one-thread walk had one). In a hemisphere a face's walk lays only part of its mass (a
-//! subdivided root below the horizon lays none), so the stretches overlap
-//! or leave gaps at the faces' seams: the count, which varies there anyway,
-//! varies a little more, and every piece keeps its probability. The samples
-//! come out in the faces' order, each face's in its walk's order; they
-//! depend on the caller's generator and not on the number of threads.
+//! each of the 11 seams where the one-thread walk had one). In a hemisphere
+//! a face's walk lays only part of its mass (a subdivided root below the
+//! horizon lays none), so the stretches overlap or leave gaps at the faces'
+//! seams: the count, which varies there anyway, varies a little more, and
+//! every piece keeps its probability. The samples come out in the faces'
+//! order, each face's in its walk's order; they depend on the caller's
+//! generator and not on the number of threads.
 
 use super::call::{self, Call, PointBatch, RadianceBatch};
 use super::face_sat::positive;
@@ -47,8 +48,8 @@ fn face_seed(streams: u64, face: u8) -> u64 {
 }
 
 impl PolyominoSampler {
-    /// The call of [`crate::sampler::EnvSampler::sample`] for
-    /// `n ≥ SPLIT_BY_FACE_MIN`: the faces in `faces`' order with their
+    /// The call of [`crate::sampler::EnvSampler::sample`] for `n` from
+    /// [`SPLIT_BY_FACE_MIN`] to [`SPLIT_BY_FACE_MAX`]: the faces in `faces`' order with their
     /// `choices`, the call's `shift` and `hemisphere`, and `streams` for the
     /// faces' generators; appends to `out` (empty on entry).
     #[allow(clippy::too_many_arguments)]
