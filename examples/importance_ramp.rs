@@ -1,5 +1,5 @@
-//! The paper's Figure 6a–c on one HEALPix base face: an importance ramp that
-//! spans exactly one octave (density ∝ 4^x across the face, so level-3
+//! The paper's Figure 6a–c on the unit square, with the planar sampler: an
+//! importance ramp that spans exactly one octave (density ∝ 4^x, so level-3
 //! pentominoes go from an expected count of ¼ at the left edge to 1 at the
 //! right), sampled by the polyomino sampler with
 //! (b) the uniform table positions and the void-and-cluster ranks, before the
@@ -11,36 +11,20 @@
 //! `cargo run --release --example importance_ramp`
 
 use image::{Rgb, RgbImage};
-use polyomino::importance::ImportanceMap;
-use polyomino::probe::{Probe, ProbeOptions, world_to_healpix};
-use polyomino::sampler::polyomino::{Acceptance, Placement, PolyominoOptions, PolyominoSampler};
+use polyomino::sampler::polyomino::{Acceptance, Placement, PlanarSampler, PolyominoOptions};
 use rand::SeedableRng;
-use std::sync::Arc;
 
 const PANEL: u32 = 420;
 const GAP: u32 = 12;
 
 fn main() -> anyhow::Result<()> {
-    // A lat-long probe whose luminance on base face 0 is 4^x (x the face
-    // coordinate) and a small floor elsewhere.
-    let (w, h) = (4096usize, 2048usize);
-    let mut pixels = vec![[1e-3f32; 3]; w * h];
-    for j in 0..h {
-        for i in 0..w {
-            let u = (i as f32 + 0.5) / w as f32;
-            let v = (j as f32 + 0.5) / h as f32;
-            let d = polyomino::probe::convention::uv_to_direction(u, v);
-            if let Ok(p) = healpix::vec_to_face(world_to_healpix(d))
-                && p.face == 0
-            {
-                let value = 4f32.powf(p.x as f32);
-                pixels[j * w + i] = [value; 3];
-            }
-        }
-    }
-    let probe = Arc::new(Probe::from_pixels(w, h, pixels, ProbeOptions::new())?);
-    let map = ImportanceMap::build(&probe);
-    // Face energy ∫₀¹ 4^x dx = 3/ln 4; a level-3 piece (5/6400 of the face)
+    // The importance 4^x over the unit square, one value per column (the
+    // planar sampler integrates the image exactly over its cells).
+    let columns = 512usize;
+    let ramp: Vec<f32> = (0..columns)
+        .map(|i| 4f32.powf((i as f32 + 0.5) / columns as f32))
+        .collect();
+    // Energy ∫₀¹ 4^x dx = 3/ln 4; a level-3 piece (5/6400 of the square)
     // at x = 0 gets v = n · (5/6400) / (3/ln 4) = ¼ for this n.
     let n = (0.25 * 6400.0 / 5.0 * 3.0 / 4f64.ln()).round() as usize;
     let mut panels = vec![ramp_panel()];
@@ -49,18 +33,19 @@ fn main() -> anyhow::Result<()> {
         Placement::TabulatedUniform,
         Placement::Tabulated,
     ] {
-        let sampler = PolyominoSampler::new(
-            probe.clone(),
-            &map,
+        let sampler = PlanarSampler::new(
+            &ramp,
+            columns,
+            1,
             PolyominoOptions {
                 placement,
                 randomise: true,
                 acceptance: Acceptance::Threshold,
             },
-        );
+        )?;
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
         let mut points = Vec::new();
-        sampler.sample_face_points(0, n, &mut rng, &mut points)?;
+        sampler.sample(n, &mut rng, &mut points)?;
         println!("{placement:?}: {} points (n = {n})", points.len());
         panels.push(dots(&points));
     }

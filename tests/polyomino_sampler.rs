@@ -556,3 +556,60 @@ fn a_sun_of_1e5_times_the_sky_in_one_pixel() {
         }
     }
 }
+
+/// The planar variant (issue 5: the same algorithm over the unit square with
+/// an arbitrary importance image): the histogram of its points over the
+/// pixels of a random 16×16 image (one cell per pixel) passes χ² against
+/// n·(pixel's share) at p = 0.01, under both acceptance rules, randomised.
+#[test]
+fn planar_points_over_an_arbitrary_image_pass_chi_square() {
+    use polyomino::sampler::polyomino::PlanarSampler;
+    let (w, h) = (16usize, 16usize);
+    let mut state = 0x2545_F491_4F6C_DD1Du64;
+    let image: Vec<f32> = (0..w * h)
+        .map(|_| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            // Some black pixels, and a 100:1 range among the others.
+            let u = (state >> 11) as f32 / (1u64 << 53) as f32;
+            if u < 0.1 { 0.0 } else { 10f32.powf(2.0 * u) }
+        })
+        .collect();
+    let total: f64 = image.iter().map(|&v| f64::from(v)).sum();
+    for acceptance in [Acceptance::Threshold, Acceptance::Systematic] {
+        let options = PolyominoOptions {
+            acceptance,
+            ..PolyominoOptions::default()
+        };
+        let s = PlanarSampler::new(&image, w, h, options).unwrap();
+        let mut counts = vec![0u64; w * h];
+        let mut rng = Pcg64Mcg::seed_from_u64(9);
+        let mut out = Vec::new();
+        let mut drawn = 0usize;
+        for _ in 0..100 {
+            s.sample(1000, &mut rng, &mut out).unwrap();
+            drawn += out.len();
+            for p in &out {
+                let (i, j) = ((p.x * w as f64) as usize, ((1.0 - p.y) * h as f64) as usize);
+                counts[j.min(h - 1) * w + i.min(w - 1)] += 1;
+            }
+        }
+        let (mut chi2, mut dof) = (0.0, 0.0);
+        for (k, &o) in counts.iter().enumerate() {
+            let expect = drawn as f64 * f64::from(image[k]) / total;
+            if expect > 0.0 {
+                chi2 += (o as f64 - expect).powi(2) / expect;
+                dof += 1.0;
+            } else {
+                assert_eq!(o, 0, "{acceptance:?}: a point in black pixel {k}");
+            }
+        }
+        let p = chi2_p_value(chi2, dof);
+        println!("planar ({acceptance:?}): chi2 = {chi2:.1} over {dof} pixels, p = {p:.3}");
+        assert!(
+            p > 0.01,
+            "{acceptance:?}: chi2 = {chi2:.1}, dof = {dof}, p = {p}"
+        );
+    }
+}

@@ -55,6 +55,7 @@ mod horizon;
 pub mod lattice;
 mod piece_energy;
 mod place;
+mod planar;
 mod roots;
 #[cfg(test)]
 mod table_columns_tests;
@@ -74,6 +75,7 @@ use glam::{DVec2, DVec3, Vec3};
 use hemisphere::HemisphereEnergy;
 use horizon::face_cell_caps;
 use lattice::LatticeSums;
+pub use planar::{PlanarError, PlanarSampler};
 use roots::{
     FACE_PATH, RootOrder, Roots, face_ranks, framed_root_cells, hilbert_root_order, symmetric_cells,
 };
@@ -218,11 +220,7 @@ impl PolyominoSampler {
             let coarse_depth = HEMISPHERE_CELL_DEPTH.min(depth);
             if uniform {
                 // Energy ∝ solid angle, which has no hot spots.
-                let level = vec![
-                    healpix::cell_solid_angle(coarse_depth);
-                    healpix::n_cells(coarse_depth) as usize
-                ];
-                HemisphereEnergy::new(&level, coarse_depth, &[], depth)
+                Self::uniform_hemisphere(depth)
             } else {
                 HemisphereEnergy::new(
                     map.level(coarse_depth),
@@ -232,6 +230,27 @@ impl PolyominoSampler {
                 )
             }
         };
+        Self::from_tables(probe, sat, hemisphere, options)
+    }
+
+    /// The hemisphere energy of a map whose energy is solid angle (no hot
+    /// spots), at `depth`: a black probe's, and the planar sampler's.
+    fn uniform_hemisphere(depth: u8) -> HemisphereEnergy {
+        let coarse_depth = HEMISPHERE_CELL_DEPTH.min(depth);
+        let level =
+            vec![healpix::cell_solid_angle(coarse_depth); healpix::n_cells(coarse_depth) as usize];
+        HemisphereEnergy::new(&level, coarse_depth, &[], depth)
+    }
+
+    /// The sampler over the summed-area tables `sat` (whose energy is the
+    /// importance), with `hemisphere` for restricted calls' normaliser and
+    /// `probe` for the radiance.
+    fn from_tables(
+        probe: Arc<Probe>,
+        sat: FaceSat,
+        hemisphere: HemisphereEnergy,
+        options: PolyominoOptions,
+    ) -> Self {
         let hemisphere_scale = if hemisphere.total() > 0.0 {
             sat.total() / hemisphere.total()
         } else {
