@@ -117,7 +117,7 @@ fn cells_hold_the_area_average_of_the_probe() {
     // dark and bright blocks. Each cell's mean is compared with a 64×64 grid
     // average over the cell's equal-area face coordinates. The latitude
     // midpoint rule changes a cell's effective area by up to a few percent
-    // (the 5 % bound on a constant probe); dividing by the constant probe's
+    // (the 1.5 % bound on a constant probe); dividing by the constant probe's
     // map at the same depth removes that, leaving the placement error.
     let (w, h) = (1024usize, 512usize);
     let mut px = Vec::with_capacity(w * h);

@@ -124,15 +124,24 @@ fn density_is_mean_luminance_of_the_finest_cell() {
     for d in [Vec3::Y, Vec3::X, Vec3::new(0.3, -0.8, 0.2).normalize()] {
         assert!((m.density(d) - 2.0).abs() < 0.1, "{}", m.density(d));
     }
-    // Every finest cell of a constant probe has (nearly) the constant as its mean.
-    let omega = cells::cell_solid_angle(m.depth());
-    let worst = m
-        .level(m.depth())
-        .iter()
-        .map(|e| (e / omega / 2.0 - 1.0).abs())
-        .fold(0.0f64, f64::max);
-    eprintln!("worst relative deviation {worst}");
-    assert!(worst < 0.05, "worst relative deviation {worst}");
+    // Every finest cell of a constant probe has (nearly) the constant as its
+    // mean: within 1.5 % (the latitude midpoint rule, 6 sub-rows per cell
+    // height; 3 gave 4.1 %), at depths 7, 8 and 9.
+    for (w, h) in [(512usize, 256usize), (1024, 512), (2048, 1024)] {
+        let p = Probe::constant(w, h, Vec3::new(2.0, 2.0, 2.0)).unwrap();
+        let m = ImportanceMap::build(&p);
+        let omega = cells::cell_solid_angle(m.depth());
+        let worst = m
+            .level(m.depth())
+            .iter()
+            .map(|e| (e / omega / 2.0 - 1.0).abs())
+            .fold(0.0f64, f64::max);
+        eprintln!(
+            "{w}x{h}, depth {}: worst relative deviation {worst}",
+            m.depth()
+        );
+        assert!(worst < 0.015, "{w}x{h}: worst relative deviation {worst}");
+    }
 }
 
 #[test]

@@ -4,7 +4,7 @@
 //!
 //! **Resampling.** Each lat-long pixel `(i, j)` carries the energy
 //! `L_ij · Ω_j` (luminance times its exact solid angle). Each pixel row is
-//! split into `s` sub-rows of equal height in `θ` (at most a third of a cell
+//! split into `s` sub-rows of equal height in `θ` (at most a sixth of a cell
 //! apart, [`SUBROWS_PER_CELL`]), each carrying its exact solid angle. Along a
 //! sub-row (a ring of constant `z`), both the pixel edges and the HEALPix
 //! cell edges have closed forms, so the ring is cut into pieces that each lie
@@ -25,8 +25,10 @@
 //! **Frame.** Cells live in the HEALPix frame given by
 //! [`crate::probe::world_to_healpix`]; the probe's rotation is applied.
 //!
-//! **Accuracy.** On a constant probe every finest cell's mean is within 5 %
-//! of the constant (tested; the error is the latitude midpoint rule).
+//! **Accuracy.** On a constant probe every finest cell's mean is within
+//! 1.2 % of the constant at depths 7–9 (tested to 1.5 %; the error is the
+//! latitude midpoint rule: 4.1 % with 3 sub-rows per cell height, 1.2 % with
+//! the 6 used, 0.3 % with 12 at about twice the build time).
 //!
 //! **Determinism.** Each base face's block is summed by one task in row
 //! order, and the pyramid is summed child by child, so the map is
@@ -48,8 +50,9 @@ pub const MAX_IMPORTANCE_DEPTH: u8 = 10;
 /// normaliser, is too coarse (the hemisphere pdf integrated to 0.87–1.02).
 pub const MIN_IMPORTANCE_DEPTH: u8 = 4;
 
-/// Sub-rows per cell height (the resampling is exact along rows).
-pub const SUBROWS_PER_CELL: f64 = 3.0;
+/// Sub-rows per cell height (the resampling is exact along rows; see the
+/// module doc's accuracy for the choice).
+pub const SUBROWS_PER_CELL: f64 = 6.0;
 
 /// The finest depth for a `width`×`height` lat-long probe (see the module doc).
 pub fn depth_for_resolution(width: usize, height: usize) -> u8 {
