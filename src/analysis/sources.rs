@@ -263,32 +263,27 @@ impl SourceKind {
 /// the optimised table position of the paper's §3, or uniformly inside its
 /// accepted pentomino. About `n` points per realisation.
 pub struct PolyominoPlanar {
-    sampler: crate::sampler::polyomino::PolyominoSampler,
+    sampler: crate::sampler::polyomino::PlanarSampler,
     name: &'static str,
 }
 
 impl PolyominoPlanar {
     /// Builds the uniform planar sampler.
     pub fn new(placement: Placement) -> Result<Self, AnalysisError> {
-        use crate::probe::Probe;
-        use crate::sampler::polyomino::{PolyominoOptions, PolyominoSampler};
-        let probe = Probe::constant(2, 1, glam::Vec3::ZERO).map_err(|_| {
+        use crate::sampler::polyomino::{PlanarSampler, PolyominoOptions};
+        // A one-pixel image of constant importance: uniform over the square.
+        let options = PolyominoOptions {
+            placement,
+            ..PolyominoOptions::default()
+        };
+        let sampler = PlanarSampler::new(&[1.0], 1, 1, options).map_err(|_| {
             AnalysisError::SourceNotAvailable {
                 source_name: "polyomino",
-                reason: "could not build the uniform (black) probe",
+                reason: "could not build the uniform planar sampler",
             }
         })?;
-        // An all-black probe makes the sampler's importance uniform.
-        let map = crate::importance::ImportanceMap::build(&probe);
         Ok(Self {
-            sampler: PolyominoSampler::new(
-                std::sync::Arc::new(probe),
-                &map,
-                PolyominoOptions {
-                    placement,
-                    ..PolyominoOptions::default()
-                },
-            ),
+            sampler,
             name: match placement {
                 Placement::Tabulated => "polyomino",
                 Placement::Density => "polyomino-density",
@@ -307,13 +302,13 @@ impl PointSetSource for PolyominoPlanar {
     fn generate(&self, n: usize, seed: u64) -> Result<Vec<Point2>, AnalysisError> {
         let mut rng = Pcg64::seed_from_u64(seed);
         let mut out = Vec::new();
-        self.sampler
-            .sample_face_points(0, n, &mut rng, &mut out)
-            .map_err(|_| AnalysisError::InvalidParameter {
+        self.sampler.sample(n, &mut rng, &mut out).map_err(|_| {
+            AnalysisError::InvalidParameter {
                 name: "n",
                 value: n.to_string(),
                 reason: "more points than the polyomino sampler serves in one call",
-            })?;
+            }
+        })?;
         Ok(out
             .iter()
             .map(|p| [p.x.min(1.0 - 1e-12), p.y.min(1.0 - 1e-12)])
