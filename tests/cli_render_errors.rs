@@ -350,6 +350,7 @@ fn out_of_range_counts_are_usage_errors_in_render_and_compare() {
 /// temporary directory made read-only (skipped when this process may write
 /// it anyway, as root may), and `/sys`, which refuses a new file even to
 /// root. Each is checked to refuse one first; at least one must be found.
+#[cfg(unix)]
 fn read_only_dirs(scratch: &std::path::Path) -> Vec<std::path::PathBuf> {
     use std::os::unix::fs::PermissionsExt;
     let locked = scratch.join("locked");
@@ -374,6 +375,7 @@ fn read_only_dirs(scratch: &std::path::Path) -> Vec<std::path::PathBuf> {
 /// An output in a read-only directory is a bad input named before anything
 /// is rendered (the scene is broken too, and its error must not come
 /// first), for `render`'s EXR and PNG and `sample`'s CSV and PNG.
+#[cfg(unix)]
 #[test]
 fn outputs_in_read_only_directories_fail_before_work() {
     let dir = tempfile::tempdir().unwrap();

@@ -489,7 +489,7 @@ fn systematic_acceptance_returns_exactly_n_on_the_sphere_and_stays_unbiased() {
 /// probe, holding 19 % of the energy. Calls of every size return their
 /// samples (exactly n under systematic acceptance), Σ w·L stays unbiased,
 /// and no weight exceeds the sky's `E / (n·L_sky)` by more than the
-/// importance map's accuracy on a uniform sky (cell means within 5 % of it,
+/// importance map's accuracy on a uniform sky (cell means within 1.5 % of it,
 /// `importance`'s module doc): the sun takes samples from the sky without
 /// making the sky's weights blow up.
 #[test]
@@ -546,7 +546,7 @@ fn a_sun_of_1e5_times_the_sky_in_one_pixel() {
                 max_weight / sky_weight
             );
             assert!(
-                max_weight <= sky_weight / 0.95,
+                max_weight <= sky_weight / 0.985,
                 "{max_weight} against {sky_weight}"
             );
             assert!(
@@ -589,10 +589,14 @@ fn planar_points_over_an_arbitrary_image_pass_chi_square() {
         let mut drawn = 0usize;
         for _ in 0..100 {
             s.sample(1000, &mut rng, &mut out).unwrap();
+            if acceptance == Acceptance::Systematic {
+                assert_eq!(out.len(), 1000, "systematic: exactly n");
+            }
             drawn += out.len();
             for p in &out {
-                let (i, j) = ((p.x * w as f64) as usize, ((1.0 - p.y) * h as f64) as usize);
-                counts[j.min(h - 1) * w + i.min(w - 1)] += 1;
+                // Row 0 is the top: the row from the bottom is ⌊y·h⌋.
+                let (i, from_bottom) = ((p.x * w as f64) as usize, (p.y * h as f64) as usize);
+                counts[(h - 1 - from_bottom.min(h - 1)) * w + i.min(w - 1)] += 1;
             }
         }
         let (mut chi2, mut dof) = (0.0, 0.0);

@@ -34,7 +34,11 @@ pub enum PlanarError {
 
 /// A polyomino sampler of the unit square `[0, 1)²`: points distributed
 /// like an importance image (row 0 at the top, `y = 1`; column 0 at the
-/// left, `x = 0`), blue noise where it is smooth.
+/// left, `x = 0`), blue noise where it is smooth. The density is the image
+/// averaged over a grid of 2^d × 2^d cells, d = ⌈log₂ max(width, height)⌉
+/// up to 9, and uniform inside each cell: exactly the image's when both
+/// sides are powers of two up to 512, its box average over cells no larger
+/// than a pixel otherwise.
 ///
 /// ```
 /// use polyomino::sampler::polyomino::{PlanarSampler, PolyominoOptions};
@@ -58,7 +62,8 @@ impl PlanarSampler {
     /// The sampler of `importance`, a `width`×`height` image in row-major
     /// order (negative and non-finite values count as 0; an image with no
     /// importance anywhere samples uniformly). The cells are no larger than
-    /// a pixel, up to 512² of them (the sphere's table depth 9).
+    /// a pixel, up to 512² of them (the sphere's table depth 9); the image's
+    /// summed-area table takes 8 bytes per pixel while it is built.
     pub fn new(
         importance: &[f32],
         width: usize,
