@@ -34,7 +34,8 @@
 //! let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
 //! let mut samples = Vec::new();
 //! sampler.sample(16, Some(up), &mut rng, &mut samples)?;
-//! assert!((1..=32).contains(&samples.len())); // about 16: some land below the horizon and are dropped
+//! // About 16: points that land below the horizon are dropped.
+//! assert!((1..=32).contains(&samples.len()));
 //!
 //! // Σ weight · f estimates ∫ f dω over the hemisphere: here the irradiance
 //! // of the upward surface, ∫ L cos θ dω.

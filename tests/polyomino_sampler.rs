@@ -149,37 +149,32 @@ fn hemisphere_restricted_samples_stay_above_and_stay_unbiased() {
     let h = Hemisphere::new(normal).unwrap();
     // ∫_H L·cos dω by brute force over the probe.
     let truth = probe.integral_luminance_weighted(|d| d.dot(normal).max(0.0) as f64);
-    let (mean, se) = estimate(&s, 16, Some(h), 40_000, &|e| {
-        assert!(e.direction.dot(normal) > 0.0);
-        polyomino::probe::luminance(e.radiance) as f64 * e.direction.dot(normal) as f64
-    });
-    let bias = (mean - truth) / truth;
-    println!(
-        "irradiance estimate: bias {:+.4}% ± {:.4}%",
-        100.0 * bias,
-        100.0 * se / truth
-    );
-    assert!(
-        bias.abs() < 0.005 && (mean - truth).abs() < 4.0 * se,
-        "{mean} vs {truth} ± {se}"
-    );
-    // Calls split by face (n = SPLIT_BY_FACE_MIN), under both rules.
-    let n = polyomino::sampler::polyomino::SPLIT_BY_FACE_MIN;
-    for acceptance in [Acceptance::Threshold, Acceptance::Systematic] {
-        let (s, _) = sampler_with(&probe, Placement::Density, acceptance);
-        let (mean, se) = estimate(&s, n, Some(h), 300, &|e| {
+    let check = |s: &PolyominoSampler, n: usize, calls: usize, label: &str| {
+        let (mean, se) = estimate(s, n, Some(h), calls, &|e| {
             assert!(e.direction.dot(normal) > 0.0);
             polyomino::probe::luminance(e.radiance) as f64 * e.direction.dot(normal) as f64
         });
         let bias = (mean - truth) / truth;
         println!(
-            "n = {n} ({acceptance:?}), split by face: bias {:+.4}% ± {:.4}%",
+            "{label}: bias {:+.4}% ± {:.4}%",
             100.0 * bias,
             100.0 * se / truth
         );
         assert!(
             bias.abs() < 0.005 && (mean - truth).abs() < 4.0 * se,
-            "{acceptance:?}: {mean} vs {truth} ± {se}"
+            "{label}: {mean} vs {truth} ± {se}"
+        );
+    };
+    check(&s, 16, 40_000, "irradiance estimate");
+    // Calls split by face (n = SPLIT_BY_FACE_MIN), under both rules.
+    let n = polyomino::sampler::polyomino::SPLIT_BY_FACE_MIN;
+    for acceptance in [Acceptance::Threshold, Acceptance::Systematic] {
+        let (s, _) = sampler_with(&probe, Placement::Density, acceptance);
+        check(
+            &s,
+            n,
+            300,
+            &format!("n = {n} ({acceptance:?}), split by face"),
         );
     }
 }

@@ -88,15 +88,21 @@ pub fn polyomino_limited(dir: &Path, args: &[&str]) -> Output {
         .expect("sh runs")
 }
 
+/// Where the header bytes following `key` (an attribute's name and type,
+/// and as much more as the caller gives) start in an EXR file's `bytes`.
+fn after_header_key(bytes: &[u8], key: &[u8]) -> usize {
+    bytes
+        .windows(key.len())
+        .position(|win| win == key)
+        .unwrap_or_else(|| panic!("attribute {:?} present", String::from_utf8_lossy(key)))
+        + key.len()
+}
+
 /// Rewrites the `dataWindow` and `displayWindow` of an EXR to `w`×`h`.
 pub fn patch_exr_size(bytes: &mut [u8], w: i32, h: i32) {
     for key in [&b"dataWindow\0box2i\0"[..], &b"displayWindow\0box2i\0"[..]] {
-        let at = bytes
-            .windows(key.len())
-            .position(|win| win == key)
-            .expect("attribute present")
-            + key.len()
-            + 4;
+        // Past the attribute's 4-byte size.
+        let at = after_header_key(bytes, key) + 4;
         for (k, v) in [0i32, 0, w - 1, h - 1].into_iter().enumerate() {
             bytes[at + 4 * k..at + 4 * k + 4].copy_from_slice(&v.to_le_bytes());
         }
@@ -131,12 +137,8 @@ pub fn write_exr_claiming_compression(path: &Path, code: u8) {
         "compressed: {} bytes",
         bytes.len()
     );
-    let attribute = b"compression\0compression\0\x01\0\0\0";
-    let at = bytes
-        .windows(attribute.len())
-        .position(|w| w == attribute)
-        .expect("the header's compression attribute")
-        + attribute.len();
+    // The compression attribute's name, type and size (1 byte), then its value.
+    let at = after_header_key(&bytes, b"compression\0compression\0\x01\0\0\0");
     assert_eq!(bytes[at], 3, "ZIP16 is compression 3");
     bytes[at] = code;
     std::fs::write(path, &bytes).unwrap();

@@ -101,14 +101,14 @@ impl PolyominoSampler {
                     return Ok((k, local));
                 }
                 let call = Call::new(self, n, normaliser, shift, hemisphere).starting_at(starts[k]);
-                if call.with_cursor(|c| c.skip(call.count(face_total))) == Some(true) {
+                let v = call.count(face_total);
+                if call.with_cursor(|c| c.skip(v)) == Some(true) {
                     return Ok((k, local));
                 }
                 let ranks = call.threshold_root_ranks(face);
                 if ranks == Some(0) {
                     return Ok((k, local));
                 }
-                let v = call.count(face_total);
                 // The face's expected count and room for the thresholds'
                 // spread (the sequential call reserves n + n/4 + 4 in all).
                 // (In a hemisphere `v` counts the face's mass below the

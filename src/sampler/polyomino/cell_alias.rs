@@ -219,8 +219,8 @@ impl LatticeCellAlias {
         Some(self.finish(sat, &draw, cell))
     }
 
-    /// `LatticeCellAlias::sample` (the tests' one-step draw) up to its read of the alias table, which
-    /// is started here ([`prefetch`]) and made by
+    /// `LatticeCellAlias::sample` (the tests' one-step draw) up to its read
+    /// of the alias table, which is started here ([`prefetch`]) and made by
     /// [`LatticeCellAlias::cell_of`]: a caller placing several points
     /// draws them all first, so that their reads, each a likely miss to
     /// main memory (the tables are tens of megabytes), overlap.
