@@ -400,3 +400,54 @@ fn outputs_in_read_only_directories_fail_before_work() {
     use std::os::unix::fs::PermissionsExt;
     let _ = std::fs::set_permissions(d.join("locked"), std::fs::Permissions::from_mode(0o755));
 }
+
+/// A render killed mid-run (SIGKILL, which no handler can tidy up after)
+/// leaves the outputs that stood before it exactly as they were, and no
+/// temporary file beside them: nothing is opened at the outputs' paths
+/// until the image is finished.
+#[test]
+fn a_render_killed_mid_run_leaves_the_old_outputs_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let scene = "[camera]\neye = [0, 1, 4]\ntarget = [0, 0, 0]\n[film]\nwidth = 256\n\
+                 height = 256\n[environment]\nconstant = [1, 1, 1]\n\
+                 [[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n";
+    write(d, "long.toml", scene.as_bytes());
+    let old_exr = write(d, "out.exr", b"the previous EXR");
+    let old_png = write(d, "out.png", b"the previous PNG");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_polyomino"))
+        .args([
+            "render",
+            "long.toml",
+            "--spp",
+            "1000000",
+            "--out",
+            "out.exr",
+            "--png",
+            "out.png",
+        ])
+        .current_dir(d)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the polyomino binary runs");
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // Still rendering (a million samples per pixel), so the kill lands
+    // mid-run and not after a failure.
+    let early = child.try_wait().expect("the child can be waited on");
+    child.kill().expect("the child can be killed");
+    let status = child.wait().expect("the child can be waited on");
+    let mut err = String::new();
+    use std::io::Read;
+    let _ = child.stderr.take().map(|mut s| s.read_to_string(&mut err));
+    assert!(early.is_none(), "ended before the kill: {early:?}\n{err}");
+    assert_eq!(status.code(), None, "{err}");
+    assert_eq!(std::fs::read(&old_exr).unwrap(), b"the previous EXR");
+    assert_eq!(std::fs::read(&old_png).unwrap(), b"the previous PNG");
+    let mut names: Vec<_> = std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["long.toml", "out.exr", "out.png"]);
+}
