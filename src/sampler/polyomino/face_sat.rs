@@ -362,6 +362,26 @@ pub(super) fn cell_span(lo: f64, hi: f64, side: usize) -> (usize, usize) {
     (i0, i1)
 }
 
+/// [`cell_span`] from exact patch units (`lo ≤ hi` in `[0, FACE_UNITS]`,
+/// clamped there) at table depth `depth` (≤ [`MAX_LEVEL`]): exactly the
+/// cells the interval overlaps with positive length (at least one; a
+/// degenerate interval at the face's end gets the last), without the
+/// slivers of zero width that the rounding of face coordinates can add at
+/// a cell edge. A table cell is `10 · 2^(31 − depth)` units wide, so its
+/// index is a shift and a division by the constant 10.
+#[inline]
+pub(super) fn fixed_cell_span(lo: i64, hi: i64, depth: u8) -> (usize, usize) {
+    let side = 1usize << depth;
+    let shift = u32::from(MAX_LEVEL - depth);
+    let lo = lo.clamp(0, FACE_UNITS) as u64;
+    let hi = hi.clamp(0, FACE_UNITS) as u64;
+    let cell = cell_units(depth) as u64;
+    let i0 = ((lo >> shift) / LEVEL0_CELLS_PER_SIDE as u64) as usize;
+    let i1 = (((hi + cell - 1) >> shift) / LEVEL0_CELLS_PER_SIDE as u64) as usize;
+    let i0 = i0.min(side - 1);
+    (i0, i1.clamp(i0 + 1, side))
+}
+
 /// `x.ceil() as usize` for 0 ≤ x < 2^52 (0 for NaN), in a few instructions:
 /// compiled for baseline x86-64, which has no SSE4.1 rounding instruction,
 /// `ceil` is a call into compiler-builtins' soft version (about 2 % of a

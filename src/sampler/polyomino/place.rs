@@ -17,7 +17,9 @@
 //! produces. All four give the same distribution.
 
 use super::cell_alias::{AliasDraw, LatticeCellAlias};
-use super::face_sat::{FaceSat, Placed, cell_span, clip_cell, positive, row_cell_energy};
+#[cfg(test)]
+use super::face_sat::cell_span;
+use super::face_sat::{FaceSat, Placed, clip_cell, fixed_cell_span, positive, row_cell_energy};
 use super::frame::{FixedRect, PatchFrame, PieceRects, Rect};
 use crate::sampler::warp::uniform_f64 as uniform;
 use crate::tiling::Pentomino;
@@ -35,19 +37,30 @@ const MAX_CELLS: usize = 96;
 /// The HEALPix cells `([i0, i1), [j0, j1))` each rectangle overlaps.
 type Spans = [((usize, usize), (usize, usize)); 2];
 
-#[inline]
+#[cfg(test)]
 fn spans(side: usize, rects: &[Rect; 2]) -> Spans {
     rects.map(|r| (cell_span(r.0, r.2, side), cell_span(r.1, r.3, side)))
+}
+
+/// The HEALPix cells of a table of depth `depth` that each rectangle
+/// overlaps with positive area, from the rectangles' exact coordinates
+/// ([`fixed_cell_span`]).
+#[inline]
+fn fixed_spans(depth: u8, fixed: &[FixedRect; 2]) -> Spans {
+    fixed.map(|r| {
+        (
+            fixed_cell_span(r[0], r[2], depth),
+            fixed_cell_span(r[1], r[3], depth),
+        )
+    })
 }
 
 /// The fewest cells of a table of side `2^depth` that a level-`level`
 /// pentomino's two rectangles overlap, wherever it lies: a level-`level` cell
 /// is `w = 2^(depth − level) / 10` table cells wide, and a side of length
 /// `w` (the fifth cell) or `2w` (the block) overlaps at least `⌈w⌉` or
-/// `⌈2w⌉` of them, and at least 1. (Coordinates are multiples of the piece's
-/// cell, so a rectangle's edges are exactly on a table edge or at least a
-/// tenth of a table cell (or 2^-31 / 10 of a face) away from one, far past
-/// the round-off of [`spans`], which can then only add cells.)
+/// `⌈2w⌉` of them, and at least 1 ([`fixed_spans`] counts exactly the
+/// cells overlapped).
 #[inline]
 fn fewest_cells(depth: u8, level: u8) -> usize {
     let (block, cell) = match depth.checked_sub(level) {
@@ -93,15 +106,15 @@ pub(super) fn place_in_pentomino<'a>(
     // The coarse levels always overlap more than MAX_CELLS cells, so their
     // spans are not worked out just to say so.
     let many = fewest_cells(sat.depth(), piece.level) > MAX_CELLS;
-    debug_assert!(!many || cell_count(&spans(sat.side(), &rects.face)) > MAX_CELLS);
-    let known = (!many).then(|| spans(sat.side(), &rects.face));
+    debug_assert!(!many || cell_count(&fixed_spans(sat.depth(), &rects.fixed)) > MAX_CELLS);
+    let known = (!many).then(|| fixed_spans(sat.depth(), &rects.fixed));
     if known.is_none_or(|s| cell_count(&s) > MAX_CELLS)
         && let Some(alias) = alias()
     {
         return place_by_alias(alias, face, piece, &rects.fixed, rng)
             .map(|draw| Placing::Alias(PendingAlias { table: alias, draw }));
     }
-    let spans = known.unwrap_or_else(|| spans(sat.side(), &rects.face));
+    let spans = known.unwrap_or_else(|| fixed_spans(sat.depth(), &rects.fixed));
     let u = three_uniforms(rng);
     place_in_cells(sat, face, &rects.face, &spans, energy, u).map(Placing::Placed)
 }

@@ -22,7 +22,7 @@ fn fewest_cells_is_the_least_count_of_each_level() {
                 for symmetry in Symmetry::ALL {
                     let frame = PatchFrame { face: 0, symmetry };
                     for piece in &level {
-                        let count = cell_count(&spans(side, &frame.rects(piece)));
+                        let count = cell_count(&fixed_spans(depth, &frame.fixed_rects(piece)));
                         assert!(
                             count >= fewest_cells(depth, l),
                             "depth {depth}, level {l}: {count} < {}",
@@ -46,6 +46,65 @@ fn fewest_cells_is_the_least_count_of_each_level() {
         }
     }
     assert!(checked > 7 * 3 * 8 * 6000, "{checked}");
+}
+
+/// [`fixed_spans`] holds exactly the table cells a piece's rectangles
+/// overlap with positive area (by integer arithmetic), and nothing the
+/// face coordinates' spans leave out; where those hold more, the extra
+/// cells are slivers of rounding width. Every piece of levels 0–5 of a
+/// seed patch under every symmetry, at table depths 0–9.
+#[test]
+fn fixed_spans_are_exactly_the_overlapped_cells() {
+    let patches = seed_patches();
+    let (mut pieces, mut slivers) = (0, 0);
+    for patch in patches.iter().skip(patches.len() / 2).take(1) {
+        let mut level: Vec<Pentomino> = patch.pieces.to_vec();
+        for l in 0..=5u8 {
+            for symmetry in Symmetry::ALL {
+                let frame = PatchFrame { face: 0, symmetry };
+                for piece in &level {
+                    let rects = frame.piece_rects(piece);
+                    for depth in 0..=9u8 {
+                        let side = 1usize << depth;
+                        let units = crate::sampler::polyomino::frame::PATCH_UNITS as i64 >> depth;
+                        let exact = fixed_spans(depth, &rects.fixed);
+                        let rounded = spans(side, &rects.face);
+                        for k in 0..2 {
+                            let [x0, y0, x1, y1] = rects.fixed[k];
+                            let overlaps = |lo: i64, hi: i64, i: usize| {
+                                (i as i64) * units < hi && (i as i64 + 1) * units > lo
+                            };
+                            let ((i0, i1), (j0, j1)) = exact[k];
+                            for i in 0..side {
+                                assert_eq!((i0..i1).contains(&i), overlaps(x0, x1, i), "x {i}");
+                            }
+                            for j in 0..side {
+                                assert_eq!((j0..j1).contains(&j), overlaps(y0, y1, j), "y {j}");
+                            }
+                            let ((a0, a1), (b0, b1)) = rounded[k];
+                            assert!(a0 <= i0 && i1 <= a1 && b0 <= j0 && j1 <= b1);
+                            let r = rects.face[k];
+                            let inv = 1.0 / side as f64;
+                            for i in (a0..i0).chain(i1..a1) {
+                                assert!(overlap(r.0, r.2, i, inv) < 1e-12, "{i}");
+                                slivers += 1;
+                            }
+                            for j in (b0..j0).chain(j1..b1) {
+                                assert!(overlap(r.1, r.3, j, inv) < 1e-12, "{j}");
+                                slivers += 1;
+                            }
+                        }
+                    }
+                    pieces += 1;
+                }
+            }
+            if l < 5 {
+                level = level.iter().flat_map(|p| p.children().unwrap()).collect();
+            }
+        }
+    }
+    println!("{pieces} pieces, {slivers} slivers in the rounded spans");
+    assert_eq!(pieces, 8 * 20 * 1365);
 }
 
 /// [`place_in_cells`] from explicit uniform numbers.
