@@ -14,7 +14,6 @@ fn fewest_cells_is_the_least_count_of_each_level() {
     let patches = seed_patches();
     let mut checked = 0;
     for depth in 3..=9u8 {
-        let side = 1usize << depth;
         let mut least = [usize::MAX; 5];
         for patch in patches.iter().step_by(patches.len() / 3) {
             let mut level: Vec<Pentomino> = patch.pieces.to_vec();
