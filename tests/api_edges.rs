@@ -475,3 +475,53 @@ fn boxed_samplers_print_a_short_debug_line() {
         assert!(!text.is_empty() && text.len() < 400, "{name}: {text}");
     }
 }
+
+/// The planar sampler of an image this process could hold but not twice
+/// over: run by the test below under a 2 GiB address-space limit, where the
+/// 800 MB image fits and its 1.6 GB summed-area table does not.
+#[test]
+#[ignore = "run under an address-space limit by the test below"]
+fn planar_sampler_out_of_memory_inner() {
+    use polyomino::sampler::polyomino::{PlanarError, PlanarSampler};
+    let (width, height) = (20_000, 10_000);
+    let image = vec![1.0f32; width * height];
+    let result = PlanarSampler::new(&image, width, height, PolyominoOptions::default());
+    let err = result.expect_err("the table does not fit");
+    assert!(
+        matches!(err, PlanarError::OutOfMemory { width: 20_000, height: 10_000, bytes }
+            if bytes == 20_001 * 10_001 * 8),
+        "{err:?}"
+    );
+    let message = err.to_string();
+    assert!(
+        message.contains("20000×10000") && message.contains("out of memory"),
+        "{message}"
+    );
+    println!("refused: {message}");
+}
+
+/// An image whose summed-area table cannot be allocated is an error that
+/// names its size, not an abort (the inner test, in a child process under
+/// `ulimit -v`).
+#[cfg(unix)]
+#[test]
+fn planar_sampler_refuses_an_image_whose_table_does_not_fit() {
+    let exe = std::env::current_exe().expect("the test binary's path");
+    let out = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v 2097152 && exec '{}' --exact planar_sampler_out_of_memory_inner \
+             --ignored --nocapture --test-threads 1",
+            exe.display()
+        ))
+        .output()
+        .expect("sh runs");
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{:?}\n{text}", out.status);
+    assert!(
+        text.contains("refused: importance image of 20000×10000"),
+        "{text}"
+    );
+    assert!(text.contains("1 passed"), "{text}");
+}

@@ -30,6 +30,16 @@ pub enum PlanarError {
         expected: usize,
         got: usize,
     },
+    /// The image's summed-area table (8 bytes per pixel, while the sampler
+    /// is built) could not be allocated.
+    #[error(
+        "importance image of {width}×{height}: out of memory for its {bytes}-byte summed-area table"
+    )]
+    OutOfMemory {
+        width: usize,
+        height: usize,
+        bytes: usize,
+    },
 }
 
 /// A polyomino sampler of the unit square `[0, 1)²`: points distributed
@@ -84,7 +94,7 @@ impl PlanarSampler {
         }
         let depth = (usize::BITS - (width.max(height) - 1).leading_zeros()) as u8;
         let depth = depth.min(MAX_TABLE_DEPTH);
-        let integral = ImageIntegral::new(importance, width, height);
+        let integral = ImageIntegral::new(importance, width, height)?;
         let side = 1u64 << depth;
         let per_face = side * side;
         let mut cells = vec![0.0f64; per_face as usize];
@@ -140,9 +150,20 @@ struct ImageIntegral {
 }
 
 impl ImageIntegral {
-    fn new(image: &[f32], width: usize, height: usize) -> Self {
+    /// The table of `image`, or why it could not be allocated.
+    fn new(image: &[f32], width: usize, height: usize) -> Result<Self, PlanarError> {
         let stride = width + 1;
-        let mut sums = vec![0.0f64; stride * (height + 1)];
+        let len = stride.checked_mul(height + 1);
+        let bytes = len.map_or(usize::MAX, |n| n.saturating_mul(size_of::<f64>()));
+        let mut sums = Vec::new();
+        len.filter(|_| bytes < usize::MAX)
+            .and_then(|n| sums.try_reserve_exact(n).ok())
+            .ok_or(PlanarError::OutOfMemory {
+                width,
+                height,
+                bytes,
+            })?;
+        sums.resize(stride * (height + 1), 0.0f64);
         for r in 0..height {
             // Row r from the bottom is the image's row height − 1 − r.
             let row = &image[(height - 1 - r) * width..(height - r) * width];
@@ -156,11 +177,11 @@ impl ImageIntegral {
                 sums[(r + 1) * stride + c + 1] = sums[r * stride + c + 1] + acc;
             }
         }
-        Self {
+        Ok(Self {
             width,
             height,
             sums,
-        }
+        })
     }
 
     /// The integral from (0, 0) to (x, y) of the unit square, in pixel
@@ -191,7 +212,7 @@ mod tests {
     fn the_image_integral_is_exact_over_any_rectangle() {
         // 3×2, row 0 on top: [1 2 3; 4 5 6].
         let image = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
-        let g = ImageIntegral::new(&image, 3, 2);
+        let g = ImageIntegral::new(&image, 3, 2).unwrap();
         assert!((g.over(0.0, 0.0, 1.0, 1.0) - 21.0).abs() < 1e-12);
         // The bottom row (4 5 6) is y in [0, ½).
         assert!((g.over(0.0, 0.0, 1.0, 0.5) - 15.0).abs() < 1e-12);
