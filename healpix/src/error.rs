@@ -9,6 +9,7 @@ use core::fmt;
 /// [`Error::OutOfFace`] stores the offending coordinates as their IEEE-754 bit patterns
 /// (`f64::to_bits`) — use [`Error::out_of_face_coordinates`] to get them back as `f64`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Error {
     /// The depth exceeds [`crate::MAX_DEPTH`] (29).
     InvalidDepth(u8),

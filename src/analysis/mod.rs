@@ -37,6 +37,7 @@ pub type Point2 = [f64; 2];
 
 /// Why an analysis could not be run.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum AnalysisError {
     /// A point is not finite or lies outside `[0, 1]²`.
     #[error("point {index} = ({x}, {y}) is not finite or lies outside the unit square [0, 1]²")]

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 /// Why a probe could not be loaded or built. Every variant that concerns a
 /// file names it.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum ProbeError {
     /// The file could not be opened or read.
     #[error("cannot read probe {path}")]

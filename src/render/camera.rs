@@ -5,6 +5,7 @@ use glam::Vec3;
 
 /// Why a camera description is unusable.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum CameraError {
     #[error("camera eye and target coincide or are not finite")]
     DegenerateView,

@@ -13,6 +13,7 @@ use std::sync::Arc;
 
 /// Why the environment sampler could not be built.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum EnvironmentError {
     #[error(transparent)]
     Probe(#[from] ProbeError),

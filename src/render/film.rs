@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 /// Why an image could not be written.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum FilmError {
     #[error("output directory {dir} of {path} does not exist or is not a directory")]
     NoParentDir { path: PathBuf, dir: PathBuf },

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 
 /// Why a mesh could not be loaded.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum MeshError {
     /// tobj could not read or parse the OBJ.
     #[error("cannot load OBJ {path}: {reason}")]

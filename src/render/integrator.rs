@@ -149,6 +149,7 @@ impl RenderStats {
 
 /// Why a render failed.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum RenderError {
     #[error("environment sampler `{sampler}` failed: {source}")]
     Sampler {

@@ -28,6 +28,7 @@ pub const SAMPLER_NAMES: &[&str] = &[
 
 /// Why [`build`] could not make a sampler.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
 pub enum BuildError {
     /// The name is not one of [`SAMPLER_NAMES`].
     #[error("unknown sampler {name:?}; valid samplers: {valid}")]

@@ -75,6 +75,7 @@ pub struct EnvSample {
 
 /// Why a sampling call could not be served.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum SampleError {
     /// The hemisphere normal was zero, denormal or not finite.
     #[error("hemisphere normal {0} is zero, denormal or not finite")]

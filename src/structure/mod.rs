@@ -24,6 +24,7 @@ use glam::IVec2;
 
 /// Errors of the structural classification.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
 pub enum StructureError {
     /// The classifier needed a cell the configuration does not describe.
     #[error("neighbourhood reaches cell {cell}, which the configuration does not describe")]

@@ -30,6 +30,7 @@ const EXTENT: DVec2 = DVec2::new(2.0, 3.0);
 
 /// Errors of the stored tables.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
 pub enum TableError {
     /// The data is not what the format describes.
     #[error("{file}: {reason}")]

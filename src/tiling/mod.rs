@@ -31,6 +31,7 @@ pub fn seed_patches() -> &'static [SeedPatch] {
 
 /// Errors of the tiling geometry and its stored data.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
 pub enum TilingError {
     /// Subdivision past the fixed-point resolution.
     #[error("level {level} is deeper than the maximum subdivision level {MAX_LEVEL}")]

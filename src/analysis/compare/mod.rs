@@ -25,6 +25,7 @@ use std::path::PathBuf;
 
 /// Why a comparison could not be run.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum CompareError {
     #[error("image is {}x{} but the reference is {}x{}", image.0, image.1, reference.0, reference.1)]
     SizeMismatch {

@@ -21,6 +21,7 @@ pub use schema::{
 
 /// Why a scene could not be loaded.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum SceneError {
     #[error("cannot read scene file {path}")]
     Read {

@@ -18,6 +18,7 @@ const FACE: u8 = 0;
 
 /// Why [`PlanarSampler::new`] refused an image.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
 pub enum PlanarError {
     /// The image has no pixels.
     #[error("importance image is empty ({width}×{height})")]

@@ -89,6 +89,7 @@ impl Default for OptimizeConfig {
 
 /// Errors of the optimisation.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum OptimizeError {
     /// A parameter that cannot work.
     #[error("invalid optimisation parameter {name}: {reason}")]
