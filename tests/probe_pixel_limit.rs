@@ -84,10 +84,8 @@ fn a_data_window_past_the_callers_limit_is_refused_from_the_header() {
 /// means `MAX_PROBE_PIXELS`.
 #[test]
 fn a_limit_set_directly_past_the_loaders_is_the_loaders() {
-    let options = ProbeOptions {
-        max_pixels: usize::MAX,
-        ..ProbeOptions::default()
-    };
+    let mut options = ProbeOptions::default();
+    options.max_pixels = usize::MAX;
     let err = Probe::from_pixels(MAX_PROBE_PIXELS + 1, 1, Vec::new(), options).unwrap_err();
     assert!(
         matches!(err, ProbeError::TooLarge { max, .. } if max == MAX_PROBE_PIXELS),

@@ -4,8 +4,12 @@
 use super::MAX_PROBE_PIXELS;
 
 /// How a probe is placed in the world (rotation about +Y and a radiance
-/// scale), and how large a probe may be.
+/// scale), and how large a probe may be. Built from
+/// [`ProbeOptions::new`] and its setters (or by setting the public fields
+/// of a default); `#[non_exhaustive]`, so that an option added later does
+/// not break a caller.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct ProbeOptions {
     /// Right-handed rotation about world +Y, in degrees.
     pub rotation_degrees: f64,
