@@ -371,15 +371,17 @@ pub(super) fn cell_span(lo: f64, hi: f64, side: usize) -> (usize, usize) {
 /// index is a shift and a division by the constant 10.
 #[inline]
 pub(super) fn fixed_cell_span(lo: i64, hi: i64, depth: u8) -> (usize, usize) {
-    let side = 1usize << depth;
+    let side = 1u64 << depth;
     let shift = u32::from(MAX_LEVEL - depth);
-    let lo = lo.clamp(0, FACE_UNITS) as u64;
-    let hi = hi.clamp(0, FACE_UNITS) as u64;
-    let cell = cell_units(depth) as u64;
-    let i0 = ((lo >> shift) / LEVEL0_CELLS_PER_SIDE as u64) as usize;
-    let i1 = (((hi + cell - 1) >> shift) / LEVEL0_CELLS_PER_SIDE as u64) as usize;
-    let i0 = i0.min(side - 1);
-    (i0, i1.clamp(i0 + 1, side))
+    // (`min` and `max` rather than `clamp`, whose bounds check is a branch.)
+    let lo = lo.max(0).min(FACE_UNITS) as u64;
+    let hi = hi.max(0).min(FACE_UNITS) as u64;
+    let cell = (LEVEL0_CELLS_PER_SIDE as u64) << shift;
+    let i0 = ((lo >> shift) / LEVEL0_CELLS_PER_SIDE as u64).min(side - 1);
+    let i1 = (((hi + cell - 1) >> shift) / LEVEL0_CELLS_PER_SIDE as u64)
+        .max(i0 + 1)
+        .min(side);
+    (i0 as usize, i1 as usize)
 }
 
 /// `x.ceil() as usize` for 0 ≤ x < 2^52 (0 for NaN), in a few instructions:
