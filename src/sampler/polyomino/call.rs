@@ -376,11 +376,16 @@ impl<'a> Call<'a> {
             if !subdivide && count == 0 {
                 continue; // rejected: no geometry needed
             }
-            let rects = frame.piece_rects(&piece);
             let mut straddles = horizon == Horizon::Straddles;
             let mut above = horizon == Horizon::Above;
+            // The piece's rectangles, worked out only where they are read:
+            // by the horizon test and by the placement, not by a
+            // subdivision (its children's energies find their own), which
+            // in a call over the sphere needs none.
+            let mut rects = None;
             if let (Some(normal), Horizon::Untested) = (self.normal, horizon) {
-                match side_of(frame.face, bounds(&rects.face), normal) {
+                let tested = rects.insert(frame.piece_rects(&piece));
+                match side_of(frame.face, bounds(&tested.face), normal) {
                     Side::Below => continue,
                     Side::Above => above = true,
                     Side::Straddles => straddles = true,
@@ -408,6 +413,7 @@ impl<'a> Call<'a> {
                 }
                 continue;
             }
+            let rects = rects.unwrap_or_else(|| frame.piece_rects(&piece));
             for _ in 0..count {
                 if let Some(located) =
                     self.locate(frame, &piece, &rects, energy, v, context, straddles, rng)
