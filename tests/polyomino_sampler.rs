@@ -17,6 +17,24 @@ use std::sync::Arc;
 mod common;
 use common::*;
 
+/// Pearson's χ² of the histogram `counts` against the expected counts
+/// `expected(k)`, over the bins expected to hold anything, and their number
+/// (the degrees of freedom as the tests count them). A count in a bin
+/// expected empty fails, with `empty` and the bin's index as the message.
+fn chi_square(counts: &[u64], expected: impl Fn(usize) -> f64, empty: &str) -> (f64, f64) {
+    let (mut chi2, mut dof) = (0.0, 0.0);
+    for (k, &o) in counts.iter().enumerate() {
+        let expect = expected(k);
+        if expect > 0.0 {
+            chi2 += (o as f64 - expect).powi(2) / expect;
+            dof += 1.0;
+        } else {
+            assert_eq!(o, 0, "{empty} {k}");
+        }
+    }
+    (chi2, dof)
+}
+
 /// Upper-tail probability of χ² with `k` degrees of freedom, by the
 /// Wilson–Hilferty cube-root normal approximation (accurate for k ≳ 30).
 fn chi2_p_value(chi2: f64, k: f64) -> f64 {
@@ -106,16 +124,11 @@ fn histogram_over_depth3_cells_passes_chi_square_for_every_probe() {
                 |a, b| a.iter().zip(&b).map(|(x, y)| x + y).collect(),
             );
         let total = map.total();
-        let (mut chi2, mut dof) = (0.0, 0.0);
-        for (i, &o) in counts.iter().enumerate() {
-            let expect = requested as f64 * map.energy(depth, i as u64) / total;
-            if expect > 0.0 {
-                chi2 += (o as f64 - expect).powi(2) / expect;
-                dof += 1.0;
-            } else {
-                assert_eq!(o, 0, "{name}: a sample landed in zero-importance cell {i}");
-            }
-        }
+        let (chi2, dof) = chi_square(
+            &counts,
+            |i| requested as f64 * map.energy(depth, i as u64) / total,
+            &format!("{name}: a sample landed in zero-importance cell"),
+        );
         let p = chi2_p_value(chi2, dof);
         println!("{name} ({acceptance:?}): chi2 = {chi2:.1} over {dof} cells, p = {p:.3}");
         assert!(p > 0.01, "{name}: chi2 = {chi2:.1}, dof = {dof}, p = {p}");
@@ -594,16 +607,11 @@ fn planar_points_over_an_arbitrary_image_pass_chi_square() {
                 counts[(h - 1 - from_bottom.min(h - 1)) * w + i.min(w - 1)] += 1;
             }
         }
-        let (mut chi2, mut dof) = (0.0, 0.0);
-        for (k, &o) in counts.iter().enumerate() {
-            let expect = drawn as f64 * f64::from(image[k]) / total;
-            if expect > 0.0 {
-                chi2 += (o as f64 - expect).powi(2) / expect;
-                dof += 1.0;
-            } else {
-                assert_eq!(o, 0, "{acceptance:?}: a point in black pixel {k}");
-            }
-        }
+        let (chi2, dof) = chi_square(
+            &counts,
+            |k| drawn as f64 * f64::from(image[k]) / total,
+            &format!("{acceptance:?}: a point in black pixel"),
+        );
         let p = chi2_p_value(chi2, dof);
         println!("planar ({acceptance:?}): chi2 = {chi2:.1} over {dof} pixels, p = {p:.3}");
         assert!(

@@ -154,17 +154,16 @@ impl ImageIntegral {
     /// The table of `image`, or why it could not be allocated.
     fn new(image: &[f32], width: usize, height: usize) -> Result<Self, PlanarError> {
         let stride = width + 1;
-        let len = stride.checked_mul(height + 1);
-        let bytes = len.map_or(usize::MAX, |n| n.saturating_mul(size_of::<f64>()));
+        // No overflow: `width · height` values of `image` are in memory.
+        let len = stride * (height + 1);
         let mut sums = Vec::new();
-        len.filter(|_| bytes < usize::MAX)
-            .and_then(|n| sums.try_reserve_exact(n).ok())
-            .ok_or(PlanarError::OutOfMemory {
+        sums.try_reserve_exact(len)
+            .map_err(|_| PlanarError::OutOfMemory {
                 width,
                 height,
-                bytes,
+                bytes: len.saturating_mul(size_of::<f64>()),
             })?;
-        sums.resize(stride * (height + 1), 0.0f64);
+        sums.resize(len, 0.0f64);
         for r in 0..height {
             // Row r from the bottom is the image's row height − 1 − r.
             let row = &image[(height - 1 - r) * width..(height - r) * width];
