@@ -19,6 +19,7 @@
 
 use crate::importance::{ImportanceMap, cells, face_xy_to_world, to_healpix};
 use crate::probe::Probe;
+use crate::sampler::memo::{self, MemoKey};
 use crate::sampler::warp::HemisphereDraw;
 use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use glam::Vec3;
@@ -109,6 +110,10 @@ pub struct IndependentSampler {
     total: f64,
     /// Cell centres (HEALPix frame, f32) at every depth, for the hemisphere descent.
     centres: Vec<Vec<[f32; 3]>>,
+    /// This sampler's entries in the per-thread memo of hemisphere
+    /// probabilities, which `pdf` finds after a call in the same hemisphere
+    /// (each costs a descent of the pyramid).
+    memo: MemoKey,
 }
 
 impl IndependentSampler {
@@ -137,6 +142,7 @@ impl IndependentSampler {
             uniform,
             total,
             centres,
+            memo: MemoKey::new(),
         }
     }
 
@@ -156,6 +162,13 @@ impl IndependentSampler {
 
     /// `P(H)` by descent over the pyramid (see the module doc).
     pub fn hemisphere_probability(&self, hemisphere: Hemisphere) -> f64 {
+        memo::normaliser(&self.memo, hemisphere.normal(), || {
+            self.hemisphere_probability_uncached(hemisphere)
+        })
+    }
+
+    /// [`IndependentSampler::hemisphere_probability`] worked out.
+    fn hemisphere_probability_uncached(&self, hemisphere: Hemisphere) -> f64 {
         let n = to_healpix(hemisphere.normal()).as_vec3();
         let finest = self.map.depth();
         let side = cells::cell_solid_angle(finest).sqrt();

@@ -7,6 +7,7 @@
 pub mod build;
 pub mod independent;
 pub mod jitter;
+mod memo;
 pub mod polyomino;
 pub mod sobol;
 pub mod warp;

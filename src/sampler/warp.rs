@@ -30,6 +30,7 @@
 
 use crate::probe::Probe;
 use crate::sampler::Hemisphere;
+use crate::sampler::memo::{self, MemoKey};
 use glam::Vec3;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use std::sync::Arc;
@@ -121,6 +122,10 @@ enum Kind {
 pub struct LatLongWarp {
     probe: Arc<Probe>,
     kind: Kind,
+    /// This warp's entries in the per-thread memo of hemisphere
+    /// probabilities, which `pdf` finds after a call in the same hemisphere
+    /// (each costs a pass over the probe's rows).
+    memo: MemoKey,
 }
 
 const MIN_SIN_THETA: f64 = 1e-9;
@@ -156,6 +161,7 @@ impl LatLongWarp {
             return Self {
                 probe,
                 kind: Kind::Uniform,
+                memo: MemoKey::new(),
             };
         }
         let conditional = (0..h)
@@ -179,6 +185,7 @@ impl LatLongWarp {
                 weights,
             },
             probe,
+            memo: MemoKey::new(),
         }
     }
 
@@ -245,7 +252,9 @@ impl LatLongWarp {
     /// `P(H)`, the probability that a sample on the sphere lands above the
     /// horizon of `hemisphere` (see the module doc for the approximation).
     pub fn hemisphere_probability(&self, hemisphere: Hemisphere) -> f64 {
-        self.hemisphere_probability_with(hemisphere, self.probe.height() < ADAPTIVE_ROWS)
+        memo::normaliser(&self.memo, hemisphere.normal(), || {
+            self.hemisphere_probability_with(hemisphere, self.probe.height() < ADAPTIVE_ROWS)
+        })
     }
 
     /// [`LatLongWarp::hemisphere_probability`], with (`adaptive`) or

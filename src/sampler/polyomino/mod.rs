@@ -63,6 +63,7 @@ mod table_columns_tests;
 use crate::importance::ImportanceMap;
 use crate::prefetch::prefetch;
 use crate::probe::{Probe, world_to_healpix};
+use crate::sampler::memo::{self, MemoKey};
 use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use crate::tiling::{SeedPatch, Symmetry, UNITS_PER_LEVEL0_CELL, seed_patches};
 pub use acceptance::Acceptance;
@@ -178,6 +179,9 @@ pub struct PolyominoSampler {
     /// `sat.total()` over `hemisphere.total()`: what scales the latter to
     /// the former (they differ for a map with no energy, sampled uniformly).
     hemisphere_scale: f64,
+    /// This sampler's entries in the per-thread memo of hemisphere
+    /// normalisers, which `pdf` finds after a call in the same hemisphere.
+    memo: MemoKey,
     /// `root_cells[patch][symmetry][piece]`: the face's level-0 lattice
     /// cells of each root under each symmetry (see [`framed_root_cells`]):
     /// 800 bytes per patch, 819 kB in all, of which a call reads one
@@ -300,6 +304,7 @@ impl PolyominoSampler {
             face_rank: face_ranks(),
             hemisphere,
             hemisphere_scale,
+            memo: MemoKey::new(),
             root_cells: {
                 let map = symmetric_cells();
                 seed_patches()
@@ -408,7 +413,9 @@ impl PolyominoSampler {
     fn normaliser(&self, hemisphere: Option<Hemisphere>) -> f64 {
         match hemisphere {
             None => self.sat.total(),
-            Some(h) => self.hemisphere.above(world_to_healpix(h.normal())) * self.hemisphere_scale,
+            Some(h) => memo::normaliser(&self.memo, h.normal(), || {
+                self.hemisphere.above(world_to_healpix(h.normal())) * self.hemisphere_scale
+            }),
         }
     }
 
