@@ -525,3 +525,84 @@ fn planar_sampler_refuses_an_image_whose_table_does_not_fit() {
     );
     assert!(text.contains("1 passed"), "{text}");
 }
+
+// ---- Session 25's review ------------------------------------------------------
+
+/// A face index past the 12 base faces is an error that names it, not a
+/// silent sample of face 11 (it was clamped).
+#[test]
+fn face_points_of_a_face_that_does_not_exist_are_an_error() {
+    let probe = small_probe();
+    let map = polyomino::importance::ImportanceMap::build(&probe);
+    let poly = PolyominoSampler::new(probe, &map, PolyominoOptions::default());
+    let mut rng = Pcg64Mcg::seed_from_u64(5);
+    let mut out = vec![glam::DVec2::ZERO; 3];
+    for face in [12u8, 255] {
+        let err = poly
+            .sample_face_points(face, 16, &mut rng, &mut out)
+            .unwrap_err();
+        assert_eq!(err, polyomino::sampler::SampleError::InvalidFace(face));
+        assert!(err.to_string().contains(&face.to_string()), "{err}");
+        assert!(out.is_empty(), "the buffer is cleared");
+    }
+    poly.sample_face_points(11, 16, &mut rng, &mut out).unwrap();
+    assert!(!out.is_empty());
+}
+
+/// A direction whose components are near `f32::MAX` is still its direction
+/// on a rotated probe: the f32 rotation overflowed to infinity there, and
+/// the lookup fell back to pixel (0, 0).
+#[test]
+fn a_rotated_probe_looks_up_directions_near_f32_max() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/probes/courtyard-512.hdr");
+    let probe = Arc::new(Probe::load(path, ProbeOptions::new().rotation_degrees(30.0)).unwrap());
+    let mut rng = Pcg64Mcg::seed_from_u64(23);
+    let huge = 2f32.powi(127);
+    let mut overflowing = 0;
+    for _ in 0..500 {
+        // Components up to 1.99 · 2^127, finite; rotated by 30°, a pair of
+        // them can sum past f32::MAX.
+        let d = Vec3::new(
+            uniform(&mut rng, -1.99, 1.99),
+            uniform(&mut rng, -1.99, 1.99),
+            uniform(&mut rng, -1.99, 1.99),
+        );
+        let e = d * huge;
+        assert!(e.is_finite());
+        overflowing += usize::from(!probe.world_to_probe_frame(e).is_finite());
+        assert_eq!(probe.eval(e), probe.eval(d), "{d} × 2^127");
+        assert_eq!(probe.direction_to_uv(e), probe.direction_to_uv(d), "{d}");
+    }
+    assert!(
+        overflowing > 50,
+        "the test reaches the overflow ({overflowing})"
+    );
+    for &name in SAMPLER_NAMES {
+        let s = build(name, probe.clone()).unwrap();
+        for _ in 0..50 {
+            let d = Vec3::new(
+                uniform(&mut rng, -1.99, 1.99),
+                uniform(&mut rng, -1.99, 1.99),
+                uniform(&mut rng, -1.99, 1.99),
+            );
+            let e = d * huge;
+            assert_eq!(s.eval(e), s.eval(d), "{name}: {d} × 2^127");
+            assert_eq!(s.pdf(e, None), s.pdf(d, None), "{name}: {d} × 2^127");
+        }
+    }
+}
+
+/// The planar sampler's `Debug` names its image's size and options, not
+/// the 1×1 probe its sphere sampler holds in place of one.
+#[test]
+fn planar_sampler_debug_names_its_image() {
+    use polyomino::sampler::polyomino::PlanarSampler;
+    let image = vec![1.0f32; 6 * 3];
+    let s = PlanarSampler::new(&image, 6, 3, PolyominoOptions::default()).unwrap();
+    let text = format!("{s:?}");
+    assert!(
+        text.starts_with("PlanarSampler") && text.contains("(6, 3)") && !text.contains("(1, 1)"),
+        "{text}"
+    );
+    assert!(text.contains("Threshold") && text.len() < 300, "{text}");
+}

@@ -90,7 +90,8 @@ const OCTANT_SIGN: [f64; 8] = [1.0, -1.0, -1.0, 1.0, -1.0, 1.0, 1.0, -1.0];
 
 /// The longitude reduced to one octant, before the division: `atan2(y, x)` is
 /// `OCTANT_BASE + OCTANT_SIGN·(offset + (4/π)·atan(num/den))`, `|num/den| ≤ tan(π/8)`.
-/// Split from [`Octant::finish`] so a caller can fuse `num/den` with its own divisions.
+/// Split from the final `atan` step (`Octant::finish` in the tests) so a caller can fuse
+/// `num/den` with its own divisions.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Octant {
     /// Numerator of the reduced atan argument.

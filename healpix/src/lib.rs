@@ -1,7 +1,7 @@
 //! The HEALPix equal-area pixelisation of the sphere (Górski et al. 2005), in f64: this crate owns
 //! the projection between unit directions and face-local coordinates `(face, x, y)` on the 12 base
 //! faces ([`face_to_vec`], [`vec_to_face`]), the nested cell index at depths 0..=29 ([`hash`],
-//! [`center`], [`vertices`], [`neighbours`]), and nothing else — no rendering frame, no maps.
+//! [`center`], [`vertices`], [`neighbours()`]), and nothing else — no rendering frame, no maps.
 //! Frame: the standard HEALPix one, `z` the polar axis and longitude φ measured from `+x` towards
 //! `+y`; faces 0–3 are the north polar row, 4–7 the equatorial row, 8–11 the south row; on a face
 //! `(0, 0)` is the south corner, `x` runs towards the east corner and `y` towards the west corner,

@@ -38,8 +38,10 @@ pub enum ProbeError {
     },
     /// The size's pixel count overflows `usize` or exceeds `max`: the
     /// options' `max_pixels` (at most
-    /// [`MAX_PROBE_PIXELS`](super::MAX_PROBE_PIXELS), the limit file loads
-    /// have too). Refused before anything is allocated for it.
+    /// [`MAX_PROBE_PIXELS`](super::MAX_PROBE_PIXELS)). Refused before
+    /// anything is allocated for it. From `from_pixels` and `constant`; a
+    /// file past the same limit is [`ProbeError::UnsupportedFormat`], whose
+    /// message names the file and its size.
     #[error("probe of {width}×{height} pixels is larger than the limit of {max} pixels")]
     TooLarge {
         width: usize,

@@ -265,14 +265,31 @@ impl Probe {
     }
 
     /// The (clamped, scaled) radiance of pixel column `i`, row `j`.
-    /// Panics if out of range, like slice indexing.
+    ///
+    /// # Panics
+    /// If `i ≥ width` or `j ≥ height`, like slice indexing (a column past
+    /// the width is not read as the next row's pixel).
     pub fn pixel(&self, i: usize, j: usize) -> Vec3 {
-        Vec3::from_array(self.rgb[j * self.width + i])
+        Vec3::from_array(self.rgb[self.pixel_index_checked(i, j)])
     }
 
-    /// The luminance of pixel `(i, j)`.
+    /// The luminance of pixel column `i`, row `j`.
+    ///
+    /// # Panics
+    /// If `i ≥ width` or `j ≥ height`, as [`Probe::pixel`].
     pub fn pixel_luminance(&self, i: usize, j: usize) -> f32 {
-        self.luminance[j * self.width + i]
+        self.luminance[self.pixel_index_checked(i, j)]
+    }
+
+    /// The row-major index of pixel `(i, j)`, which must lie in the image.
+    fn pixel_index_checked(&self, i: usize, j: usize) -> usize {
+        assert!(
+            i < self.width && j < self.height,
+            "pixel ({i}, {j}) is outside the {}×{} probe",
+            self.width,
+            self.height
+        );
+        j * self.width + i
     }
 
     /// All pixel luminances, row-major from the top row.
@@ -287,6 +304,9 @@ impl Probe {
 
     /// The exact solid angle of one pixel in row `j`:
     /// `(2π/w)(cos θ_j − cos θ_{j+1})`. The row sums over all rows give 4π.
+    ///
+    /// # Panics
+    /// If `row ≥ height`, like slice indexing.
     pub fn pixel_solid_angle(&self, row: usize) -> f64 {
         self.row_solid_angle[row]
     }
@@ -306,9 +326,25 @@ impl Probe {
         self.rotation.apply(uv_to_direction(u, v))
     }
 
-    /// Probe coordinates `(u, v)` of a world direction, rotation undone.
+    /// Probe coordinates `(u, v)` of a world direction (of any length),
+    /// rotation undone.
     pub fn direction_to_uv(&self, direction: Vec3) -> (f32, f32) {
-        direction_to_uv(self.rotation.invert(direction))
+        direction_to_uv(self.unrotated(direction))
+    }
+
+    /// A world direction (of any length) in the probe's unrotated frame,
+    /// for lookups: the f32 rotation of a direction whose components are
+    /// near `f32::MAX` can overflow, so such a one is first scaled by 2^-64
+    /// (exact, so it is the direction it was, and rotates to the same
+    /// direction as any power-of-two multiple of it).
+    #[inline]
+    fn unrotated(&self, direction: Vec3) -> Vec3 {
+        let unrotated = self.rotation.invert(direction);
+        if unrotated.is_finite() || !is_direction(direction) {
+            unrotated
+        } else {
+            self.rotation.invert(direction * 2f32.powi(-64))
+        }
     }
 
     /// The pixel `(i, j)` containing a world direction: the pixel of its
@@ -318,7 +354,7 @@ impl Probe {
     /// (a grid of fewer than 8 columns, pathological input), that of
     /// [`direction_to_uv`].
     pub fn pixel_of(&self, direction: Vec3) -> (usize, usize) {
-        let unrotated = self.rotation.invert(direction);
+        let unrotated = self.unrotated(direction);
         self.grid.pixel_of(unrotated.as_dvec3()).unwrap_or_else(|| {
             let (u, v) = direction_to_uv(unrotated);
             self.pixel_of_uv(u, v)
@@ -433,6 +469,19 @@ mod tests {
         assert_eq!(p.pixel(1, 0), Vec3::new(0.0, 0.0, 2.0));
         assert_eq!(p.pixel(0, 1), Vec3::new(0.0, 1.0, 1.0));
         assert!(p.luminances().iter().all(|l| l.is_finite() && *l >= 0.0));
+    }
+
+    /// A column past the width is refused, not read as the next row's
+    /// pixel (it was: `pixel(2, 0)` of a 2×2 probe gave pixel (0, 1)).
+    #[test]
+    fn a_pixel_outside_the_image_panics_like_slice_indexing() {
+        let p = Probe::from_pixels(2, 2, vec![[1.0; 3]; 4], ProbeOptions::default()).unwrap();
+        assert_eq!(p.pixel(1, 1), Vec3::ONE);
+        for (i, j) in [(2, 0), (0, 2), (usize::MAX, 0)] {
+            let pixel = std::panic::catch_unwind(|| p.pixel(i, j));
+            let luminance = std::panic::catch_unwind(|| p.pixel_luminance(i, j));
+            assert!(pixel.is_err() && luminance.is_err(), "({i}, {j})");
+        }
     }
 
     /// A pixel that overflows f32 when scaled is set to 0 and counted as

@@ -38,7 +38,9 @@ pub struct AliasTable {
 }
 
 impl AliasTable {
-    /// From non-negative weights with a positive finite sum (at most `u32::MAX` entries).
+    /// From non-negative weights with a positive finite sum (at most
+    /// `u32::MAX` entries). Weights that sum to 0 give every outcome the
+    /// same probability.
     pub fn new(weights: &[f64]) -> Self {
         let n = weights.len();
         let sum: f64 = weights.iter().sum();
@@ -83,6 +85,9 @@ impl AliasTable {
     }
 
     /// An outcome from one 64-bit random word.
+    ///
+    /// # Panics
+    /// If the table is empty (built from no weights): it has no outcome.
     #[inline]
     pub fn sample(&self, bits: u64) -> usize {
         let n = self.keep.len() as u64;

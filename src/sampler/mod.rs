@@ -64,11 +64,19 @@ pub struct EnvSample {
     pub direction: Vec3,
     /// The density of one sample per steradian: the sampler's expected sample
     /// density divided by the requested count `n`. It integrates to 1 over the
-    /// sampled domain (the sphere, or the hemisphere when restricted) and is
-    /// what MIS weights use.
+    /// sampled domain (the sphere, or the hemisphere when restricted), it is
+    /// [`EnvSampler::pdf`] of `direction`, and it is what MIS weights use.
+    ///
+    /// One exception: the polyomino sampler's tabulated placements
+    /// (`polyomino-tabulated`, and `polyomino-hybrid` where it uses the
+    /// table) put a point at a fixed position inside its pentomino, so
+    /// their density is the importance's only on average over the
+    /// randomisation, up to the quadrature bias README measures; `pdf` is
+    /// the importance density there, and `weight` is not `1 / (n · pdf)`.
     pub pdf: f32,
     /// Estimator weight: `Σ weight · f(direction)` over one call estimates
-    /// `∫ f dω` over the sampled domain.
+    /// `∫ f dω` over the sampled domain. For an i.i.d. sampler it is
+    /// `1 / (n · pdf)`; a stratified one may differ, so use it as given.
     pub weight: f32,
     /// The probe's radiance in `direction` (rotation and scale applied).
     pub radiance: Vec3,
@@ -84,6 +92,9 @@ pub enum SampleError {
     /// The requested count is larger than the sampler supports.
     #[error("sample count {requested} exceeds the maximum {max}")]
     TooManySamples { requested: usize, max: usize },
+    /// A base face index past 11 (HEALPix has 12 base faces).
+    #[error("base face {0} does not exist (HEALPix faces are 0 to 11)")]
+    InvalidFace(u8),
     /// The output buffer could not grow to hold the requested samples.
     #[error("no memory for {requested} samples ({bytes} bytes)")]
     OutOfMemory { requested: usize, bytes: usize },
@@ -129,6 +140,14 @@ pub trait EnvSampler: Send + Sync + std::fmt::Debug {
     /// Draws about `n` directions into `out` (cleared first), restricted to
     /// `hemisphere` when given. Randomisation comes from `rng` only, so the same
     /// RNG state gives the same samples.
+    ///
+    /// Each sampler has a largest `n` per call (2^28 for polyomino, 2^26 for
+    /// the baselines); past it the call is [`SampleError::TooManySamples`],
+    /// which names the limit. The polyomino sampler runs a call of 4096 to
+    /// 2^22 samples as tasks on rayon's current pool (see
+    /// [`polyomino::SPLIT_BY_FACE_MIN`]) and waits for them, so such a call
+    /// must not be made while holding a lock that another rayon task waits
+    /// on.
     fn sample(
         &self,
         n: usize,

@@ -25,6 +25,7 @@
 
 /// The acceptance rule of terminal pentominoes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Acceptance {
     /// The paper's code thresholds, shifted by the call's random offset.
     #[default]

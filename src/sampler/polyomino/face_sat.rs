@@ -18,6 +18,11 @@ use glam::DVec2;
 pub(super) type CellSplit = (usize, f64);
 
 /// Per-face summed-area tables of cell energies at one HEALPix depth.
+///
+/// Its lookups take a base face index, which must be below 12: they are
+/// the sampler's inner loop and do not check it, so a larger one panics,
+/// as slice indexing does. Face coordinates are clamped to the unit
+/// square.
 #[derive(Clone, Debug)]
 pub struct FaceSat {
     depth: u8,

@@ -109,6 +109,7 @@ pub const MAX_SAMPLES: usize = 1 << 28;
 
 /// Where the point of an accepted pentomino goes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Placement {
     /// Density-proportional inside the pentomino; unbiased.
     #[default]
@@ -327,6 +328,11 @@ impl PolyominoSampler {
         Some(cell.get_or_init(|| LatticeCellAlias::new(&self.sat, level, false)))
     }
 
+    /// The options it was built with.
+    pub fn options(&self) -> PolyominoOptions {
+        self.options
+    }
+
     /// The summed-area tables (for tests and analysis).
     pub fn tables(&self) -> &FaceSat {
         &self.sat
@@ -435,7 +441,8 @@ impl PolyominoSampler {
     /// The same ADAPTIVESAMP over one base face alone, as a planar sampler of
     /// the unit square: about `n` face-local points distributed like the
     /// face's importance (uniform for a sampler built on a black probe). For
-    /// point-set analysis; randomised like [`EnvSampler::sample`].
+    /// point-set analysis; randomised like [`EnvSampler::sample`]. A face
+    /// past 11 is [`SampleError::InvalidFace`].
     pub fn sample_face_points(
         &self,
         face: u8,
@@ -445,7 +452,9 @@ impl PolyominoSampler {
     ) -> Result<(), SampleError> {
         out.clear();
         SampleError::check_count(n, MAX_SAMPLES)?;
-        let face = face.min(11);
+        if face > 11 {
+            return Err(SampleError::InvalidFace(face));
+        }
         let normaliser = self.sat.face_total(usize::from(face));
         if n == 0 || !positive(normaliser) {
             return Ok(());

@@ -48,8 +48,9 @@ pub enum PlanarError {
 /// left, `x = 0`), blue noise where it is smooth. The density is the image
 /// averaged over a grid of 2^d × 2^d cells, d = ⌈log₂ max(width, height)⌉
 /// up to 9, and uniform inside each cell: exactly the image's when both
-/// sides are powers of two up to 512, its box average over cells no larger
-/// than a pixel otherwise.
+/// sides are powers of two up to 512; otherwise its box average over the
+/// cells, which are no larger than a pixel up to 512 pixels a side and
+/// 1/512 of the square past that.
 ///
 /// ```
 /// use polyomino::sampler::polyomino::{PlanarSampler, PolyominoOptions};
@@ -64,9 +65,22 @@ pub enum PlanarError {
 /// let right = points.iter().filter(|p| p.x >= 0.5).count() as f64;
 /// assert!((right / points.len() as f64 - 2.0 / 3.0).abs() < 0.05);
 /// ```
-#[derive(Debug)]
 pub struct PlanarSampler {
     inner: PolyominoSampler,
+    /// The importance image's size, for `Debug`.
+    image: (usize, usize),
+}
+
+/// Its options, image size and grid depth: the sphere sampler inside it
+/// would show a 1×1 probe that only stands in for one.
+impl std::fmt::Debug for PlanarSampler {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PlanarSampler")
+            .field("options", &self.inner.options())
+            .field("image", &self.image)
+            .field("depth", &self.inner.tables().depth())
+            .finish_non_exhaustive()
+    }
 }
 
 impl PlanarSampler {
@@ -123,6 +137,7 @@ impl PlanarSampler {
         let hemisphere = PolyominoSampler::uniform_hemisphere(0);
         Ok(Self {
             inner: PolyominoSampler::from_tables(probe, sat, hemisphere, options),
+            image: (width, height),
         })
     }
 
