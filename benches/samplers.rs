@@ -39,7 +39,17 @@ fn samplers(c: &mut Criterion) {
     let (one_thread, two_threads) = (pool(1), pool(2));
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/probes/courtyard.exr");
     let probe = Arc::new(Probe::load(path, ProbeOptions::default()).unwrap());
-    let hemisphere = Hemisphere::new(Vec3::new(0.3, 1.0, -0.2)).unwrap();
+    // The hemisphere rows alternate between two normals one ulp apart, so
+    // that no call finds its normaliser in the samplers' per-thread memo (a
+    // repeated normal would: the alias table's n = 16 call then took 6 µs
+    // instead of 290). Each call works it out, as a renderer's calls do;
+    // the two normals cost the same.
+    let hemispheres = {
+        let a = Hemisphere::new(Vec3::new(0.3, 1.0, -0.2)).unwrap();
+        let b = Hemisphere::new(Vec3::new(0.3f32.next_up(), 1.0, -0.2)).unwrap();
+        assert_ne!(a.normal(), b.normal(), "the two normals differ");
+        [a, b]
+    };
     for &name in SAMPLERS {
         let sampler = build(name, probe.clone()).unwrap();
         let mut group = c.benchmark_group(format!("sample/{name}"));
@@ -50,17 +60,20 @@ fn samplers(c: &mut Criterion) {
             }
             let mut rows = vec![
                 ("sphere", None, &one_thread),
-                ("hemisphere", Some(hemisphere), &one_thread),
+                ("hemisphere", Some(hemispheres), &one_thread),
             ];
             if n > 1000 && name.starts_with("polyomino") {
                 rows.push(("sphere-2threads", None, &two_threads));
-                rows.push(("hemisphere-2threads", Some(hemisphere), &two_threads));
+                rows.push(("hemisphere-2threads", Some(hemispheres), &two_threads));
             }
-            for (label, h, pool) in rows {
+            for (label, pair, pool) in rows {
                 let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
                 let mut out: Vec<EnvSample> = Vec::with_capacity(n);
+                let mut call = 0usize;
                 group.bench_function(format!("{label}/n{n}"), |b| {
                     b.iter(|| {
+                        call += 1;
+                        let h = pair.map(|pair: [Hemisphere; 2]| pair[call % 2]);
                         // (Handing a call of n = 16 to the pool would cost
                         // about as much as the call; those never split.)
                         if n > 1000 {

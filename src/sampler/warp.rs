@@ -15,7 +15,8 @@
 //! **Zero luminance.** A probe whose luminance is 0 everywhere falls back to
 //! the exactly uniform sphere (`z = 1 − 2ξ₂`, `φ = 2πξ₁`, pdf `1/4π`).
 //!
-//! **Hemisphere.** `P(H) = ∫_H pdf dω` is computed per call row by row: for
+//! **Hemisphere.** `P(H) = ∫_H pdf dω` is computed per call (and held for a
+//! `pdf` in the same hemisphere that follows on the thread) row by row: for
 //! each row, the part of the row above the horizon at the row's central
 //! latitude is one `u`-interval (closed form), whose probability is read off
 //! the row's conditional CDF exactly; only the variation of that interval
