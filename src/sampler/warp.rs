@@ -113,6 +113,11 @@ enum Kind {
         norm: f64,
         /// `p_ij` row-major.
         weights: Vec<f32>,
+        /// `(sin θ, cos θ)` at each row's midpoint, as the hemisphere
+        /// probability's one-step midpoint rule takes it: computed once
+        /// here rather than per row of every hemisphere call (the `sin_cos`
+        /// was about half of a call's time), with the same arithmetic.
+        row_midpoints: Vec<(f64, f64)>,
     },
 }
 
@@ -184,6 +189,12 @@ impl LatLongWarp {
                 conditional,
                 norm: (w * h) as f64 / total,
                 weights,
+                row_midpoints: (0..h)
+                    .map(|j| {
+                        let (t0, t1) = row_edges(j, h);
+                        one_step_midpoint(t0, t1).sin_cos()
+                    })
+                    .collect(),
             },
             probe,
             memo: MemoKey::new(),
@@ -218,6 +229,7 @@ impl LatLongWarp {
                 conditional,
                 norm,
                 weights,
+                ..
             } => {
                 let (v, j) = marginal.sample(xi_v);
                 let (u, i) = conditional[j].sample(xi_u);
@@ -267,6 +279,7 @@ impl LatLongWarp {
             Kind::Luminance {
                 marginal,
                 conditional,
+                row_midpoints,
                 ..
             } => {
                 // The normal in the probe's unrotated frame.
@@ -293,7 +306,7 @@ impl LatLongWarp {
                     Part::All
                 };
                 for (j, row) in conditional.iter().enumerate() {
-                    let (t0, t1) = (PI * j as f64 / h as f64, PI * (j + 1) as f64 / h as f64);
+                    let (t0, t1) = row_edges(j, h);
                     // The part's ends at the row's edges (adaptive only:
                     // they cost two closed forms per row).
                     let edges = if adaptive {
@@ -334,7 +347,14 @@ impl LatLongWarp {
                             }
                             _ => 1,
                         };
-                        horizon.integral_above(row, t0, t1, steps)
+                        if steps == 1 {
+                            // `integral_above` with one step, its sin_cos
+                            // tabulated.
+                            let (sin, cos) = row_midpoints[j];
+                            (t1 - t0) * horizon.fraction_above_at(row, sin, cos)
+                        } else {
+                            horizon.integral_above(row, t0, t1, steps)
+                        }
                     };
                     total += pj * frac / (t1 - t0);
                 }
@@ -342,6 +362,20 @@ impl LatLongWarp {
             }
         }
     }
+}
+
+/// The polar angles of row `j`'s edges, of `h` rows.
+#[inline]
+fn row_edges(j: usize, h: usize) -> (f64, f64) {
+    (PI * j as f64 / h as f64, PI * (j + 1) as f64 / h as f64)
+}
+
+/// The midpoint that [`Horizon::integral_above`] takes over `[t0, t1]` in
+/// one step, in its arithmetic.
+#[inline]
+fn one_step_midpoint(t0: f64, t1: f64) -> f64 {
+    let step = (t1 - t0) / 1.0;
+    t0 + 0.5 * step
 }
 
 /// A horizon in the probe's unrotated frame: above it are the directions
@@ -397,6 +431,12 @@ impl Horizon {
     /// horizon, in closed form.
     fn part(&self, theta: f64) -> Part {
         let (s, c) = theta.sin_cos();
+        self.part_at(s, c)
+    }
+
+    /// [`Horizon::part`] given the polar angle's sine and cosine.
+    #[inline]
+    fn part_at(&self, s: f64, c: f64) -> Part {
         let a = s * self.rho;
         let b = self.y * c;
         // Above: a·sin(φ − φ0) + b > 0.
@@ -420,7 +460,14 @@ impl Horizon {
     /// the part of the latitude circle at polar angle `theta` above the
     /// horizon.
     fn fraction_above(&self, row: &Distribution1D, theta: f64) -> f64 {
-        match self.part(theta) {
+        let (sin, cos) = theta.sin_cos();
+        self.fraction_above_at(row, sin, cos)
+    }
+
+    /// [`Horizon::fraction_above`] given the polar angle's sine and cosine.
+    #[inline]
+    fn fraction_above_at(&self, row: &Distribution1D, sin: f64, cos: f64) -> f64 {
+        match self.part_at(sin, cos) {
             Part::All => 1.0,
             Part::Nothing => 0.0,
             Part::Between(ua, ub) => row.interval(ua, ub),

@@ -82,3 +82,39 @@ fn plan_bounds_the_work() {
     );
     assert_eq!(HemisphereDraw::plan(10, Some(0.0)).draws, 0);
 }
+
+/// The tabulated row midpoints give the hemisphere probability's one-step
+/// midpoint rule bit for bit: for every row of a probe and many horizons,
+/// `(t1 − t0) · fraction at the tabulated sin, cos` is the `integral_above`
+/// of one step it replaced.
+#[test]
+fn tabulated_row_midpoints_are_the_one_step_rule_exactly() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/probes/studio.exr");
+    let probe = Probe::load(path, ProbeOptions::default()).unwrap();
+    let warp = LatLongWarp::new(Arc::new(probe));
+    let Kind::Luminance {
+        conditional,
+        row_midpoints,
+        ..
+    } = &warp.kind
+    else {
+        panic!("the studio has luminance");
+    };
+    let h = conditional.len();
+    assert_eq!(row_midpoints.len(), h);
+    for k in 0..16 {
+        let t = k as f64 * 0.77;
+        let horizon = Horizon {
+            rho: t.sin().abs(),
+            phi0: 2.1 * t,
+            y: t.cos(),
+        };
+        for (j, row) in conditional.iter().enumerate() {
+            let (t0, t1) = row_edges(j, h);
+            let (sin, cos) = row_midpoints[j];
+            let tabulated = (t1 - t0) * horizon.fraction_above_at(row, sin, cos);
+            let rule = horizon.integral_above(row, t0, t1, 1);
+            assert_eq!(tabulated.to_bits(), rule.to_bits(), "row {j}, horizon {k}");
+        }
+    }
+}
