@@ -411,6 +411,24 @@ enum Part {
     Between(f64, f64),
 }
 
+/// `x.rem_euclid(1.0)`, the same bits, without its `fmod` (a libm call on
+/// baseline x86-64, twice per row of every hemisphere probability) for the
+/// `x` in (−1, 2) that [`Horizon::part_at`] gives (`φ0 ∈ [−π, π]` plus or
+/// minus at most `3π/2`, over 2π): there it is one exact addition or
+/// subtraction of 1, as `fmod` and `rem_euclid`'s own correction make it.
+#[inline]
+fn wrap_turn(x: f64) -> f64 {
+    if !(x > -1.0 && x < 2.0) {
+        x.rem_euclid(1.0)
+    } else if x < 0.0 {
+        x + 1.0
+    } else if x >= 1.0 {
+        x - 1.0
+    } else {
+        x
+    }
+}
+
 /// The distance between two `u` coordinates on the circle, in turns.
 fn turn_distance(a: f64, b: f64) -> f64 {
     let d = (a - b).rem_euclid(1.0);
@@ -450,8 +468,8 @@ impl Horizon {
             Part::Nothing
         } else {
             let asin = k.asin();
-            let ua = ((self.phi0 + asin) / TAU).rem_euclid(1.0);
-            let ub = ((self.phi0 + PI - asin) / TAU).rem_euclid(1.0);
+            let ua = wrap_turn((self.phi0 + asin) / TAU);
+            let ub = wrap_turn((self.phi0 + PI - asin) / TAU);
             Part::Between(ua, ub)
         }
     }

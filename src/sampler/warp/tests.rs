@@ -118,3 +118,31 @@ fn tabulated_row_midpoints_are_the_one_step_rule_exactly() {
         }
     }
 }
+
+/// `wrap_turn` is `rem_euclid(1.0)` bit for bit, inside its fast range
+/// (−1, 2), at its edges and outside it.
+#[test]
+fn wrap_turn_is_rem_euclid_exactly() {
+    let mut xs: Vec<f64> = vec![
+        -0.0,
+        0.0,
+        1.0,
+        -1.0,
+        2.0,
+        -1e-17,
+        1.0 - 1e-17,
+        -0.75,
+        1.25,
+        0.999_999_999_999_999_9,
+        -0.999_999_999_999_999_9,
+        1.999_999_999_999_999_8,
+        5.5,
+        -3.25,
+        f64::MIN_POSITIVE,
+        -f64::MIN_POSITIVE,
+    ];
+    xs.extend((0..20_000).map(|k| -1.5 + 3.5 * (k as f64 * 0.618_033_988_749_895).fract()));
+    for x in xs {
+        assert_eq!(wrap_turn(x).to_bits(), x.rem_euclid(1.0).to_bits(), "{x:e}");
+    }
+}
