@@ -115,10 +115,27 @@ pub struct IndependentSampler {
     total: f64,
     /// Cell centres (HEALPix frame, f32) at every depth, for the hemisphere descent.
     centres: Vec<Vec<[f32; 3]>>,
+    /// `margins[d]`: sin of a depth-`d` cell's radius bound, widened for
+    /// the f32 centres (∞ past a right angle), which the hemisphere descent
+    /// compares each cell's centre against: a `sin` per visited cell when
+    /// it was worked out there.
+    margins: Vec<f64>,
     /// This sampler's entries in the per-thread memo of hemisphere
     /// probabilities, which `pdf` finds after a call in the same hemisphere
     /// (each costs a descent of the pyramid).
     memo: MemoKey,
+}
+
+/// The hemisphere descent's margin for a cell of depth `depth`: the sine of
+/// its radius bound, widened by the f32 rounding of centre and normal; ∞
+/// where the bound passes a right angle (no horizon clears the cell).
+fn descent_margin(depth: u8) -> f64 {
+    let r = cells::cell_radius_bound(depth) + 1e-6;
+    if r < std::f64::consts::FRAC_PI_2 {
+        r.sin()
+    } else {
+        f64::INFINITY
+    }
 }
 
 impl IndependentSampler {
@@ -132,6 +149,7 @@ impl IndependentSampler {
         } else {
             AliasTable::new(finest)
         };
+        let margins = (0..=map.depth()).map(descent_margin).collect();
         let centres = (0..=map.depth())
             .map(|d| {
                 (0..cells::n_cells(d))
@@ -147,6 +165,7 @@ impl IndependentSampler {
             uniform,
             total,
             centres,
+            margins,
             memo: MemoKey::new(),
         }
     }
@@ -185,13 +204,7 @@ impl IndependentSampler {
                 continue;
             }
             let s = n.dot(Vec3::from_array(self.centres[d as usize][i as usize])) as f64;
-            // The bound is widened by the f32 rounding of centre and normal.
-            let r = cells::cell_radius_bound(d) + 1e-6;
-            let margin = if r < std::f64::consts::FRAC_PI_2 {
-                r.sin()
-            } else {
-                f64::INFINITY
-            };
+            let margin = self.margins[usize::from(d)];
             if s > margin {
                 total += p;
             } else if s < -margin {
