@@ -557,17 +557,19 @@ fn a_rotated_probe_looks_up_directions_near_f32_max() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/probes/courtyard-512.hdr");
     let probe = Arc::new(Probe::load(path, ProbeOptions::new().rotation_degrees(30.0)).unwrap());
     let mut rng = Pcg64Mcg::seed_from_u64(23);
-    let huge = 2f32.powi(127);
-    let mut overflowing = 0;
-    for _ in 0..500 {
-        // Components up to 1.99 · 2^127, finite; rotated by 30°, a pair of
-        // them can sum past f32::MAX.
+    // A direction and the same times 2^127: components up to 1.99 · 2^127,
+    // finite; rotated by 30°, a pair of them can sum past f32::MAX.
+    let mut pair = || {
         let d = Vec3::new(
             uniform(&mut rng, -1.99, 1.99),
             uniform(&mut rng, -1.99, 1.99),
             uniform(&mut rng, -1.99, 1.99),
         );
-        let e = d * huge;
+        (d, d * 2f32.powi(127))
+    };
+    let mut overflowing = 0;
+    for _ in 0..500 {
+        let (d, e) = pair();
         assert!(e.is_finite());
         overflowing += usize::from(!probe.world_to_probe_frame(e).is_finite());
         assert_eq!(probe.eval(e), probe.eval(d), "{d} × 2^127");
@@ -580,12 +582,7 @@ fn a_rotated_probe_looks_up_directions_near_f32_max() {
     for &name in SAMPLER_NAMES {
         let s = build(name, probe.clone()).unwrap();
         for _ in 0..50 {
-            let d = Vec3::new(
-                uniform(&mut rng, -1.99, 1.99),
-                uniform(&mut rng, -1.99, 1.99),
-                uniform(&mut rng, -1.99, 1.99),
-            );
-            let e = d * huge;
+            let (d, e) = pair();
             assert_eq!(s.eval(e), s.eval(d), "{name}: {d} × 2^127");
             assert_eq!(s.pdf(e, None), s.pdf(d, None), "{name}: {d} × 2^127");
         }

@@ -378,9 +378,10 @@ pub(super) fn cell_span(lo: f64, hi: f64, side: usize) -> (usize, usize) {
 pub(super) fn fixed_cell_span(lo: i64, hi: i64, depth: u8) -> (usize, usize) {
     let side = 1u64 << depth;
     let shift = u32::from(MAX_LEVEL - depth);
-    // `max` and `min` rather than `clamp` here too: with `clamp` a bulk
-    // sample took about 70 more instructions (callgrind, 3,453 against
-    // 3,381), though its bounds are constants.
+    // `max` and `min` rather than `clamp`, here and for `i1` below: with
+    // `clamp` a bulk sample took about 70 more instructions (callgrind,
+    // 3,453 against 3,381), though these bounds are constants, and `i1`'s
+    // bounds, known only at run time, cost `clamp` a check and a branch.
     #[allow(clippy::manual_clamp)]
     let (lo, hi) = (
         lo.max(0).min(FACE_UNITS) as u64,
@@ -388,8 +389,6 @@ pub(super) fn fixed_cell_span(lo: i64, hi: i64, depth: u8) -> (usize, usize) {
     );
     let cell = (LEVEL0_CELLS_PER_SIDE as u64) << shift;
     let i0 = ((lo >> shift) / LEVEL0_CELLS_PER_SIDE as u64).min(side - 1);
-    // (`max` and `min` rather than `clamp`, whose check of bounds known
-    // only at run time is a branch.)
     let i1 = (((hi + cell - 1) >> shift) / LEVEL0_CELLS_PER_SIDE as u64)
         .max(i0 + 1)
         .min(side);
