@@ -37,11 +37,9 @@ fn main() -> anyhow::Result<()> {
             &ramp,
             columns,
             1,
-            PolyominoOptions {
-                placement,
-                randomise: true,
-                acceptance: Acceptance::Threshold,
-            },
+            PolyominoOptions::new()
+                .placement(placement)
+                .acceptance(Acceptance::Threshold),
         )?;
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
         let mut points = Vec::new();

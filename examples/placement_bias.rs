@@ -26,11 +26,9 @@ fn main() {
         let s = PolyominoSampler::new(
             probe.clone(),
             &map,
-            PolyominoOptions {
-                placement,
-                randomise: true,
-                acceptance: Acceptance::Threshold,
-            },
+            PolyominoOptions::new()
+                .placement(placement)
+                .acceptance(Acceptance::Threshold),
         );
         for n in [16usize, 256] {
             let calls = 100_000;

@@ -73,11 +73,20 @@ fn constant_refuses_sizes_over_the_pixel_limit_before_allocating() {
         Probe::constant(MAX_PROBE_PIXELS + 1, 1, Vec3::ONE),
         Err(ProbeError::TooLarge { .. })
     ));
-    // Zero sizes are still `EmptyImage`.
-    assert!(matches!(
-        Probe::constant(0, 4, Vec3::ONE),
-        Err(ProbeError::EmptyImage { .. })
-    ));
+    // A zero side is `EmptySize`, which names no file: no file was read
+    // (it carried a made-up path, "<pixels>", until session 26).
+    for (width, height) in [(0, 4), (4, 0)] {
+        let err = Probe::constant(width, height, Vec3::ONE).unwrap_err();
+        assert!(
+            matches!(err, ProbeError::EmptySize { width: w, height: h } if (w, h) == (width, height)),
+            "{err:?}"
+        );
+        let px = vec![[1.0f32; 3]; 0];
+        let err = Probe::from_pixels(width, height, px, ProbeOptions::new()).unwrap_err();
+        let message = err.to_string();
+        assert!(matches!(err, ProbeError::EmptySize { .. }), "{err:?}");
+        assert_eq!(message, format!("probe of {width}×{height} has no pixels"));
+    }
 }
 
 // ---- Finding 2: huge finite rotations ---------------------------------------

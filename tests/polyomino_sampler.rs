@@ -229,11 +229,10 @@ fn deterministic_mode_repeats_and_random_mode_varies() {
     let fixed = PolyominoSampler::new(
         probe.clone(),
         &map,
-        PolyominoOptions {
-            placement: Placement::Tabulated,
-            randomise: false,
-            acceptance: Acceptance::Threshold,
-        },
+        PolyominoOptions::new()
+            .placement(Placement::Tabulated)
+            .randomise(false)
+            .acceptance(Acceptance::Threshold),
     );
     let (mut a, mut b) = (vec![], vec![]);
     fixed
@@ -586,10 +585,7 @@ fn planar_points_over_an_arbitrary_image_pass_chi_square() {
         .collect();
     let total: f64 = image.iter().map(|&v| f64::from(v)).sum();
     for acceptance in [Acceptance::Threshold, Acceptance::Systematic] {
-        let options = PolyominoOptions {
-            acceptance,
-            ..PolyominoOptions::default()
-        };
+        let options = PolyominoOptions::new().acceptance(acceptance);
         let s = PlanarSampler::new(&image, w, h, options).unwrap();
         let mut counts = vec![0u64; w * h];
         let mut rng = Pcg64Mcg::seed_from_u64(9);

@@ -272,10 +272,7 @@ impl PolyominoPlanar {
     pub fn new(placement: Placement) -> Result<Self, AnalysisError> {
         use crate::sampler::polyomino::{PlanarSampler, PolyominoOptions};
         // A one-pixel image of constant importance: uniform over the square.
-        let options = PolyominoOptions {
-            placement,
-            ..PolyominoOptions::default()
-        };
+        let options = PolyominoOptions::new().placement(placement);
         let sampler = PlanarSampler::new(&[1.0], 1, 1, options).map_err(|_| {
             AnalysisError::SourceNotAvailable {
                 source_name: "polyomino",

@@ -36,6 +36,10 @@ pub enum ProbeError {
         width: usize,
         height: usize,
     },
+    /// `from_pixels` or `constant` was given a size with a zero side (a
+    /// file of no pixels is [`ProbeError::EmptyImage`], naming the file).
+    #[error("probe of {width}×{height} has no pixels")]
+    EmptySize { width: usize, height: usize },
     /// The size's pixel count overflows `usize` or exceeds `max`: the
     /// options' `max_pixels` (at most
     /// [`MAX_PROBE_PIXELS`](super::MAX_PROBE_PIXELS)). Refused before

@@ -78,7 +78,7 @@ impl Probe {
         let raw = load::load_raw(path, options.pixel_limit())?;
         let mut probe = Self::from_pixels(raw.width, raw.height, raw.rgb, options).map_err(
             |err| match err {
-                ProbeError::EmptyImage { width, height, .. } => ProbeError::EmptyImage {
+                ProbeError::EmptySize { width, height } => ProbeError::EmptyImage {
                     path: path.to_path_buf(),
                     width,
                     height,
@@ -99,6 +99,14 @@ impl Probe {
     /// A probe from row-major linear RGB pixels (row 0 at the top), for tests
     /// and synthetic environments. Bad values are clamped and counted as for a
     /// file.
+    ///
+    /// # Errors
+    ///
+    /// [`ProbeError::EmptySize`] for a zero side, [`ProbeError::TooLarge`]
+    /// past the options' pixel limit, [`ProbeError::PixelCount`] when `rgb`
+    /// does not hold `width · height` pixels, and
+    /// [`ProbeError::InvalidOption`] for a negative or non-finite scale or a
+    /// non-finite rotation.
     pub fn from_pixels(
         width: usize,
         height: usize,
@@ -178,7 +186,7 @@ impl Probe {
 
     /// A constant environment of radiance `rgb` (a `width`×`height` image).
     /// The size is checked before the pixels are allocated, with the errors
-    /// of [`Probe::from_pixels`]: `EmptyImage` for a zero side, `TooLarge`
+    /// of [`Probe::from_pixels`]: `EmptySize` for a zero side, `TooLarge`
     /// past [`MAX_PROBE_PIXELS`].
     pub fn constant(width: usize, height: usize, rgb: Vec3) -> Result<Self, ProbeError> {
         let pixels = checked_pixel_count(width, height, MAX_PROBE_PIXELS)?;
@@ -434,16 +442,12 @@ impl std::fmt::Debug for Probe {
     }
 }
 
-/// `width · height` for a probe of that size: `EmptyImage` for a zero
+/// `width · height` for a probe of that size: `EmptySize` for a zero
 /// side, `TooLarge` when it overflows or exceeds `max` (at most
 /// [`MAX_PROBE_PIXELS`]).
 fn checked_pixel_count(width: usize, height: usize, max: usize) -> Result<usize, ProbeError> {
     if width == 0 || height == 0 {
-        return Err(ProbeError::EmptyImage {
-            path: PathBuf::from("<pixels>"),
-            width,
-            height,
-        });
+        return Err(ProbeError::EmptySize { width, height });
     }
     width
         .checked_mul(height)

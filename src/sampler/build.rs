@@ -66,18 +66,16 @@ pub fn build(name: &str, probe: Arc<Probe>) -> Result<Box<dyn EnvSampler>, Build
             Ok(Box::new(PolyominoSampler::new(
                 probe,
                 &map,
-                PolyominoOptions {
-                    placement,
-                    // `polyomino`, the renderer's default, is density
-                    // placement with systematic acceptance: exact counts,
-                    // 4–22 % lower RMSE than the paper's thresholds (README).
-                    acceptance: if matches!(name, "polyomino" | "polyomino-systematic") {
+                // `polyomino`, the renderer's default, is density placement
+                // with systematic acceptance: exact counts, 4–22 % lower
+                // RMSE than the paper's thresholds (README).
+                PolyominoOptions::new().placement(placement).acceptance(
+                    if matches!(name, "polyomino" | "polyomino-systematic") {
                         Acceptance::Systematic
                     } else {
                         Acceptance::Threshold
                     },
-                    ..PolyominoOptions::default()
-                },
+                ),
             )))
         }
         "jitter" => Ok(Box::new(JitterSampler::new(probe))),

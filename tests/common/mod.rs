@@ -43,11 +43,9 @@ pub fn sampler_with(
     let s = PolyominoSampler::new(
         probe.clone(),
         &map,
-        PolyominoOptions {
-            placement,
-            randomise: true,
-            acceptance,
-        },
+        PolyominoOptions::new()
+            .placement(placement)
+            .acceptance(acceptance),
     );
     (s, map)
 }

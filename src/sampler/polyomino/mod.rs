@@ -132,8 +132,19 @@ pub enum Placement {
 /// which [`Placement::Hybrid`] uses the tabulated position.
 pub const HYBRID_UNIFORMITY: f64 = 1.25;
 
-/// Options of the polyomino sampler.
+/// Options of the polyomino sampler, built by [`PolyominoOptions::new`]
+/// and its setters (`#[non_exhaustive]`: an option added later is not a
+/// breaking change).
+///
+/// ```
+/// use polyomino::sampler::polyomino::{Acceptance, Placement, PolyominoOptions};
+/// let options = PolyominoOptions::new()
+///     .acceptance(Acceptance::Systematic)
+///     .placement(Placement::Density);
+/// assert!(options.randomise);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct PolyominoOptions {
     /// Placement inside accepted pentominoes.
     pub placement: Placement,
@@ -154,6 +165,32 @@ impl Default for PolyominoOptions {
             randomise: true,
             acceptance: Acceptance::Threshold,
         }
+    }
+}
+
+impl PolyominoOptions {
+    /// The defaults: density placement, randomised, the paper's thresholds.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sets where accepted pentominoes' points go.
+    pub fn placement(mut self, placement: Placement) -> Self {
+        self.placement = placement;
+        self
+    }
+
+    /// Sets the pseudo-non-deterministic mode: a random seed patch and
+    /// symmetry per face and a random shift per call, or none.
+    pub fn randomise(mut self, randomise: bool) -> Self {
+        self.randomise = randomise;
+        self
+    }
+
+    /// Sets how terminal pentominoes are accepted.
+    pub fn acceptance(mut self, acceptance: Acceptance) -> Self {
+        self.acceptance = acceptance;
+        self
     }
 }
 

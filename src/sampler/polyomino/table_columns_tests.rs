@@ -26,11 +26,10 @@ fn sampler_reads_the_column_the_optimiser_trained() {
     let sampler = PolyominoSampler::new(
         std::sync::Arc::new(probe),
         &map,
-        PolyominoOptions {
-            placement: Placement::Tabulated,
-            randomise: false,
-            acceptance: Acceptance::Threshold,
-        },
+        PolyominoOptions::new()
+            .placement(Placement::Tabulated)
+            .randomise(false)
+            .acceptance(Acceptance::Threshold),
     );
     let face = (0..12u8)
         .find(|&f| sampler.face_rank[usize::from(f)] != 0)

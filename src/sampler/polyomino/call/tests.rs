@@ -28,11 +28,9 @@ fn graded_sampler(acceptance: Acceptance) -> PolyominoSampler {
     PolyominoSampler::new(
         Arc::new(probe),
         &map,
-        PolyominoOptions {
-            placement: Placement::Tabulated,
-            randomise: true,
-            acceptance,
-        },
+        PolyominoOptions::new()
+            .placement(Placement::Tabulated)
+            .acceptance(acceptance),
     )
 }
 
