@@ -133,7 +133,10 @@ impl WatertightRay {
         let mut e0 = p1.x * p2.y - p1.y * p2.x;
         let mut e1 = p2.x * p0.y - p2.y * p0.x;
         let mut e2 = p0.x * p1.y - p0.y * p1.x;
-        if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
+        // `|` and `&` rather than `||` and `&&`: the same answers (plain
+        // comparisons), but one branch each instead of a chain of up to
+        // six, whose outcomes vary from triangle to triangle.
+        if (e0 == 0.0) | (e1 == 0.0) | (e2 == 0.0) {
             // On an edge in f32: decide it exactly enough in f64, the same
             // way for both triangles of the edge.
             let cross = |a: Vec3, b: Vec3| {
@@ -147,7 +150,7 @@ impl WatertightRay {
             e1 = cross(p2, p0);
             e2 = cross(p0, p1);
         }
-        if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+        if ((e0 < 0.0) | (e1 < 0.0) | (e2 < 0.0)) & ((e0 > 0.0) | (e1 > 0.0) | (e2 > 0.0)) {
             return None;
         }
         let det = e0 + e1 + e2;
