@@ -265,10 +265,74 @@ impl<const N: usize> Pending<N> {
     }
 }
 
+/// For each 8-bit mask, the positions of its set bits in increasing order,
+/// then zeros: the lane permutation that packs a vector's masked lanes to
+/// its front, in order.
+static PACK: [[u32; 8]; 256] = {
+    let mut table = [[0u32; 8]; 256];
+    let mut mask = 0;
+    while mask < 256 {
+        let (mut bit, mut k) = (0, 0);
+        while bit < 8 {
+            if mask & (1 << bit) != 0 {
+                table[mask][k] = bit as u32;
+                k += 1;
+            }
+            bit += 1;
+        }
+        mask += 1;
+    }
+    table
+};
+
+/// A stack of pending node indices (the occlusion traversal's, which needs
+/// no entry distances), `N` in place and the rest on the heap, like
+/// [`Pending`]. A node's hit children are pushed 8 lanes at a time when
+/// there is room: a loop over them ended on a branch that the number of
+/// children decides.
+struct PendingNodes<const N: usize> {
+    top: usize,
+    stack: [std::mem::MaybeUninit<u32>; N],
+    spill: Vec<u32>,
+}
+
+impl<const N: usize> PendingNodes<N> {
+    #[inline]
+    fn empty() -> Self {
+        Self {
+            top: 0,
+            stack: [const { std::mem::MaybeUninit::uninit() }; N],
+            spill: Vec::new(),
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, index: u32) {
+        if self.top < N {
+            self.stack[self.top].write(index);
+            self.top += 1;
+        } else {
+            self.spill.push(index);
+        }
+    }
+
+    /// As [`Pending::pop`].
+    #[inline]
+    fn pop(&mut self) -> Option<u32> {
+        if self.top > 0 {
+            self.top -= 1;
+            // SAFETY: every entry below `top` was written by a push.
+            return Some(unsafe { self.stack[self.top].assume_init() });
+        }
+        self.spill.pop()
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::{
-        Bvh8, Node8, Pending, ROBUST_EXIT, RayConsts, TriangleHit, WatertightRay, by_rank,
+        Bvh8, Node8, PACK, Pending, PendingNodes, ROBUST_EXIT, RayConsts, TriangleHit,
+        WatertightRay, by_rank,
     };
     use glam::Vec3A;
     use std::arch::x86_64::*;
@@ -313,6 +377,42 @@ mod avx2 {
         (entry, mask)
     }
 
+    /// Pushes the inner children of `node` whose ranks are the bits of
+    /// `ranks` (slot = rank ^ `octant`), in increasing rank, so that the
+    /// highest pops first: with room for 8 more in place, as one permuted
+    /// 8-lane store (the lanes past the children are written but not
+    /// counted); else one by one.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn push_children<const N: usize>(
+        pending: &mut PendingNodes<N>,
+        node: &Node8,
+        ranks: u32,
+        octant: u32,
+    ) {
+        if pending.top + 8 <= N {
+            let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+            let by_slot = _mm256_xor_si256(lane, _mm256_set1_epi32(octant as i32));
+            // SAFETY: `child` is 8 u32s and `PACK`'s rows are 8 u32s; the
+            // store writes 8 u32s from `top`, below `N` (checked above).
+            unsafe {
+                let children = _mm256_loadu_si256(node.child.as_ptr().cast());
+                let ranked = _mm256_permutevar8x32_epi32(children, by_slot);
+                let pack = _mm256_loadu_si256(PACK[(ranks & 0xff) as usize].as_ptr().cast());
+                let packed = _mm256_permutevar8x32_epi32(ranked, pack);
+                _mm256_storeu_si256(pending.stack.as_mut_ptr().add(pending.top).cast(), packed);
+            }
+            pending.top += ranks.count_ones() as usize;
+            return;
+        }
+        let mut ranks = ranks;
+        while ranks != 0 {
+            let rank = ranks.trailing_zeros();
+            ranks &= ranks - 1;
+            pending.push(node.child[(rank ^ octant) as usize]);
+        }
+    }
+
     /// The primitives of the nearest leaf left in `leaves` (a mask by rank),
     /// which it is taken out of.
     #[inline]
@@ -341,7 +441,7 @@ mod avx2 {
         prims: &[[Vec3A; 3]],
         t_max: f32,
     ) -> bool {
-        let mut pending = Pending::<N>::empty();
+        let mut pending = PendingNodes::<N>::empty();
         let mut index = 0; // the root
         loop {
             // SAFETY: `index` is the root or an inner slot's child, which
@@ -367,16 +467,12 @@ mod avx2 {
                 // is the one pushing it last and popping it would give.
                 let nearest = 31 - children.leading_zeros();
                 children &= !(1 << nearest);
-                while children != 0 {
-                    let rank = children.trailing_zeros();
-                    children &= children - 1;
-                    pending.push((node.child[(rank ^ ray.octant) as usize], 0.0));
-                }
+                push_children(&mut pending, node, children, ray.octant);
                 index = node.child[(nearest ^ ray.octant) as usize];
                 continue;
             }
             match pending.pop() {
-                Some((next, _)) => index = next,
+                Some(next) => index = next,
                 None => return false,
             }
         }

@@ -261,6 +261,15 @@ fn avx2_traversal_with_a_tiny_stack_agrees_with_obvhs() {
             bvh8.occluded_with::<2>(&consts, &w, prims, t),
             Some(!missed)
         );
+        // Room for the 8-lane push of a node's children only near the
+        // bottom of the stack (9, 12), and always (the default).
+        for occluded in [
+            bvh8.occluded_with::<9>(&consts, &w, prims, t),
+            bvh8.occluded_with::<12>(&consts, &w, prims, t),
+            bvh8.occluded(&consts, &w, prims, t),
+        ] {
+            assert_eq!(occluded, Some(!missed));
+        }
         assert_eq!(t_of(bvh8.closest_with::<0>(&consts, &w, prims, t)), nearest);
         assert_eq!(t_of(bvh8.closest_with::<1>(&consts, &w, prims, t)), nearest);
         assert_eq!(t_of(bvh8.closest_with::<2>(&consts, &w, prims, t)), nearest);
