@@ -225,8 +225,17 @@ const STACK: usize = 256;
 /// traversals do): entries below `top` are always written first.
 struct Pending<const N: usize> {
     top: usize,
-    stack: [std::mem::MaybeUninit<(u32, f32)>; N],
+    stack: [std::mem::MaybeUninit<PendingEntry>; N],
     spill: Vec<(u32, f32)>,
+}
+
+/// One in-place entry of [`Pending`]: a node and its entry distance, in
+/// this order in memory (the 8-lane push writes them so).
+#[derive(Clone, Copy)]
+#[repr(C)]
+struct PendingEntry {
+    node: u32,
+    entry: f32,
 }
 
 impl<const N: usize> Pending<N> {
@@ -242,12 +251,12 @@ impl<const N: usize> Pending<N> {
     }
 
     #[inline]
-    fn push(&mut self, entry: (u32, f32)) {
+    fn push(&mut self, (node, entry): (u32, f32)) {
         if self.top < N {
-            self.stack[self.top].write(entry);
+            self.stack[self.top].write(PendingEntry { node, entry });
             self.top += 1;
         } else {
-            self.spill.push(entry);
+            self.spill.push((node, entry));
         }
     }
 
@@ -258,8 +267,9 @@ impl<const N: usize> Pending<N> {
     fn pop(&mut self) -> Option<(u32, f32)> {
         if self.top > 0 {
             self.top -= 1;
-            // SAFETY: every entry below `top` was written by `push`.
-            return Some(unsafe { self.stack[self.top].assume_init() });
+            // SAFETY: every entry below `top` was written by a push.
+            let PendingEntry { node, entry } = unsafe { self.stack[self.top].assume_init() };
+            return Some((node, entry));
         }
         self.spill.pop()
     }
@@ -331,8 +341,8 @@ impl<const N: usize> PendingNodes<N> {
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::{
-        Bvh8, Node8, PACK, Pending, PendingNodes, ROBUST_EXIT, RayConsts, TriangleHit,
-        WatertightRay, by_rank,
+        Bvh8, Node8, PACK, Pending, PendingEntry, PendingNodes, ROBUST_EXIT, RayConsts,
+        TriangleHit, WatertightRay, by_rank,
     };
     use glam::Vec3A;
     use std::arch::x86_64::*;
@@ -410,6 +420,62 @@ mod avx2 {
             let rank = ranks.trailing_zeros();
             ranks &= ranks - 1;
             pending.push(node.child[(rank ^ octant) as usize]);
+        }
+    }
+
+    /// [`push_children`] for the closest-hit traversal: each child with its
+    /// entry distance from `entries` (by slot), the pairs interleaved into
+    /// two 8-lane stores.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn push_children_with_entries<const N: usize>(
+        pending: &mut Pending<N>,
+        node: &Node8,
+        ranks: u32,
+        octant: u32,
+        entries: __m256,
+    ) {
+        if pending.top + 8 <= N {
+            let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+            let by_slot = _mm256_xor_si256(lane, _mm256_set1_epi32(octant as i32));
+            // SAFETY: as in `push_children`; the two stores write 8
+            // `PendingEntry`s (16 u32s) from `top`, below `N`.
+            unsafe {
+                let pack = _mm256_loadu_si256(PACK[(ranks & 0xff) as usize].as_ptr().cast());
+                let children = _mm256_loadu_si256(node.child.as_ptr().cast());
+                let nodes = _mm256_permutevar8x32_epi32(
+                    _mm256_permutevar8x32_epi32(children, by_slot),
+                    pack,
+                );
+                let distances = _mm256_castps_si256(_mm256_permutevar8x32_ps(
+                    _mm256_permutevar8x32_ps(entries, by_slot),
+                    pack,
+                ));
+                // Pairs 0, 1, 4, 5 and 2, 3, 6, 7, then in order.
+                let low = _mm256_unpacklo_epi32(nodes, distances);
+                let high = _mm256_unpackhi_epi32(nodes, distances);
+                let first = _mm256_permute2x128_si256::<0x20>(low, high);
+                let second = _mm256_permute2x128_si256::<0x31>(low, high);
+                let at = pending
+                    .stack
+                    .as_mut_ptr()
+                    .add(pending.top)
+                    .cast::<PendingEntry>();
+                _mm256_storeu_si256(at.cast(), first);
+                _mm256_storeu_si256(at.add(4).cast(), second);
+            }
+            pending.top += ranks.count_ones() as usize;
+            return;
+        }
+        let mut entry = [0.0f32; 8];
+        // SAFETY: `entry` has room for 8 f32s.
+        unsafe { _mm256_storeu_ps(entry.as_mut_ptr(), entries) };
+        let mut ranks = ranks;
+        while ranks != 0 {
+            let rank = ranks.trailing_zeros();
+            ranks &= ranks - 1;
+            let slot = (rank ^ octant) as usize;
+            pending.push((node.child[slot], entry[slot]));
         }
     }
 
@@ -524,12 +590,7 @@ mod avx2 {
                 // entry checked against the nearest hit the same way.
                 let nearest = 31 - children.leading_zeros();
                 children &= !(1 << nearest);
-                while children != 0 {
-                    let rank = children.trailing_zeros();
-                    children &= children - 1;
-                    let slot = (rank ^ ray.octant) as usize;
-                    pending.push((node.child[slot], entry[slot]));
-                }
+                push_children_with_entries(&mut pending, node, children, ray.octant, entries);
                 let slot = (nearest ^ ray.octant) as usize;
                 next = Some((node.child[slot], entry[slot]));
             }

@@ -273,6 +273,13 @@ fn avx2_traversal_with_a_tiny_stack_agrees_with_obvhs() {
         assert_eq!(t_of(bvh8.closest_with::<0>(&consts, &w, prims, t)), nearest);
         assert_eq!(t_of(bvh8.closest_with::<1>(&consts, &w, prims, t)), nearest);
         assert_eq!(t_of(bvh8.closest_with::<2>(&consts, &w, prims, t)), nearest);
+        for closest in [
+            bvh8.closest_with::<9>(&consts, &w, prims, t),
+            bvh8.closest_with::<12>(&consts, &w, prims, t),
+            bvh8.closest(&consts, &w, prims, t),
+        ] {
+            assert_eq!(t_of(closest), nearest);
+        }
         blocked += usize::from(!missed);
     }
     assert!((1000..4000).contains(&blocked), "{blocked} occluded");
