@@ -219,18 +219,20 @@ const ROBUST_EXIT: f32 = 1.0 + 2.0 * gamma(5);
 /// (the part in place is not initialised, so its size costs nothing).
 const STACK: usize = 256;
 
-/// A stack of pending nodes with their entry distances, `N` of them in
-/// place and the rest on the heap; it starts empty. The in-place
-/// part is left uninitialised (zeroing it would cost more than most
-/// traversals do): entries below `top` are always written first.
-struct Pending<const N: usize> {
+/// A stack of pending traversal entries (`T`: a node index, or a node
+/// with its entry distance), `N` of them in place and the rest on the heap;
+/// it starts empty. The in-place part is left uninitialised (zeroing it
+/// would cost more than most traversals do): entries below `top` are
+/// always written first, by [`Pending::push`] or by the traversals' 8-lane
+/// pushes, which write there directly while 8 more fit.
+struct Pending<T, const N: usize> {
     top: usize,
-    stack: [std::mem::MaybeUninit<PendingEntry>; N],
-    spill: Vec<(u32, f32)>,
+    stack: [std::mem::MaybeUninit<T>; N],
+    spill: Vec<T>,
 }
 
-/// One in-place entry of [`Pending`]: a node and its entry distance, in
-/// this order in memory (the 8-lane push writes them so).
+/// A closest-hit traversal's pending node and its entry distance, in this
+/// order in memory (its 8-lane push writes them so).
 #[derive(Clone, Copy)]
 #[repr(C)]
 struct PendingEntry {
@@ -238,7 +240,7 @@ struct PendingEntry {
     entry: f32,
 }
 
-impl<const N: usize> Pending<N> {
+impl<T: Copy, const N: usize> Pending<T, N> {
     /// No entry: a traversal starts at the root without a trip through
     /// the stack.
     #[inline]
@@ -251,12 +253,12 @@ impl<const N: usize> Pending<N> {
     }
 
     #[inline]
-    fn push(&mut self, (node, entry): (u32, f32)) {
+    fn push(&mut self, entry: T) {
         if self.top < N {
-            self.stack[self.top].write(PendingEntry { node, entry });
+            self.stack[self.top].write(entry);
             self.top += 1;
         } else {
-            self.spill.push((node, entry));
+            self.spill.push(entry);
         }
     }
 
@@ -264,12 +266,11 @@ impl<const N: usize> Pending<N> {
     /// order the traversals' answers do not depend on; the heap is reached
     /// only past `N` pending nodes).
     #[inline]
-    fn pop(&mut self) -> Option<(u32, f32)> {
+    fn pop(&mut self) -> Option<T> {
         if self.top > 0 {
             self.top -= 1;
-            // SAFETY: every entry below `top` was written by a push.
-            let PendingEntry { node, entry } = unsafe { self.stack[self.top].assume_init() };
-            return Some((node, entry));
+            // SAFETY: every entry below `top` was written first.
+            return Some(unsafe { self.stack[self.top].assume_init() });
         }
         self.spill.pop()
     }
@@ -295,54 +296,11 @@ static PACK: [[u32; 8]; 256] = {
     table
 };
 
-/// A stack of pending node indices (the occlusion traversal's, which needs
-/// no entry distances), `N` in place and the rest on the heap, like
-/// [`Pending`]. A node's hit children are pushed 8 lanes at a time when
-/// there is room: a loop over them ended on a branch that the number of
-/// children decides.
-struct PendingNodes<const N: usize> {
-    top: usize,
-    stack: [std::mem::MaybeUninit<u32>; N],
-    spill: Vec<u32>,
-}
-
-impl<const N: usize> PendingNodes<N> {
-    #[inline]
-    fn empty() -> Self {
-        Self {
-            top: 0,
-            stack: [const { std::mem::MaybeUninit::uninit() }; N],
-            spill: Vec::new(),
-        }
-    }
-
-    #[inline]
-    fn push(&mut self, index: u32) {
-        if self.top < N {
-            self.stack[self.top].write(index);
-            self.top += 1;
-        } else {
-            self.spill.push(index);
-        }
-    }
-
-    /// As [`Pending::pop`].
-    #[inline]
-    fn pop(&mut self) -> Option<u32> {
-        if self.top > 0 {
-            self.top -= 1;
-            // SAFETY: every entry below `top` was written by a push.
-            return Some(unsafe { self.stack[self.top].assume_init() });
-        }
-        self.spill.pop()
-    }
-}
-
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::{
-        Bvh8, Node8, PACK, Pending, PendingEntry, PendingNodes, ROBUST_EXIT, RayConsts,
-        TriangleHit, WatertightRay, by_rank,
+        Bvh8, Node8, PACK, Pending, PendingEntry, ROBUST_EXIT, RayConsts, TriangleHit,
+        WatertightRay, by_rank,
     };
     use glam::Vec3A;
     use std::arch::x86_64::*;
@@ -387,6 +345,18 @@ mod avx2 {
         (entry, mask)
     }
 
+    /// The lanes of `by_slot` (one per child slot) in increasing rank
+    /// (rank = slot ^ `octant`), those of the ranks in `ranks` first.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn packed_by_rank(by_slot: __m256i, ranks: u32, octant: u32) -> __m256i {
+        let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let rank_to_slot = _mm256_xor_si256(lane, _mm256_set1_epi32(octant as i32));
+        // SAFETY: `PACK`'s rows are 8 u32s.
+        let pack = unsafe { _mm256_loadu_si256(PACK[(ranks & 0xff) as usize].as_ptr().cast()) };
+        _mm256_permutevar8x32_epi32(_mm256_permutevar8x32_epi32(by_slot, rank_to_slot), pack)
+    }
+
     /// Pushes the inner children of `node` whose ranks are the bits of
     /// `ranks` (slot = rank ^ `octant`), in increasing rank, so that the
     /// highest pops first: with room for 8 more in place, as one permuted
@@ -395,21 +365,17 @@ mod avx2 {
     #[inline]
     #[target_feature(enable = "avx2")]
     fn push_children<const N: usize>(
-        pending: &mut PendingNodes<N>,
+        pending: &mut Pending<u32, N>,
         node: &Node8,
         ranks: u32,
         octant: u32,
     ) {
         if pending.top + 8 <= N {
-            let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-            let by_slot = _mm256_xor_si256(lane, _mm256_set1_epi32(octant as i32));
-            // SAFETY: `child` is 8 u32s and `PACK`'s rows are 8 u32s; the
-            // store writes 8 u32s from `top`, below `N` (checked above).
+            // SAFETY: `child` is 8 u32s; the store writes 8 u32s from
+            // `top`, below `N` (checked above).
             unsafe {
                 let children = _mm256_loadu_si256(node.child.as_ptr().cast());
-                let ranked = _mm256_permutevar8x32_epi32(children, by_slot);
-                let pack = _mm256_loadu_si256(PACK[(ranks & 0xff) as usize].as_ptr().cast());
-                let packed = _mm256_permutevar8x32_epi32(ranked, pack);
+                let packed = packed_by_rank(children, ranks, octant);
                 _mm256_storeu_si256(pending.stack.as_mut_ptr().add(pending.top).cast(), packed);
             }
             pending.top += ranks.count_ones() as usize;
@@ -429,28 +395,20 @@ mod avx2 {
     #[inline]
     #[target_feature(enable = "avx2")]
     fn push_children_with_entries<const N: usize>(
-        pending: &mut Pending<N>,
+        pending: &mut Pending<PendingEntry, N>,
         node: &Node8,
         ranks: u32,
         octant: u32,
         entries: __m256,
     ) {
         if pending.top + 8 <= N {
-            let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-            let by_slot = _mm256_xor_si256(lane, _mm256_set1_epi32(octant as i32));
             // SAFETY: as in `push_children`; the two stores write 8
             // `PendingEntry`s (16 u32s) from `top`, below `N`.
             unsafe {
-                let pack = _mm256_loadu_si256(PACK[(ranks & 0xff) as usize].as_ptr().cast());
                 let children = _mm256_loadu_si256(node.child.as_ptr().cast());
-                let nodes = _mm256_permutevar8x32_epi32(
-                    _mm256_permutevar8x32_epi32(children, by_slot),
-                    pack,
-                );
-                let distances = _mm256_castps_si256(_mm256_permutevar8x32_ps(
-                    _mm256_permutevar8x32_ps(entries, by_slot),
-                    pack,
-                ));
+                let nodes = packed_by_rank(children, ranks, octant);
+                // The distances' bits, moved as the nodes are.
+                let distances = packed_by_rank(_mm256_castps_si256(entries), ranks, octant);
                 // Pairs 0, 1, 4, 5 and 2, 3, 6, 7, then in order.
                 let low = _mm256_unpacklo_epi32(nodes, distances);
                 let high = _mm256_unpackhi_epi32(nodes, distances);
@@ -475,7 +433,10 @@ mod avx2 {
             let rank = ranks.trailing_zeros();
             ranks &= ranks - 1;
             let slot = (rank ^ octant) as usize;
-            pending.push((node.child[slot], entry[slot]));
+            pending.push(PendingEntry {
+                node: node.child[slot],
+                entry: entry[slot],
+            });
         }
     }
 
@@ -507,7 +468,7 @@ mod avx2 {
         prims: &[[Vec3A; 3]],
         t_max: f32,
     ) -> bool {
-        let mut pending = PendingNodes::<N>::empty();
+        let mut pending = Pending::<u32, N>::empty();
         let mut index = 0; // the root
         loop {
             // SAFETY: `index` is the root or an inner slot's child, which
@@ -559,9 +520,13 @@ mod avx2 {
         mut t_max: f32,
     ) -> Option<(usize, TriangleHit)> {
         let mut best = None;
-        let mut pending = Pending::<N>::empty();
-        let mut next = Some((0, 0.0)); // the root
-        while let Some((index, entry)) = next.take().or_else(|| pending.pop()) {
+        let mut pending = Pending::<PendingEntry, N>::empty();
+        let mut next = Some(PendingEntry {
+            node: 0, // the root
+            entry: 0.0,
+        });
+        while let Some(PendingEntry { node: index, entry }) = next.take().or_else(|| pending.pop())
+        {
             if entry > t_max * ROBUST_EXIT {
                 continue; // entered only past the nearest hit so far
             }
@@ -592,7 +557,10 @@ mod avx2 {
                 children &= !(1 << nearest);
                 push_children_with_entries(&mut pending, node, children, ray.octant, entries);
                 let slot = (nearest ^ ray.octant) as usize;
-                next = Some((node.child[slot], entry[slot]));
+                next = Some(PendingEntry {
+                    node: node.child[slot],
+                    entry: entry[slot],
+                });
             }
         }
         best
