@@ -14,7 +14,7 @@
 //! the `polyomino` sampler, the renderer's default, at the same size.
 //!
 //! Where the CPU has AVX2 the renders use the f32 BVH8 traversal, else
-//! obvhs' own (see `src/render/bvh8.rs`); the machine's figures are in
+//! obvhs' own (see `src/render/bvh8/`); the machine's figures are in
 //! README's performance section.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};

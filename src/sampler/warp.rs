@@ -36,6 +36,14 @@ use glam::Vec3;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use std::sync::Arc;
 
+mod horizon;
+#[cfg(test)]
+use horizon::wrap_turn;
+use horizon::{
+    ADAPTIVE_ROWS, Horizon, MAX_ROW_STEPS, Part, SPLIT_ROW_STEPS, one_step_midpoint, row_edges,
+    turn_distance,
+};
+
 /// A piecewise-constant 1D distribution on `[0, 1)` with `n` equal bins.
 #[derive(Clone, Debug)]
 struct Distribution1D {
@@ -360,135 +368,6 @@ impl LatLongWarp {
                 }
                 total.clamp(0.0, 1.0)
             }
-        }
-    }
-}
-
-/// The polar angles of row `j`'s edges, of `h` rows.
-#[inline]
-fn row_edges(j: usize, h: usize) -> (f64, f64) {
-    (PI * j as f64 / h as f64, PI * (j + 1) as f64 / h as f64)
-}
-
-/// The midpoint that [`Horizon::integral_above`] takes over `[t0, t1]` in
-/// one step, in its arithmetic.
-#[inline]
-fn one_step_midpoint(t0: f64, t1: f64) -> f64 {
-    let step = (t1 - t0) / 1.0;
-    t0 + 0.5 * step
-}
-
-/// A horizon in the probe's unrotated frame: above it are the directions
-/// at polar angle `θ`, longitude `φ` with `ρ·sin θ·sin(φ − φ0) + y·cos θ > 0`
-/// (`ρ`, `y` the normal's horizontal length and vertical component).
-struct Horizon {
-    rho: f64,
-    phi0: f64,
-    y: f64,
-}
-
-/// Midpoints per piece of a row split at a tangency, where the fraction
-/// above grows like the square root of the distance to the cut.
-const SPLIT_ROW_STEPS: usize = 16;
-
-/// The most midpoints for any other row.
-const MAX_ROW_STEPS: usize = 32;
-
-/// Probes with fewer rows than this take the adaptive midpoints of
-/// [`LatLongWarp::hemisphere_probability`]. On a finer probe they move
-/// P(H) by less than 1e-4 on the shipped probes (tested), and cost 5× per
-/// hemisphere call (jitter, n = 16 in a hemisphere: 127 µs against 25.6 µs
-/// before they were added, in a slower phase of the machine).
-const ADAPTIVE_ROWS: usize = 256;
-
-/// The part of a latitude circle above a horizon.
-#[derive(Clone, Copy)]
-enum Part {
-    All,
-    Nothing,
-    /// The `u`-interval from the first to the second (both in `[0, 1)`,
-    /// upwards, possibly wrapping).
-    Between(f64, f64),
-}
-
-/// `x.rem_euclid(1.0)`, the same bits, without its `fmod` (a libm call on
-/// baseline x86-64, twice per row of every hemisphere probability) for the
-/// `x` in (−1, 2) that [`Horizon::part_at`] gives (`φ0 ∈ [−π, π]` plus or
-/// minus at most `3π/2`, over 2π): there it is one exact addition or
-/// subtraction of 1, as `fmod` and `rem_euclid`'s own correction make it.
-#[inline]
-fn wrap_turn(x: f64) -> f64 {
-    if !(x > -1.0 && x < 2.0) {
-        x.rem_euclid(1.0)
-    } else if x < 0.0 {
-        x + 1.0
-    } else if x >= 1.0 {
-        x - 1.0
-    } else {
-        x
-    }
-}
-
-/// The distance between two `u` coordinates on the circle, in turns.
-fn turn_distance(a: f64, b: f64) -> f64 {
-    let d = (a - b).rem_euclid(1.0);
-    d.min(1.0 - d)
-}
-
-impl Horizon {
-    /// `∫ fraction_above dθ` over `[start, end]`, by the midpoint rule with
-    /// `steps` equal steps.
-    fn integral_above(&self, row: &Distribution1D, start: f64, end: f64, steps: usize) -> f64 {
-        let step = (end - start) / steps as f64;
-        (0..steps)
-            .map(|k| step * self.fraction_above(row, start + (k as f64 + 0.5) * step))
-            .sum()
-    }
-
-    /// The part of the latitude circle at polar angle `theta` above the
-    /// horizon, in closed form.
-    fn part(&self, theta: f64) -> Part {
-        let (s, c) = theta.sin_cos();
-        self.part_at(s, c)
-    }
-
-    /// [`Horizon::part`] given the polar angle's sine and cosine.
-    #[inline]
-    fn part_at(&self, s: f64, c: f64) -> Part {
-        let a = s * self.rho;
-        let b = self.y * c;
-        // Above: a·sin(φ − φ0) + b > 0.
-        if a <= 1e-15 * b.abs().max(1e-300) || a == 0.0 {
-            return if b > 0.0 { Part::All } else { Part::Nothing };
-        }
-        let k = -b / a;
-        if k <= -1.0 {
-            Part::All
-        } else if k >= 1.0 {
-            Part::Nothing
-        } else {
-            let asin = k.asin();
-            let ua = wrap_turn((self.phi0 + asin) / TAU);
-            let ub = wrap_turn((self.phi0 + PI - asin) / TAU);
-            Part::Between(ua, ub)
-        }
-    }
-
-    /// The probability, under the row's conditional distribution `row`, of
-    /// the part of the latitude circle at polar angle `theta` above the
-    /// horizon.
-    fn fraction_above(&self, row: &Distribution1D, theta: f64) -> f64 {
-        let (sin, cos) = theta.sin_cos();
-        self.fraction_above_at(row, sin, cos)
-    }
-
-    /// [`Horizon::fraction_above`] given the polar angle's sine and cosine.
-    #[inline]
-    fn fraction_above_at(&self, row: &Distribution1D, sin: f64, cos: f64) -> f64 {
-        match self.part_at(sin, cos) {
-            Part::All => 1.0,
-            Part::Nothing => 0.0,
-            Part::Between(ua, ub) => row.interval(ua, ub),
         }
     }
 }
