@@ -335,8 +335,11 @@ impl PolyominoSampler {
                 continue;
             }
             cursor.accept(v);
-            if let Some(Some(order)) = all.get(patch * 8 + usize::from(symmetry.index())) {
-                prefetch(order);
+            // The whole entry, its `Option` tag unread: reading it would be
+            // the very miss to main memory the prefetch is to overlap, and
+            // every entry is `Some` (see `build_root_order`).
+            if let Some(entry) = all.get(patch * 8 + usize::from(symmetry.index())) {
+                prefetch(entry);
             }
         }
     }
