@@ -153,8 +153,9 @@ pub struct PolyominoSampler {
     /// which the thresholds pass over the roots they cannot keep.
     root_energy_bound: [f64; 12],
     /// Hilbert order of each patch's roots under each symmetry, with their
-    /// face cells copied into that order (`[patch·8 + symmetry]`, 120 bytes
-    /// each, 983 kB), built on the first systematic call (or by `prepare`).
+    /// face cells and ranks copied into that order (`[patch·8 + symmetry]`,
+    /// 284 bytes each with the `Option` tag, 2.3 MB), built on the first
+    /// systematic call (or by `prepare`).
     root_order: OnceLock<Vec<Option<RootOrder>>>,
     /// Alias tables per lattice cell of levels 0..=[`ALIAS_LEVEL`], each
     /// level built on the first placement in a pentomino of that level.
