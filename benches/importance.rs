@@ -9,6 +9,11 @@ use polyomino::probe::{Probe, ProbeOptions};
 use std::hint::black_box;
 use std::path::Path;
 
+/// The allocator the `polyomino` binary runs with (huge pages for the
+/// large tables), so that the figures are the tool's.
+#[global_allocator]
+static ALLOCATOR: polyomino::HugePages = polyomino::HugePages;
+
 fn synthetic(width: usize, height: usize) -> Probe {
     // A smooth sky with a sun: every pixel non-zero, so no row is skipped.
     let mut px = Vec::with_capacity(width * height);

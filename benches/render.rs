@@ -23,6 +23,11 @@ use polyomino::render::scene::SceneDesc;
 use polyomino::render::{Environment, RenderSettings, Scene, render};
 use std::path::Path;
 
+/// The allocator the `polyomino` binary runs with (huge pages for the
+/// large tables), so that the figures are the tool's.
+#[global_allocator]
+static ALLOCATOR: polyomino::HugePages = polyomino::HugePages;
+
 fn knot_scene(size: u32, constant: bool) -> Scene {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
     let path = dir.join("knot.toml");

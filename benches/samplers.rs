@@ -20,6 +20,11 @@ use std::hint::black_box;
 use std::path::Path;
 use std::sync::Arc;
 
+/// The allocator the `polyomino` binary runs with (huge pages for the
+/// large tables), so that the figures are the tool's.
+#[global_allocator]
+static ALLOCATOR: polyomino::HugePages = polyomino::HugePages;
+
 const SAMPLERS: &[&str] = &[
     "polyomino",
     "polyomino-density",

@@ -54,6 +54,7 @@
 //! ```
 
 pub mod analysis;
+pub mod huge_pages;
 pub mod importance;
 mod prefetch;
 pub mod probe;
@@ -62,3 +63,5 @@ pub mod sampler;
 pub mod structure;
 pub mod tables;
 pub mod tiling;
+
+pub use huge_pages::HugePages;

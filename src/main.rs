@@ -5,6 +5,10 @@ mod cli;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// Huge pages for the large tables (see [`polyomino::HugePages`]).
+#[global_allocator]
+static ALLOCATOR: polyomino::HugePages = polyomino::HugePages;
+
 /// Blue-noise importance sampling of HDR environment maps with P-pentomino tilings.
 #[derive(Debug, Parser)]
 #[command(name = "polyomino", version, about)]
