@@ -37,8 +37,6 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use std::sync::Arc;
 
 mod horizon;
-#[cfg(test)]
-use horizon::wrap_turn;
 use horizon::{
     ADAPTIVE_ROWS, Horizon, MAX_ROW_STEPS, Part, SPLIT_ROW_STEPS, one_step_midpoint, row_edges,
     turn_distance,

@@ -239,6 +239,15 @@ pub(crate) fn available() -> bool {
 }
 
 impl Bvh8 {
+    /// Whether the AVX2 traversals may run over `prims`: the CPU has AVX2,
+    /// and `prims` holds every primitive the leaves refer to (what their
+    /// unchecked reads rely on).
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    fn traversable(&self, prims: &[[Vec3A; 3]]) -> bool {
+        available() && prims.len() >= self.primitives
+    }
+
     /// Whether the ray `triangle` (`ray` the same) hits one of `prims`, the
     /// triangles by primitive index, below `t_max`; `None` where the CPU
     /// lacks AVX2 or `prims` is shorter than the tree's primitives (the
@@ -264,9 +273,8 @@ impl Bvh8 {
         t_max: f32,
     ) -> Option<bool> {
         #[cfg(target_arch = "x86_64")]
-        if available() && prims.len() >= self.primitives {
-            // SAFETY: the CPU has AVX2, and `prims` holds every primitive
-            // the leaves refer to.
+        if self.traversable(prims) {
+            // SAFETY: checked by `traversable`.
             return Some(unsafe { avx2::occluded::<N>(self, ray, triangle, prims, t_max) });
         }
         let _ = (ray, triangle, prims, t_max);
@@ -297,9 +305,8 @@ impl Bvh8 {
         t_max: f32,
     ) -> Option<Option<(usize, TriangleHit)>> {
         #[cfg(target_arch = "x86_64")]
-        if available() && prims.len() >= self.primitives {
-            // SAFETY: the CPU has AVX2, and `prims` holds every primitive
-            // the leaves refer to.
+        if self.traversable(prims) {
+            // SAFETY: checked by `traversable`.
             return Some(unsafe { avx2::closest::<N>(self, ray, triangle, prims, t_max) });
         }
         let _ = (ray, triangle, prims, t_max);

@@ -1,6 +1,7 @@
 //! Tests of the lat-long warp: its distributions, its pdf and its hemisphere
 //! probability.
 
+use super::horizon::wrap_turn;
 use super::*;
 use crate::probe::ProbeOptions;
 
