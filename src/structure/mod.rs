@@ -9,6 +9,7 @@ pub mod classify;
 pub mod production;
 
 pub use classify::{CellContent, LatticePiece, NeighbourPiece, Neighbourhood};
+pub(crate) use production::prefetch_children_of;
 pub use production::{
     Classification, Hierarchy, children_of, classification, classify_tiling, hierarchy,
     subdivide_neighbourhood, try_children_of,

@@ -220,6 +220,18 @@ pub fn try_children_of(
     )
 }
 
+/// Starts loading the production table's row of `index` (what
+/// [`try_children_of`] reads), for a caller that knows ahead of time which
+/// piece it will subdivide: the table (2.5 MB) is past the L2 cache, and
+/// the row is a miss the subdivision would otherwise wait on. A hint only;
+/// an index outside the table is not read.
+#[inline]
+pub(crate) fn prefetch_children_of(index: StructuralIndex) {
+    if let Some(row) = hierarchy().children.get(index as usize) {
+        crate::prefetch::prefetch(row);
+    }
+}
+
 /// Converts pieces of one level to lattice pieces (cells of that level).
 pub fn lattice_pieces(pieces: &[Pentomino]) -> Vec<LatticePiece> {
     pieces

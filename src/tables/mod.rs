@@ -203,6 +203,15 @@ impl RankTable {
             .unwrap_or([0, 1, 2, 3])
     }
 
+    /// Starts loading the row [`RankTable::digits`] reads for `parent` (a
+    /// hint; nothing is read outside the table).
+    #[inline]
+    pub(crate) fn prefetch(&self, parent: StructuralIndex) {
+        if let Some(row) = self.digits.get(parent as usize) {
+            crate::prefetch::prefetch(row);
+        }
+    }
+
     /// All rows.
     pub fn rows(&self) -> &[[u8; 4]] {
         &self.digits

@@ -205,6 +205,16 @@ impl Pentomino {
         self.code as f64 / 4f64.powi(i32::from(self.level))
     }
 
+    /// Starts loading the table rows [`Pentomino::children`] reads for this
+    /// piece (its production rule's and its code digits'), for a caller
+    /// that knows ahead of time that it will subdivide it. A hint: it
+    /// changes no result.
+    #[inline]
+    pub(crate) fn prefetch_children(&self) {
+        crate::structure::prefetch_children_of(self.structural_index);
+        crate::tables::ranks().prefetch(self.structural_index);
+    }
+
     /// The 4 children, in the fixed geometric order of the production rule
     /// of this piece's scheme, each carrying its code and structural index.
     /// Fails past [`MAX_LEVEL`], on an unknown scheme, or on a structural
@@ -244,6 +254,27 @@ impl Pentomino {
 mod tests {
     use super::*;
     use crate::tiling::rules;
+
+    /// The prefetch is a hint: any structural index, one outside the
+    /// production table included, is accepted without a read or a panic,
+    /// and the subdivision's answer is the same after it.
+    #[test]
+    fn prefetching_children_changes_nothing() {
+        let patch = &crate::tiling::seed_patches()[3];
+        let piece = patch.pieces[7];
+        let before = piece.children().unwrap();
+        piece.prefetch_children();
+        assert_eq!(piece.children().unwrap(), before);
+        let outside = Pentomino {
+            structural_index: crate::structure::hierarchy().index_count() as StructuralIndex,
+            ..piece
+        };
+        outside.prefetch_children();
+        assert!(
+            outside.children().is_err(),
+            "an index past the table is refused"
+        );
+    }
 
     /// The table-driven subdivision is the production rule's definition:
     /// each child's orientation is the parent's composed with the rule's,

@@ -399,6 +399,17 @@ impl<'a> Call<'a> {
                     } else {
                         0
                     };
+                    // The children that will be subdivided in turn (their
+                    // counts are known now) start loading the table rows
+                    // their own subdivision reads (2.5 MB of them, past the
+                    // L2 cache): the walk reaches them after the subtrees of
+                    // the siblings pushed after them. The last one pushed,
+                    // popped next, would gain nothing.
+                    for (child, &e) in children[..3].iter().zip(&energies) {
+                        if self.count(e) >= 1.0 && child.level < crate::tiling::MAX_LEVEL {
+                            child.prefetch_children();
+                        }
+                    }
                     stack.extend((0..4).map(|o| Pending {
                         piece: children[o],
                         horizon: if above {
