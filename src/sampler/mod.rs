@@ -95,8 +95,10 @@ pub enum SampleError {
     /// A base face index past 11 (HEALPix has 12 base faces).
     #[error("base face {0} does not exist (HEALPix faces are 0 to 11)")]
     InvalidFace(u8),
-    /// The output buffer could not grow to hold the requested samples.
-    #[error("no memory for {requested} samples ({bytes} bytes)")]
+    /// The output buffer could not grow to hold the requested samples:
+    /// `requested` is the call's count, `bytes` the size of the allocation
+    /// that failed (a part of the call's, where it is split by face).
+    #[error("no memory for {requested} samples: an allocation of {bytes} bytes failed")]
     OutOfMemory { requested: usize, bytes: usize },
 }
 
@@ -188,6 +190,28 @@ pub trait EnvSampler: Send + Sync + std::fmt::Debug {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A call split by face reserves a part of its samples at a time: the
+    /// error must not read as if the whole request took `bytes`.
+    #[test]
+    fn out_of_memory_names_the_failed_allocation_apart_from_the_request() {
+        let mut out = Vec::new();
+        let additional = usize::MAX / 2;
+        let err = SampleError::reserve(&mut out, additional, 1000).unwrap_err();
+        let bytes = additional.saturating_mul(std::mem::size_of::<EnvSample>());
+        assert_eq!(
+            err,
+            SampleError::OutOfMemory {
+                requested: 1000,
+                bytes
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            format!("no memory for 1000 samples: an allocation of {bytes} bytes failed")
+        );
+        assert!(out.is_empty());
+    }
 
     #[test]
     fn hemisphere_refuses_degenerate_normals() {
