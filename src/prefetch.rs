@@ -18,6 +18,15 @@ pub(crate) fn prefetch_slice<T>(values: &[T]) {
     prefetch_bytes(values.as_ptr().cast(), std::mem::size_of_val(values));
 }
 
+/// Starts loading every cache line of `values[index]`; an index past the
+/// end is not read (a hint, so a caller need not check it first).
+#[inline]
+pub(crate) fn prefetch_at<T>(values: &[T], index: usize) {
+    if let Some(value) = values.get(index) {
+        prefetch(value);
+    }
+}
+
 /// Starts loading the cache lines of the `size` bytes from `start`.
 #[inline]
 fn prefetch_bytes(start: *const i8, size: usize) {

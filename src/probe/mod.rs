@@ -396,9 +396,7 @@ impl Probe {
     /// hint, which changes nothing else.
     #[inline]
     pub fn prefetch_pixel(&self, index: usize) {
-        if let Some(pixel) = self.rgb.get(index) {
-            crate::prefetch::prefetch(pixel);
-        }
+        crate::prefetch::prefetch_at(&self.rgb, index);
     }
 
     /// The radiance of the pixel with index `index` (see

@@ -227,9 +227,7 @@ pub fn try_children_of(
 /// an index outside the table is not read.
 #[inline]
 pub(crate) fn prefetch_children_of(index: StructuralIndex) {
-    if let Some(row) = hierarchy().children.get(index as usize) {
-        crate::prefetch::prefetch(row);
-    }
+    crate::prefetch::prefetch_at(&hierarchy().children, index as usize);
 }
 
 /// Converts pieces of one level to lattice pieces (cells of that level).

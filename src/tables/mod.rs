@@ -207,9 +207,7 @@ impl RankTable {
     /// hint; nothing is read outside the table).
     #[inline]
     pub(crate) fn prefetch(&self, parent: StructuralIndex) {
-        if let Some(row) = self.digits.get(parent as usize) {
-            crate::prefetch::prefetch(row);
-        }
+        crate::prefetch::prefetch_at(&self.digits, parent as usize);
     }
 
     /// All rows.
