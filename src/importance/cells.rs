@@ -17,6 +17,14 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, TAU};
 const JRLL: [i32; 12] = [2, 2, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4];
 const JPLL: [i32; 12] = [1, 3, 5, 7, 0, 2, 4, 6, 1, 3, 5, 7];
 
+/// How near a cell edge (in face units) a sampler's placed point must lie
+/// for its f32 direction to be looked up again: about 40 times the distance
+/// that rounding to f32 moves a point (an f32 unit vector is within 1e-7 rad
+/// of the f64 one, and the face coordinates move by at most a few times
+/// that). Nearer an edge, the direction may round into the neighbouring
+/// cell, whose pdf is the one `pdf(direction)` reports.
+pub(crate) const EDGE_MARGIN: f64 = 4e-6;
+
 /// Number of cells at `depth`: `12·4^depth`.
 pub fn n_cells(depth: u8) -> u64 {
     12u64 << (2 * depth as u32)

@@ -222,17 +222,38 @@ impl IndependentSampler {
         total.clamp(0.0, 1.0)
     }
 
-    fn draw(&self, rng: &mut dyn rand::Rng) -> (Vec3, f64) {
+    /// A direction drawn from the table and the sphere pdf of its cell, and
+    /// whether the point lay within [`cells::EDGE_MARGIN`] of the cell's
+    /// edge (where its f32 direction may round into the next cell).
+    fn draw(&self, rng: &mut dyn rand::Rng) -> (Vec3, f64, bool) {
         let depth = self.map.depth();
         let cell = self.alias.sample(rng.next_u64()) as u64;
         let (face, ix, iy) = cells::unnest(depth, cell);
         let inv = 1.0 / (1u64 << depth) as f64;
         let bits = rng.next_u64();
-        let a = (bits >> 40) as f64 * (1.0 / 16_777_216.0);
-        let b = ((bits >> 16) & 0xFF_FFFF) as f64 * (1.0 / 16_777_216.0);
-        let x = (ix as f64 + a.clamp(1e-7, 1.0 - 1e-7)) * inv;
-        let y = (iy as f64 + b.clamp(1e-7, 1.0 - 1e-7)) * inv;
-        (face_xy_to_world(face, x, y), self.sphere_pdf_of_cell(cell))
+        let a = ((bits >> 40) as f64 * (1.0 / 16_777_216.0)).clamp(1e-7, 1.0 - 1e-7);
+        let b = (((bits >> 16) & 0xFF_FFFF) as f64 * (1.0 / 16_777_216.0)).clamp(1e-7, 1.0 - 1e-7);
+        let x = (ix as f64 + a) * inv;
+        let y = (iy as f64 + b) * inv;
+        let near_edge = a.min(1.0 - a).min(b).min(1.0 - b) * inv < cells::EDGE_MARGIN;
+        (
+            face_xy_to_world(face, x, y),
+            self.sphere_pdf_of_cell(cell),
+            near_edge,
+        )
+    }
+
+    /// The sphere pdf of a sample placed near a cell edge: its f32
+    /// direction's own, as `pdf` finds it, or `placed` should that be 0.
+    /// Out of line: few points come here.
+    #[cold]
+    #[inline(never)]
+    fn sphere_pdf_near_cell_edge(&self, direction: Vec3, placed: f64) -> f64 {
+        let own = self
+            .map
+            .cell_of(direction)
+            .map_or(0.0, |cell| self.sphere_pdf_of_cell(cell));
+        if own > 0.0 { own } else { placed }
     }
 }
 
@@ -265,14 +286,21 @@ impl EnvSampler for IndependentSampler {
         let plan = HemisphereDraw::plan(n, p_h);
         SampleError::reserve(out, n, n)?;
         for _ in 0..plan.draws {
-            let (dir, pdf) = self.draw(rng);
+            let (dir, placed, near_edge) = self.draw(rng);
             if hemisphere.is_some_and(|h| !h.contains(dir)) {
                 continue;
             }
+            // The reported pdf is always `pdf(direction)` (MIS pairs the
+            // two); the weight stays the drawn cell's, as its estimator needs.
+            let pdf = if near_edge {
+                self.sphere_pdf_near_cell_edge(dir, placed)
+            } else {
+                placed
+            };
             out.push(EnvSample {
                 direction: dir,
                 pdf: (pdf / plan.probability) as f32,
-                weight: (1.0 / (plan.draws as f64 * pdf)) as f32,
+                weight: (1.0 / (plan.draws as f64 * placed)) as f32,
                 radiance: self.probe.eval(dir),
             });
         }

@@ -11,6 +11,7 @@
 //! density exactly proportional to the importance, and it inverts the
 //! marginal and conditional CDFs inside a rectangle, their fallback.
 
+use crate::importance::cells::EDGE_MARGIN;
 use crate::tiling::{MAX_LEVEL, PATCH_SIDE, UNITS_PER_LEVEL0_CELL};
 use glam::DVec2;
 
@@ -421,12 +422,6 @@ pub(super) fn clip_cell(
         bounds.3.min((j + 1) as f64 / s),
     )
 }
-
-/// How near a cell edge (in face units) a placed point's direction is
-/// looked up again after its rounding to f32: about 40 times the distance
-/// that rounding moves a point (an f32 unit vector is within 1e-7 rad of
-/// the f64 one, and the face coordinates move by at most a few times that).
-pub(super) const EDGE_MARGIN: f64 = 4e-6;
 
 /// The cell containing a face coordinate (x = 1 belongs to the last cell).
 #[inline]
