@@ -14,22 +14,28 @@ use rand::SeedableRng;
 use std::sync::{Arc, OnceLock};
 
 /// The samplers under test, on the courtyard probe: the command line's
-/// `polyomino`, the library's default `polyomino-density`, and the
-/// alias-table baseline (its hemisphere calls are slow, so it is asked for
-/// fewer samples).
+/// `polyomino`, the library's default `polyomino-density`, and the three
+/// baselines: the alias table (its hemisphere calls are slow, so it is
+/// asked for fewer samples), stratified jitter and Owen-scrambled Sobol.
 fn samplers() -> &'static [Box<dyn EnvSampler>] {
     static SAMPLERS: OnceLock<Vec<Box<dyn EnvSampler>>> = OnceLock::new();
     SAMPLERS.get_or_init(|| {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/probes/courtyard.exr");
         let probe = Arc::new(Probe::load(path, ProbeOptions::new()).unwrap());
-        ["polyomino", "polyomino-density", "independent"]
-            .iter()
-            .map(|name| {
-                let s = build(name, probe.clone()).unwrap();
-                s.prepare(true);
-                s
-            })
-            .collect()
+        [
+            "polyomino",
+            "polyomino-density",
+            "independent",
+            "jitter",
+            "sobol",
+        ]
+        .iter()
+        .map(|name| {
+            let s = build(name, probe.clone()).unwrap();
+            s.prepare(true);
+            s
+        })
+        .collect()
     })
 }
 
@@ -95,11 +101,11 @@ fn pdf_and_eval_are_finite_at_poles_corners_and_edges() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(ProptestConfig::with_cases(80))]
 
     #[test]
     fn every_sample_keeps_the_contract(
-        which in 0usize..3,
+        which in 0usize..5,
         n in 0usize..300,
         (nu, nv) in (0.0f64..1.0, 0.0f64..1.0),
         restricted in any::<bool>(),
