@@ -25,6 +25,24 @@ const JPLL: [i32; 12] = [1, 3, 5, 7, 0, 2, 4, 6, 1, 3, 5, 7];
 /// cell, whose pdf is the one `pdf(direction)` reports.
 pub(crate) const EDGE_MARGIN: f64 = 4e-6;
 
+/// Whether the face point `(x, y)` lies within [`EDGE_MARGIN`] of an edge
+/// of its cell in a grid of `side` cells per face side (face edges
+/// included): there its f32 direction may round into the neighbouring
+/// cell, so a sampler looks the direction's own cell up again.
+#[inline]
+pub(crate) fn near_cell_edge(x: f64, y: f64, side: f64) -> bool {
+    /// 1.5 · 2^52: adding and subtracting it rounds an f64 below 2^51 to
+    /// the nearest integer (`round` is a libm call on baseline x86-64, and
+    /// a float-to-integer conversion saturates with branches).
+    const ROUND: f64 = 6_755_399_441_055_744.0;
+    let margin = EDGE_MARGIN * side;
+    let near = |t: f64| {
+        let u = t * side;
+        (u - ((u + ROUND) - ROUND)).abs() < margin
+    };
+    near(x) || near(y)
+}
+
 /// Number of cells at `depth`: `12·4^depth`.
 pub fn n_cells(depth: u8) -> u64 {
     12u64 << (2 * depth as u32)

@@ -223,23 +223,24 @@ impl IndependentSampler {
     }
 
     /// A direction drawn from the table and the sphere pdf of its cell, and
-    /// whether the point lay within [`cells::EDGE_MARGIN`] of the cell's
-    /// edge (where its f32 direction may round into the next cell).
+    /// whether the point lay near the cell's edge
+    /// ([`cells::near_cell_edge`], where its f32 direction may round into
+    /// the next cell).
     fn draw(&self, rng: &mut dyn rand::Rng) -> (Vec3, f64, bool) {
         let depth = self.map.depth();
         let cell = self.alias.sample(rng.next_u64()) as u64;
         let (face, ix, iy) = cells::unnest(depth, cell);
-        let inv = 1.0 / (1u64 << depth) as f64;
+        let side = (1u64 << depth) as f64;
+        let inv = 1.0 / side;
         let bits = rng.next_u64();
-        let a = ((bits >> 40) as f64 * (1.0 / 16_777_216.0)).clamp(1e-7, 1.0 - 1e-7);
-        let b = (((bits >> 16) & 0xFF_FFFF) as f64 * (1.0 / 16_777_216.0)).clamp(1e-7, 1.0 - 1e-7);
-        let x = (ix as f64 + a) * inv;
-        let y = (iy as f64 + b) * inv;
-        let near_edge = a.min(1.0 - a).min(b).min(1.0 - b) * inv < cells::EDGE_MARGIN;
+        let a = (bits >> 40) as f64 * (1.0 / 16_777_216.0);
+        let b = ((bits >> 16) & 0xFF_FFFF) as f64 * (1.0 / 16_777_216.0);
+        let x = (ix as f64 + a.clamp(1e-7, 1.0 - 1e-7)) * inv;
+        let y = (iy as f64 + b.clamp(1e-7, 1.0 - 1e-7)) * inv;
         (
             face_xy_to_world(face, x, y),
             self.sphere_pdf_of_cell(cell),
-            near_edge,
+            cells::near_cell_edge(x, y, side),
         )
     }
 

@@ -11,7 +11,7 @@
 //! density exactly proportional to the importance, and it inverts the
 //! marginal and conditional CDFs inside a rectangle, their fallback.
 
-use crate::importance::cells::EDGE_MARGIN;
+use crate::importance::cells::near_cell_edge;
 use crate::tiling::{MAX_LEVEL, PATCH_SIDE, UNITS_PER_LEVEL0_CELL};
 use glam::DVec2;
 
@@ -193,22 +193,12 @@ impl FaceSat {
         self.cell_energy(face, ix, iy) * (self.side * self.side) as f64
     }
 
-    /// Whether the face point `xy` lies within [`EDGE_MARGIN`] of an edge
-    /// of its cell (face edges included): there the f32 direction of the
-    /// point may round into the neighbouring cell.
+    /// Whether the face point `xy` lies within
+    /// [`EDGE_MARGIN`](crate::importance::cells::EDGE_MARGIN) of an edge of
+    /// its cell (face edges included; [`near_cell_edge`]).
     #[inline]
     pub(super) fn near_cell_edge(&self, xy: DVec2) -> bool {
-        /// 1.5 · 2^52: adding and subtracting it rounds an f64 below 2^51 to
-        /// the nearest integer (`round` is a libm call on baseline x86-64,
-        /// and a float-to-integer conversion saturates with branches).
-        const ROUND: f64 = 6_755_399_441_055_744.0;
-        let side = self.side as f64;
-        let margin = EDGE_MARGIN * side;
-        let near = |t: f64| {
-            let u = t * side;
-            (u - ((u + ROUND) - ROUND)).abs() < margin
-        };
-        near(xy.x) || near(xy.y)
+        near_cell_edge(xy.x, xy.y, self.side as f64)
     }
 
     /// Cells per face side.
