@@ -1,7 +1,8 @@
 //! The edges of the public API found by a user review: probe sizes past the
 //! pixel limit, rotations too large for f32 trigonometry, directions that
-//! are not directions (NaN, infinite, zero), `Debug` output, and the
-//! hemisphere probability of a probe whose rows straddle the horizon.
+//! are not directions (NaN, infinite, zero), and `Debug` output. (The
+//! review's hemisphere probability of a probe whose rows straddle the
+//! horizon is in `hemisphere_pdf.rs`.)
 
 use glam::Vec3;
 use polyomino::probe::{MAX_PROBE_PIXELS, Probe, ProbeError, ProbeOptions, uv_to_direction};
@@ -280,44 +281,6 @@ fn every_sampler_ignores_the_length_of_a_finite_direction() {
     }
 }
 
-// ---- Finding 5: rows straddling the horizon ---------------------------------
-
-/// With constant radiance every warp-based sampler's density is uniform in
-/// `(u, v)`, so each pole's hemisphere has probability exactly ½: the
-/// restricted pdf is twice the sphere's, and sampling serves about `n`.
-#[test]
-fn warp_hemisphere_probability_of_rows_on_the_horizon() {
-    for (w, h) in [(1, 1), (2, 1), (4, 3), (8, 5)] {
-        let probe = Arc::new(Probe::constant(w, h, Vec3::ONE).unwrap());
-        for name in ["jitter", "sobol"] {
-            let s = build(name, probe.clone()).unwrap();
-            for normal in [Vec3::Y, Vec3::NEG_Y] {
-                let hemi = Hemisphere::new(normal).unwrap();
-                let d = Vec3::new(0.3, 0.5, 0.2).normalize() * normal.y.signum();
-                let (full, restricted) = (s.pdf(d, None), s.pdf(d, Some(hemi)));
-                assert!(
-                    (restricted / full - 2.0).abs() < 1e-6,
-                    "{name} {w}×{h} {normal}: pdf {restricted} vs {full} on the sphere"
-                );
-                let mut rng = Pcg64Mcg::seed_from_u64(23);
-                let mut out = Vec::new();
-                s.sample(4096, Some(hemi), &mut rng, &mut out).unwrap();
-                assert!(
-                    out.len().abs_diff(4096) < 200,
-                    "{name} {w}×{h} {normal}: {} samples",
-                    out.len()
-                );
-                // Σ w estimates the hemisphere's solid angle, 2π.
-                let omega: f64 = out.iter().map(|x| x.weight as f64).sum();
-                assert!(
-                    (omega - std::f64::consts::TAU).abs() < 0.1,
-                    "{name}: {omega}"
-                );
-            }
-        }
-    }
-}
-
 // ---- Finding 4: Debug -------------------------------------------------------
 
 #[test]
@@ -369,61 +332,6 @@ fn baseline_samplers_debug_names_and_probe_size() {
     // The shared warp prints the probe, not its CDFs.
     let warp = polyomino::sampler::warp::LatLongWarp::new(probe);
     assert!(format!("{warp:?}").len() < 400);
-}
-
-/// `P(H)` of the lat-long warp against a brute-force count over each pixel
-/// (the warp's density is uniform in `(u, v)` inside a pixel), on coarse
-/// rotated probes whose rows are tall, for tilted and vertical normals.
-#[test]
-fn warp_hemisphere_probability_matches_brute_force_on_coarse_probes() {
-    for (w, h) in [(3usize, 1usize), (4, 3), (8, 5)] {
-        let px: Vec<[f32; 3]> = (0..w * h)
-            .map(|k| [((k * 7919) % 13) as f32 + 0.5; 3])
-            .collect();
-        let options = ProbeOptions::new().rotation_degrees(17.0);
-        let probe = Arc::new(Probe::from_pixels(w, h, px, options).unwrap());
-        let s = JitterSampler::new(probe.clone());
-        // The warp's pixel weights: luminance × sin θ at the row's centre.
-        let weight = |i: usize, j: usize| {
-            let sin = (std::f64::consts::PI * (j as f64 + 0.5) / h as f64).sin();
-            probe.pixel_luminance(i, j) as f64 * sin
-        };
-        let total: f64 = (0..h)
-            .flat_map(|j| (0..w).map(move |i| (i, j)))
-            .map(|(i, j)| weight(i, j))
-            .sum();
-        let normals = [
-            Vec3::new(0.3, 0.8, 0.2),
-            Vec3::new(0.9, 0.1, 0.0),
-            Vec3::new(0.01, 1.0, 0.0),
-            Vec3::new(0.2, -1.0, 0.3),
-            Vec3::Y,
-        ];
-        for n in normals {
-            let hemi = Hemisphere::new(n).unwrap();
-            let k = 300;
-            let mut brute = 0.0;
-            for j in 0..h {
-                for i in 0..w {
-                    let mut above = 0;
-                    for a in 0..k {
-                        for b in 0..k {
-                            let u = (i as f32 + (a as f32 + 0.5) / k as f32) / w as f32;
-                            let v = (j as f32 + (b as f32 + 0.5) / k as f32) / h as f32;
-                            above += hemi.contains(probe.uv_to_direction(u, v)) as usize;
-                        }
-                    }
-                    brute += weight(i, j) / total * above as f64 / (k * k) as f64;
-                }
-            }
-            let d = hemi.normal();
-            let p_h = s.pdf(d, None) as f64 / s.pdf(d, Some(hemi)) as f64;
-            assert!(
-                (p_h - brute).abs() < 3e-3,
-                "{w}×{h} {n}: P(H) {p_h} vs {brute}"
-            );
-        }
-    }
 }
 
 /// The renderer's constant environment keeps the same contract: no density

@@ -1,10 +1,14 @@
 //! The polyomino sampler's pdf on the shipped probes: it integrates to 1
 //! over the sphere and over the hemisphere of any normal, which is what the
 //! energy above a horizon ([`polyomino::sampler::polyomino::hemisphere`])
-//! normalises it by; checked by brute force over the map's cells.
+//! normalises it by; checked by brute force over the map's cells. Also the
+//! warp baselines' hemisphere probability `P(H)` on coarse probes whose
+//! pixel rows straddle the horizon, against a brute-force count.
 
 use glam::{DVec3, Vec3};
-use polyomino::probe::world_to_healpix;
+use polyomino::probe::{Probe, ProbeOptions, world_to_healpix};
+use polyomino::sampler::build::build;
+use polyomino::sampler::jitter::JitterSampler;
 use polyomino::sampler::polyomino::Placement;
 use polyomino::sampler::polyomino::PolyominoSampler;
 use polyomino::sampler::polyomino::hemisphere::descent::centre_weight;
@@ -12,6 +16,7 @@ use polyomino::sampler::{EnvSampler, Hemisphere};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
+use std::sync::Arc;
 
 mod common;
 use common::*;
@@ -177,6 +182,97 @@ fn hemisphere_pdf_integrates_to_one_on_coarse_probes() {
             assert!(
                 (half - 1.0).abs() < 0.005,
                 "{w}×{h} (map depth {depth}), {normal:?}: {half}"
+            );
+        }
+    }
+}
+
+/// With constant radiance every warp-based sampler's density is uniform in
+/// `(u, v)`, so each pole's hemisphere has probability exactly ½: the
+/// restricted pdf is twice the sphere's, and sampling serves about `n`.
+#[test]
+fn warp_hemisphere_probability_of_rows_on_the_horizon() {
+    for (w, h) in [(1, 1), (2, 1), (4, 3), (8, 5)] {
+        let probe = Arc::new(Probe::constant(w, h, Vec3::ONE).unwrap());
+        for name in ["jitter", "sobol"] {
+            let s = build(name, probe.clone()).unwrap();
+            for normal in [Vec3::Y, Vec3::NEG_Y] {
+                let hemi = Hemisphere::new(normal).unwrap();
+                let d = Vec3::new(0.3, 0.5, 0.2).normalize() * normal.y.signum();
+                let (full, restricted) = (s.pdf(d, None), s.pdf(d, Some(hemi)));
+                assert!(
+                    (restricted / full - 2.0).abs() < 1e-6,
+                    "{name} {w}×{h} {normal}: pdf {restricted} vs {full} on the sphere"
+                );
+                let mut rng = Pcg64Mcg::seed_from_u64(23);
+                let mut out = Vec::new();
+                s.sample(4096, Some(hemi), &mut rng, &mut out).unwrap();
+                assert!(
+                    out.len().abs_diff(4096) < 200,
+                    "{name} {w}×{h} {normal}: {} samples",
+                    out.len()
+                );
+                // Σ w estimates the hemisphere's solid angle, 2π.
+                let omega: f64 = out.iter().map(|x| x.weight as f64).sum();
+                assert!(
+                    (omega - std::f64::consts::TAU).abs() < 0.1,
+                    "{name}: {omega}"
+                );
+            }
+        }
+    }
+}
+
+/// `P(H)` of the lat-long warp against a brute-force count over each pixel
+/// (the warp's density is uniform in `(u, v)` inside a pixel), on coarse
+/// rotated probes whose rows are tall, for tilted and vertical normals.
+#[test]
+fn warp_hemisphere_probability_matches_brute_force_on_coarse_probes() {
+    for (w, h) in [(3usize, 1usize), (4, 3), (8, 5)] {
+        let px: Vec<[f32; 3]> = (0..w * h)
+            .map(|k| [((k * 7919) % 13) as f32 + 0.5; 3])
+            .collect();
+        let options = ProbeOptions::new().rotation_degrees(17.0);
+        let probe = Arc::new(Probe::from_pixels(w, h, px, options).unwrap());
+        let s = JitterSampler::new(probe.clone());
+        // The warp's pixel weights: luminance × sin θ at the row's centre.
+        let weight = |i: usize, j: usize| {
+            let sin = (std::f64::consts::PI * (j as f64 + 0.5) / h as f64).sin();
+            probe.pixel_luminance(i, j) as f64 * sin
+        };
+        let total: f64 = (0..h)
+            .flat_map(|j| (0..w).map(move |i| (i, j)))
+            .map(|(i, j)| weight(i, j))
+            .sum();
+        let normals = [
+            Vec3::new(0.3, 0.8, 0.2),
+            Vec3::new(0.9, 0.1, 0.0),
+            Vec3::new(0.01, 1.0, 0.0),
+            Vec3::new(0.2, -1.0, 0.3),
+            Vec3::Y,
+        ];
+        for n in normals {
+            let hemi = Hemisphere::new(n).unwrap();
+            let k = 300;
+            let mut brute = 0.0;
+            for j in 0..h {
+                for i in 0..w {
+                    let mut above = 0;
+                    for a in 0..k {
+                        for b in 0..k {
+                            let u = (i as f32 + (a as f32 + 0.5) / k as f32) / w as f32;
+                            let v = (j as f32 + (b as f32 + 0.5) / k as f32) / h as f32;
+                            above += hemi.contains(probe.uv_to_direction(u, v)) as usize;
+                        }
+                    }
+                    brute += weight(i, j) / total * above as f64 / (k * k) as f64;
+                }
+            }
+            let d = hemi.normal();
+            let p_h = s.pdf(d, None) as f64 / s.pdf(d, Some(hemi)) as f64;
+            assert!(
+                (p_h - brute).abs() < 3e-3,
+                "{w}×{h} {n}: P(H) {p_h} vs {brute}"
             );
         }
     }

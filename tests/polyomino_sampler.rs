@@ -2,7 +2,8 @@
 //! χ² agreement of the sample histogram with n·P(cell), exact expected
 //! counts, unbiased estimates of several integrands, and sane samples at the
 //! edges of the input range. (The pdf's integrals are in `hemisphere_pdf.rs`,
-//! the bias tables in `polyomino_bias.rs`.)
+//! the bias tables in `polyomino_bias.rs`, a one-pixel sun of 1e5× the sky
+//! in `stress_sampler.rs`.)
 
 use glam::{DVec3, Vec3};
 use polyomino::importance::ImportanceMap;
@@ -490,78 +491,6 @@ fn systematic_acceptance_returns_exactly_n_on_the_sphere_and_stays_unbiased() {
     }
     // That every piece is still accepted with probability v, unbiased for
     // the same integrands as the thresholds, is `tests/polyomino_bias.rs`.
-}
-
-/// Issue 5's hot spot: a sun of 1e5× the sky in one pixel of a 1024×512
-/// probe, holding 19 % of the energy. Calls of every size return their
-/// samples (exactly n under systematic acceptance), Σ w·L stays unbiased,
-/// and no weight exceeds the sky's `E / (n·L_sky)` by more than the
-/// importance map's accuracy on a uniform sky (cell means within 1.5 % of it,
-/// `importance`'s module doc): the sun takes samples from the sky without
-/// making the sky's weights blow up.
-#[test]
-fn a_sun_of_1e5_times_the_sky_in_one_pixel() {
-    let (w, h) = (1024usize, 512usize);
-    let sun = (300usize, 140usize);
-    let rgb = (0..w * h)
-        .map(|k| {
-            if (k % w, k / w) == sun {
-                [1e5; 3]
-            } else {
-                [1.0; 3]
-            }
-        })
-        .collect();
-    let probe =
-        Arc::new(Probe::from_pixels(w, h, rgb, polyomino::probe::ProbeOptions::new()).unwrap());
-    let total = probe.integral_luminance();
-    let sun_share = 1e5 * probe.pixel_solid_angle(sun.1) / total;
-    assert!(sun_share > 0.1, "the sun holds {sun_share} of the energy");
-    for acceptance in [Acceptance::Threshold, Acceptance::Systematic] {
-        let (s, _) = sampler_with(&probe, Placement::Density, acceptance);
-        for (n, calls) in [(4usize, 4000usize), (16, 1000), (65536, 8)] {
-            let mut rng = Pcg64Mcg::seed_from_u64(n as u64);
-            let mut out = Vec::new();
-            let mut max_weight = 0.0f64;
-            let estimates: Vec<f64> = (0..calls)
-                .map(|_| {
-                    s.sample(n, None, &mut rng, &mut out).unwrap();
-                    if acceptance == Acceptance::Systematic {
-                        assert_eq!(out.len(), n);
-                    }
-                    out.iter()
-                        .map(|e| {
-                            assert!(
-                                e.weight.is_finite() && e.weight > 0.0 && e.pdf > 0.0,
-                                "{e:?}"
-                            );
-                            max_weight = max_weight.max(f64::from(e.weight));
-                            f64::from(e.weight) * f64::from(polyomino::probe::luminance(e.radiance))
-                        })
-                        .sum()
-                })
-                .collect();
-            let mean = estimates.iter().sum::<f64>() / calls as f64;
-            let var =
-                estimates.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (calls - 1) as f64;
-            let se = (var / calls as f64).sqrt();
-            let sky_weight = total / n as f64; // L_sky = 1
-            println!(
-                "{acceptance:?}, n = {n}: Σ w·L {:+.3} % ± {:.3} %, largest weight {:.4}× the sky's",
-                100.0 * (mean / total - 1.0),
-                100.0 * se / total,
-                max_weight / sky_weight
-            );
-            assert!(
-                max_weight <= sky_weight / 0.985,
-                "{max_weight} against {sky_weight}"
-            );
-            assert!(
-                (mean - total).abs() < 4.0 * se + 1e-3 * total,
-                "{mean} ± {se} against {total}"
-            );
-        }
-    }
 }
 
 /// The planar variant (issue 5: the same algorithm over the unit square with

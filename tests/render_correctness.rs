@@ -8,7 +8,7 @@ use polyomino::probe::{Probe, ProbeOptions};
 use polyomino::render::environment::build_sampler;
 use polyomino::render::rng::uniform_f32;
 use polyomino::render::scene::SceneDesc;
-use polyomino::render::{Environment, Image, RenderSettings, Scene, Strategy, render};
+use polyomino::render::{Image, RenderSettings, Scene, Strategy, render};
 use polyomino::sampler::build::SAMPLER_NAMES;
 use polyomino::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use std::f32::consts::{FRAC_1_PI, PI};
@@ -454,16 +454,6 @@ fn identical_for_any_thread_count(scene: &Scene, make: &dyn Fn() -> Box<dyn EnvS
         },
     );
     assert_ne!(bits(&one), bits(&other));
-}
-
-/// The scene's environment resolves to the probe it names.
-#[test]
-fn probe_environment_is_resolved_relative_to_the_scene() {
-    let scene = scene_from(MIS_SCENE);
-    match &scene.environment {
-        Environment::Probe { path, .. } => assert!(path.ends_with("probes/courtyard.exr")),
-        other => panic!("unexpected environment {other:?}"),
-    }
 }
 
 /// An open box of albedo 1 under a constant sky of 1 (the white furnace with

@@ -3,7 +3,7 @@
 //! mesh is exactly what its generator produces, and the CLI renders a scene
 //! to EXR + PNG and refuses unwritable outputs before rendering.
 
-use polyomino::render::{Scene, SceneError};
+use polyomino::render::{Environment, Scene, SceneError};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -30,6 +30,19 @@ fn committed_scenes_load() {
             .iter()
             .any(|m| m.specular.x > 0.0 && m.exponent == 60.0)
     );
+}
+
+/// A scene's probe path is resolved relative to the scene file, whatever
+/// the working directory.
+#[test]
+fn probe_environment_is_resolved_relative_to_the_scene() {
+    let scene = Scene::load(&scenes_dir().join("default.toml")).unwrap();
+    match &scene.environment {
+        Environment::Probe { path, .. } => {
+            assert_eq!(path, &scenes_dir().join("probes/courtyard.exr"));
+        }
+        other => panic!("unexpected environment {other:?}"),
+    }
 }
 
 #[test]

@@ -1,15 +1,20 @@
 //! Stress tests of the `EnvSampler` contract for every sampler in the factory
 //! (issue 8): n = 0, n = 1 and n = 2^24, hemispheres along ±Y, a HEALPix face corner
 //! and the polar-cap boundary, degenerate normals refused, huge counts
-//! refused, unbiased hemisphere estimates, and determinism for a given seed.
+//! refused, unbiased hemisphere estimates, determinism for a given seed, and
+//! the polyomino sampler under a sun of 1e5× the sky in one pixel.
 
 use glam::{DVec3, Vec3};
 use polyomino::probe::{Probe, ProbeOptions, healpix_to_world, luminance};
 use polyomino::sampler::build::{SAMPLER_NAMES, build};
+use polyomino::sampler::polyomino::{Acceptance, Placement};
 use polyomino::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use std::sync::Arc;
+
+mod common;
+use common::sampler_with;
 
 /// A smooth sky with a soft bright lobe, so that estimates converge quickly.
 fn test_probe() -> Arc<Probe> {
@@ -340,5 +345,77 @@ fn first_calls_from_many_rayon_tasks_do_not_deadlock_on_lazy_tables() {
             "round {round}: calls from a rayon pool did not all return within 120 s \
              (a lazily built table deadlocked)"
         );
+    }
+}
+
+/// Issue 5's hot spot: a sun of 1e5× the sky in one pixel of a 1024×512
+/// probe, holding 19 % of the energy. Calls of every size return their
+/// samples (exactly n under systematic acceptance), Σ w·L stays unbiased,
+/// and no weight exceeds the sky's `E / (n·L_sky)` by more than the
+/// importance map's accuracy on a uniform sky (cell means within 1.5 % of it,
+/// `importance`'s module doc): the sun takes samples from the sky without
+/// making the sky's weights blow up.
+#[test]
+fn a_sun_of_1e5_times_the_sky_in_one_pixel() {
+    let (w, h) = (1024usize, 512usize);
+    let sun = (300usize, 140usize);
+    let rgb = (0..w * h)
+        .map(|k| {
+            if (k % w, k / w) == sun {
+                [1e5; 3]
+            } else {
+                [1.0; 3]
+            }
+        })
+        .collect();
+    let probe =
+        Arc::new(Probe::from_pixels(w, h, rgb, polyomino::probe::ProbeOptions::new()).unwrap());
+    let total = probe.integral_luminance();
+    let sun_share = 1e5 * probe.pixel_solid_angle(sun.1) / total;
+    assert!(sun_share > 0.1, "the sun holds {sun_share} of the energy");
+    for acceptance in [Acceptance::Threshold, Acceptance::Systematic] {
+        let (s, _) = sampler_with(&probe, Placement::Density, acceptance);
+        for (n, calls) in [(4usize, 4000usize), (16, 1000), (65536, 8)] {
+            let mut rng = Pcg64Mcg::seed_from_u64(n as u64);
+            let mut out = Vec::new();
+            let mut max_weight = 0.0f64;
+            let estimates: Vec<f64> = (0..calls)
+                .map(|_| {
+                    s.sample(n, None, &mut rng, &mut out).unwrap();
+                    if acceptance == Acceptance::Systematic {
+                        assert_eq!(out.len(), n);
+                    }
+                    out.iter()
+                        .map(|e| {
+                            assert!(
+                                e.weight.is_finite() && e.weight > 0.0 && e.pdf > 0.0,
+                                "{e:?}"
+                            );
+                            max_weight = max_weight.max(f64::from(e.weight));
+                            f64::from(e.weight) * f64::from(polyomino::probe::luminance(e.radiance))
+                        })
+                        .sum()
+                })
+                .collect();
+            let mean = estimates.iter().sum::<f64>() / calls as f64;
+            let var =
+                estimates.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (calls - 1) as f64;
+            let se = (var / calls as f64).sqrt();
+            let sky_weight = total / n as f64; // L_sky = 1
+            println!(
+                "{acceptance:?}, n = {n}: Σ w·L {:+.3} % ± {:.3} %, largest weight {:.4}× the sky's",
+                100.0 * (mean / total - 1.0),
+                100.0 * se / total,
+                max_weight / sky_weight
+            );
+            assert!(
+                max_weight <= sky_weight / 0.985,
+                "{max_weight} against {sky_weight}"
+            );
+            assert!(
+                (mean - total).abs() < 4.0 * se + 1e-3 * total,
+                "{mean} ± {se} against {total}"
+            );
+        }
     }
 }

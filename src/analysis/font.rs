@@ -1,197 +1,62 @@
-//! A 5 × 7 pixel bitmap font (digits, lowercase letters, a few capitals and
-//! symbols) for tick labels and legends on the analysis plots, so the figures
-//! need no font files. Unknown characters draw as a hollow box.
+//! The typeface of the analysis figures: DejaVu Sans, embedded by the
+//! `dejavu` crate and registered once with plotters' `ab_glyph` text
+//! renderer, so a figure comes out the same on every machine, with or
+//! without system fonts. It also draws a label straight onto an `RgbImage`
+//! (the comparison crops), through the same renderer.
 
 use image::{Rgb, RgbImage};
+use plotters::prelude::*;
+use plotters::style::{FontStyle, register_font};
+use std::sync::Once;
 
-/// Glyph width in font pixels (plus one column of spacing when drawn).
-pub const GLYPH_WIDTH: u32 = 5;
-/// Glyph height in font pixels.
-pub const GLYPH_HEIGHT: u32 = 7;
+/// The family name the embedded face is registered under.
+const FAMILY: &str = "polyomino-dejavu-sans";
 
-/// The rows of `ch`, top to bottom, bit 4 the leftmost column.
-pub fn glyph(ch: char) -> [u8; 7] {
-    match ch {
-        '0' => [
-            0b01110, 0b10001, 0b10011, 0b10101, 0b11001, 0b10001, 0b01110,
-        ],
-        '1' => [
-            0b00100, 0b01100, 0b00100, 0b00100, 0b00100, 0b00100, 0b01110,
-        ],
-        '2' => [
-            0b01110, 0b10001, 0b00001, 0b00010, 0b00100, 0b01000, 0b11111,
-        ],
-        '3' => [
-            0b11111, 0b00010, 0b00100, 0b00010, 0b00001, 0b10001, 0b01110,
-        ],
-        '4' => [
-            0b00010, 0b00110, 0b01010, 0b10010, 0b11111, 0b00010, 0b00010,
-        ],
-        '5' => [
-            0b11111, 0b10000, 0b11110, 0b00001, 0b00001, 0b10001, 0b01110,
-        ],
-        '6' => [
-            0b00110, 0b01000, 0b10000, 0b11110, 0b10001, 0b10001, 0b01110,
-        ],
-        '7' => [
-            0b11111, 0b00001, 0b00010, 0b00100, 0b01000, 0b01000, 0b01000,
-        ],
-        '8' => [
-            0b01110, 0b10001, 0b10001, 0b01110, 0b10001, 0b10001, 0b01110,
-        ],
-        '9' => [
-            0b01110, 0b10001, 0b10001, 0b01111, 0b00001, 0b00010, 0b01100,
-        ],
-        '.' => [
-            0b00000, 0b00000, 0b00000, 0b00000, 0b00000, 0b01100, 0b01100,
-        ],
-        '-' => [
-            0b00000, 0b00000, 0b00000, 0b11111, 0b00000, 0b00000, 0b00000,
-        ],
-        '/' => [
-            0b00000, 0b00001, 0b00010, 0b00100, 0b01000, 0b10000, 0b00000,
-        ],
-        '(' => [
-            0b00010, 0b00100, 0b01000, 0b01000, 0b01000, 0b00100, 0b00010,
-        ],
-        ')' => [
-            0b01000, 0b00100, 0b00010, 0b00010, 0b00010, 0b00100, 0b01000,
-        ],
-        '=' => [
-            0b00000, 0b00000, 0b11111, 0b00000, 0b11111, 0b00000, 0b00000,
-        ],
-        'a' => [
-            0b00000, 0b00000, 0b01110, 0b00001, 0b01111, 0b10001, 0b01111,
-        ],
-        'b' => [
-            0b10000, 0b10000, 0b10110, 0b11001, 0b10001, 0b10001, 0b11110,
-        ],
-        'c' => [
-            0b00000, 0b00000, 0b01110, 0b10000, 0b10000, 0b10001, 0b01110,
-        ],
-        'd' => [
-            0b00001, 0b00001, 0b01101, 0b10011, 0b10001, 0b10001, 0b01111,
-        ],
-        'e' => [
-            0b00000, 0b00000, 0b01110, 0b10001, 0b11111, 0b10000, 0b01110,
-        ],
-        'f' => [
-            0b00110, 0b01001, 0b01000, 0b11100, 0b01000, 0b01000, 0b01000,
-        ],
-        'g' => [
-            0b00000, 0b01111, 0b10001, 0b10001, 0b01111, 0b00001, 0b01110,
-        ],
-        'h' => [
-            0b10000, 0b10000, 0b10110, 0b11001, 0b10001, 0b10001, 0b10001,
-        ],
-        'i' => [
-            0b00100, 0b00000, 0b01100, 0b00100, 0b00100, 0b00100, 0b01110,
-        ],
-        'j' => [
-            0b00010, 0b00000, 0b00110, 0b00010, 0b00010, 0b10010, 0b01100,
-        ],
-        'k' => [
-            0b10000, 0b10000, 0b10010, 0b10100, 0b11000, 0b10100, 0b10010,
-        ],
-        'l' => [
-            0b01100, 0b00100, 0b00100, 0b00100, 0b00100, 0b00100, 0b01110,
-        ],
-        'm' => [
-            0b00000, 0b00000, 0b11010, 0b10101, 0b10101, 0b10001, 0b10001,
-        ],
-        'n' => [
-            0b00000, 0b00000, 0b10110, 0b11001, 0b10001, 0b10001, 0b10001,
-        ],
-        'o' => [
-            0b00000, 0b00000, 0b01110, 0b10001, 0b10001, 0b10001, 0b01110,
-        ],
-        'p' => [
-            0b00000, 0b00000, 0b11110, 0b10001, 0b11110, 0b10000, 0b10000,
-        ],
-        'q' => [
-            0b00000, 0b00000, 0b01101, 0b10011, 0b01111, 0b00001, 0b00001,
-        ],
-        'r' => [
-            0b00000, 0b00000, 0b10110, 0b11001, 0b10000, 0b10000, 0b10000,
-        ],
-        's' => [
-            0b00000, 0b00000, 0b01110, 0b10000, 0b01110, 0b00001, 0b11110,
-        ],
-        't' => [
-            0b01000, 0b01000, 0b11100, 0b01000, 0b01000, 0b01001, 0b00110,
-        ],
-        'u' => [
-            0b00000, 0b00000, 0b10001, 0b10001, 0b10001, 0b10011, 0b01101,
-        ],
-        'v' => [
-            0b00000, 0b00000, 0b10001, 0b10001, 0b10001, 0b01010, 0b00100,
-        ],
-        'w' => [
-            0b00000, 0b00000, 0b10001, 0b10001, 0b10101, 0b10101, 0b01010,
-        ],
-        'x' => [
-            0b00000, 0b00000, 0b10001, 0b01010, 0b00100, 0b01010, 0b10001,
-        ],
-        'y' => [
-            0b00000, 0b00000, 0b10001, 0b10001, 0b01111, 0b00001, 0b01110,
-        ],
-        'z' => [
-            0b00000, 0b00000, 0b11111, 0b00010, 0b00100, 0b01000, 0b11111,
-        ],
-        'N' => [
-            0b10001, 0b10001, 0b11001, 0b10101, 0b10011, 0b10001, 0b10001,
-        ],
-        'P' => [
-            0b11110, 0b10001, 0b10001, 0b11110, 0b10000, 0b10000, 0b10000,
-        ],
-        'R' => [
-            0b11110, 0b10001, 0b10001, 0b11110, 0b10100, 0b10010, 0b10001,
-        ],
-        'F' => [
-            0b11111, 0b10000, 0b10000, 0b11110, 0b10000, 0b10000, 0b10000,
-        ],
-        ' ' => [
-            0b00000, 0b00000, 0b00000, 0b00000, 0b00000, 0b00000, 0b00000,
-        ],
-        _ => [
-            0b11111, 0b10001, 0b10001, 0b10001, 0b10001, 0b10001, 0b11111,
-        ],
+/// A failure drawing a figure or a label, with plotters' own message.
+#[derive(Debug, thiserror::Error)]
+#[error("drawing a figure: {0}")]
+pub struct PlotError(pub String);
+
+impl PlotError {
+    /// Wraps any plotters error.
+    pub fn from_plotters(error: impl std::fmt::Display) -> Self {
+        Self(error.to_string())
     }
 }
 
-/// The width in image pixels of `text` drawn at `scale`.
-pub fn text_width(text: &str, scale: u32) -> u32 {
-    let n = text.chars().count() as u32;
-    (n * (GLYPH_WIDTH + 1)).saturating_sub(1) * scale
+/// The embedded face at `size` pixels (the em box plotters lays text in).
+pub fn font(size: f64) -> FontDesc<'static> {
+    static REGISTER: Once = Once::new();
+    REGISTER.call_once(|| {
+        // The bytes are a TrueType file compiled into the binary; if they did
+        // not parse, every later text call would fail with plotters' error,
+        // which `text_size` and the figures return (and the tests catch).
+        let _ = register_font(FAMILY, FontStyle::Normal, dejavu::sans::regular());
+    });
+    (FAMILY, size).into_font()
 }
 
-/// Draws `text` with its top-left corner at `(x, y)`, each font pixel a
-/// `scale × scale` block; pixels outside the image are skipped.
-pub fn draw_text(image: &mut RgbImage, x: i64, y: i64, text: &str, colour: Rgb<u8>, scale: u32) {
-    let s = scale as i64;
-    for (i, ch) in text.chars().enumerate() {
-        let x0 = x + i as i64 * (GLYPH_WIDTH as i64 + 1) * s;
-        for (row, bits) in glyph(ch).iter().enumerate() {
-            for col in 0..GLYPH_WIDTH as i64 {
-                if bits & (1 << (GLYPH_WIDTH as i64 - 1 - col)) == 0 {
-                    continue;
-                }
-                for dy in 0..s {
-                    for dx in 0..s {
-                        let px = x0 + col * s + dx;
-                        let py = y + row as i64 * s + dy;
-                        if px >= 0
-                            && py >= 0
-                            && (px as u32) < image.width()
-                            && (py as u32) < image.height()
-                        {
-                            image.put_pixel(px as u32, py as u32, colour);
-                        }
-                    }
-                }
-            }
-        }
-    }
+/// The width and height in pixels that `text` takes at `size`.
+pub fn text_size(text: &str, size: f64) -> Result<(u32, u32), PlotError> {
+    font(size).box_size(text).map_err(PlotError::from_plotters)
+}
+
+/// Draws `text` at `size` with its top-left corner at `(x, y)`, blended
+/// over what is there; what falls outside the image is clipped.
+pub fn draw_label(
+    image: &mut RgbImage,
+    (x, y): (i32, i32),
+    text: &str,
+    colour: Rgb<u8>,
+    size: f64,
+) -> Result<(), PlotError> {
+    let (width, height) = image.dimensions();
+    let root = BitMapBackend::with_buffer(image.as_mut(), (width, height)).into_drawing_area();
+    let [r, g, b] = colour.0;
+    let style = font(size).color(&RGBColor(r, g, b));
+    root.draw_text(text, &style, (x, y))
+        .map_err(PlotError::from_plotters)?;
+    root.present().map_err(PlotError::from_plotters)
 }
 
 #[cfg(test)]
@@ -199,25 +64,33 @@ mod tests {
     use super::*;
 
     #[test]
-    fn glyphs_fit_five_columns_and_differ() {
-        let chars = "0123456789.-/()=abcdefghijklmnopqrstuvwxyzNPRF";
-        for c in chars.chars() {
-            assert!(glyph(c).iter().all(|&row| row < 32), "{c}");
-        }
-        let distinct: std::collections::HashSet<[u8; 7]> = chars.chars().map(glyph).collect();
-        assert_eq!(distinct.len(), chars.chars().count());
+    fn text_grows_with_its_length_and_size() {
+        let (w1, h1) = text_size("1", 16.0).unwrap();
+        let (w3, _) = text_size("1.5e-3", 16.0).unwrap();
+        let (w_big, h_big) = text_size("1", 32.0).unwrap();
+        assert!(w1 > 0 && h1 > 0);
+        assert!(w3 > 3 * w1, "{w3} vs {w1}");
+        assert!(w_big > w1 && h_big > h1);
     }
 
     #[test]
     fn draws_inside_its_box_only() {
-        let mut image = RgbImage::new(40, 20);
-        draw_text(&mut image, 2, 3, "1.5", Rgb([255, 0, 0]), 2);
-        let width = text_width("1.5", 2);
+        let mut image = RgbImage::from_pixel(80, 40, Rgb([255, 255, 255]));
+        draw_label(&mut image, (5, 6), "1.5", Rgb([255, 0, 0]), 18.0).unwrap();
+        let (w, h) = text_size("1.5", 18.0).unwrap();
+        let mut inked = 0;
         for (x, y, p) in image.enumerate_pixels() {
-            if p.0 != [0, 0, 0] {
-                assert!((2..2 + width).contains(&x) && (3..3 + 14).contains(&y));
+            if p.0 != [255, 255, 255] {
+                inked += 1;
+                // Glyph outlines reach past plotters' layout box (14 px tall
+                // at size 18) by up to a quarter of the size.
+                assert!(
+                    (1..10 + w).contains(&x) && (1..11 + h).contains(&y),
+                    "ink at ({x}, {y}) outside the {w}x{h} box at (5, 6)"
+                );
+                assert!(p.0[0] >= p.0[1] && p.0[1] == p.0[2], "not red: {p:?}");
             }
         }
-        assert!(image.pixels().any(|p| p.0 == [255, 0, 0]));
+        assert!(inked > 20, "only {inked} pixels inked");
     }
 }

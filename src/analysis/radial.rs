@@ -180,6 +180,22 @@ impl RadialSpectrum {
         })
     }
 
+    /// A spectrum of `level` at every annulus `1..=max_frequency`, for
+    /// testing what draws spectra.
+    #[cfg(test)]
+    pub(crate) fn flat(points_per_set: usize, max_frequency: usize, level: f64) -> Self {
+        Self {
+            points_per_set,
+            realisations: 1,
+            power: vec![level; max_frequency],
+            anisotropy_db: vec![0.0; max_frequency],
+            count: vec![1; max_frequency],
+            variance_of_mean: vec![0.0; max_frequency],
+            disc_radius: Vec::new(),
+            disc_mean: Vec::new(),
+        }
+    }
+
     /// Points per set, `N`.
     pub fn points_per_set(&self) -> usize {
         self.points_per_set

@@ -9,7 +9,9 @@ use anyhow::{Context, bail, ensure};
 use polyomino::analysis::compare::{
     self, ReferenceParams, ReferenceStatus, Run, SummaryRow, SweepConfig, crops, csv, reference,
 };
-use polyomino::analysis::plot::{BandPoint, BandSeries, log_log_band_plot, source_colour};
+use polyomino::analysis::plot::{
+    BandPoint, BandSeries, PlotError, log_log_band_plot, source_colour,
+};
 use polyomino::render::integrator::MAX_ENV_SAMPLES;
 use polyomino::render::{Environment, Image, RenderSettings, Scene, Strategy, film};
 use polyomino::sampler::build::SAMPLER_NAMES;
@@ -208,7 +210,12 @@ fn write_png(path: &Path, image: &image::RgbImage) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn plot(rows: &[SummaryRow], samplers: &[String], by_time: bool, seeds: u32) -> image::RgbImage {
+fn plot(
+    rows: &[SummaryRow],
+    samplers: &[String],
+    by_time: bool,
+    seeds: u32,
+) -> Result<image::RgbImage, PlotError> {
     let points: Vec<Vec<BandPoint>> = samplers
         .iter()
         .map(|s| {
@@ -241,7 +248,7 @@ fn plot(rows: &[SummaryRow], samplers: &[String], by_time: bool, seeds: u32) -> 
     } else {
         "samples per pixel"
     };
-    let y_label = format!("rmse against the reference (mean and 1 sigma band over {seeds} seeds)");
+    let y_label = format!("RMSE against the reference (mean and ±1σ band over {seeds} seeds)");
     log_log_band_plot(&series, x_label, &y_label)
 }
 
@@ -438,8 +445,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
     csv::write_csv(&csv_file, &name, &probe, &runs)?;
     let rows = compare::summarise(&runs);
-    write_png(&spp_plot, &plot(&rows, &samplers, false, args.seeds))?;
-    write_png(&time_plot, &plot(&rows, &samplers, true, args.seeds))?;
+    write_png(&spp_plot, &plot(&rows, &samplers, false, args.seeds)?)?;
+    write_png(&time_plot, &plot(&rows, &samplers, true, args.seeds)?)?;
 
     let side = args
         .crop_size
@@ -459,7 +466,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     write_png(
         &crops_file,
-        &crops::crops_image(&panels, rect, scene.exposure, 256),
+        &crops::crops_image(&panels, rect, scene.exposure, 256)?,
     )?;
 
     print_summary(&rows);

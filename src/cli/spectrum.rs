@@ -156,7 +156,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let f = analyses.first().map_or(0, |a| a.radial.max_frequency()) as f64;
     let x_max = ((f / sqrt_n).min(4.0) * 2.0).floor() / 2.0;
     save(
-        &plot::radial_plot(&curves, x_max.max(0.5)),
+        &plot::radial_plot(&curves, x_max.max(0.5))?,
         &args.out.join("radial.png"),
     )?;
 

@@ -9,7 +9,7 @@
 
 use super::CompareError;
 use super::error::relative_error_map;
-use crate::analysis::font::{GLYPH_HEIGHT, draw_text, text_width};
+use crate::analysis::font::{PlotError, draw_label, text_size};
 use crate::render::Image;
 use image::{Rgb, RgbImage};
 
@@ -76,20 +76,21 @@ pub fn choose_crop(
     ))
 }
 
-const LABEL_SCALE: u32 = 2;
+/// Label text size in pixels, and the gap around panels and labels.
+const LABEL_SIZE: f64 = 18.0;
 const GAP: u32 = 8;
 
 /// The panels `(label, image)` cropped to `rect`, each enlarged to about
-/// `panel` pixels, side by side with their labels underneath.
+/// `panel` pixels, side by side with their labels centred underneath.
 pub fn crops_image(
     panels: &[(&str, &Image)],
     rect: CropRect,
     exposure: f32,
     panel: u32,
-) -> RgbImage {
+) -> Result<RgbImage, PlotError> {
     let zoom = (panel / rect.side).max(1);
     let size = rect.side * zoom;
-    let label_h = GLYPH_HEIGHT * LABEL_SCALE + 2 * GAP;
+    let label_h = text_size("Ag", LABEL_SIZE)?.1 + 2 * GAP;
     let n = panels.len() as u32;
     let width = n * size + (n + 1) * GAP;
     let mut out = RgbImage::from_pixel(width, size + GAP + label_h, Rgb([255, 255, 255]));
@@ -111,17 +112,19 @@ pub fn crops_image(
                 }
             }
         }
-        let tw = text_width(label, LABEL_SCALE);
-        draw_text(
+        let (tw, _) = text_size(label, LABEL_SIZE)?;
+        let x = i64::from(x0) + (i64::from(size) - i64::from(tw)) / 2;
+        let y = i64::from(GAP + size + GAP);
+        let clamp = |v: i64| v.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32;
+        draw_label(
             &mut out,
-            i64::from(x0) + (i64::from(size) - i64::from(tw)) / 2,
-            i64::from(GAP + size + GAP),
+            (clamp(x), clamp(y)),
             label,
             Rgb([0, 0, 0]),
-            LABEL_SCALE,
-        );
+            LABEL_SIZE,
+        )?;
     }
-    out
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -173,7 +176,7 @@ mod tests {
             y: 1,
             side: 2,
         };
-        let out = crops_image(&[("a", &a), ("b", &b)], rect, 0.0, 20);
+        let out = crops_image(&[("a", &a), ("b", &b)], rect, 0.0, 20).unwrap();
         // zoom 10: panel 20 px, two panels and three gaps across.
         assert_eq!(out.width(), 2 * 20 + 3 * GAP);
         // Panel a: its top-left crop pixel is (1, 1) = white; the next is black.
@@ -184,5 +187,14 @@ mod tests {
             out.get_pixel(2 * GAP + 20 + 15, GAP + 15).0,
             [255, 255, 255]
         );
+        // Each label is inked in the strip under its own panel.
+        let label_rows = GAP + 20 + GAP..out.height();
+        for x_range in [GAP..GAP + 20, 2 * GAP + 20..2 * GAP + 40] {
+            let inked = x_range
+                .flat_map(|x| label_rows.clone().map(move |y| (x, y)))
+                .filter(|&(x, y)| out.get_pixel(x, y).0 != [255, 255, 255])
+                .count();
+            assert!(inked > 5, "{inked} label pixels");
+        }
     }
 }

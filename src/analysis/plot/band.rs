@@ -1,12 +1,10 @@
 //! The log-log line plot with a shaded ±σ band per line that `polyomino
 //! compare` draws for error against spp and against time, with 1-2-5 axis
-//! ranges and ticks. It shares the canvas helpers of [`super`].
+//! ranges and ticks, drawn by plotters with the helpers of [`super`].
 
-use super::{
-    BOTTOM, GRID, HEIGHT, LEFT, RIGHT, TEXT_SCALE, TOP, WIDTH, draw_legend, line, put, y_tick,
-};
-use crate::analysis::font::{GLYPH_HEIGHT, draw_text, text_width};
+use super::{PlotError, chart_builder, draw_legend, figure, house_style, legend_line, rgb};
 use image::{Rgb, RgbImage};
+use plotters::prelude::*;
 
 /// A point of a [`BandSeries`]: the value `y` at `x` and its band `[low, high]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,7 +26,9 @@ pub struct BandSeries<'a> {
 }
 
 /// Opacity of a band over the plot.
-const BAND_ALPHA: f32 = 0.25;
+const BAND_ALPHA: f64 = 0.25;
+/// Radius of a point's marker, in pixels.
+const MARKER_RADIUS: i32 = 4;
 
 /// A tick label: plain decimals from 0.001 to 99999, else `1e-4` style.
 fn log_tick_label(v: f64) -> String {
@@ -95,72 +95,25 @@ fn log_ticks(a: f64, b: f64) -> Vec<f64> {
     ticks
 }
 
-fn blend(image: &mut RgbImage, x: i64, y: i64, c: Rgb<u8>, alpha: f32) {
-    if x >= 0 && y >= 0 && (x as u32) < image.width() && (y as u32) < image.height() {
-        let p = image.get_pixel_mut(x as u32, y as u32);
-        for k in 0..3 {
-            p.0[k] = (f32::from(p.0[k]) * (1.0 - alpha) + f32::from(c.0[k]) * alpha).round() as u8;
-        }
-    }
+/// `v` clamped into `[lo, hi]`; anything not above `lo` (zero, negative,
+/// NaN) goes to `lo`, the bottom or left edge of a log axis.
+fn onto_axis(v: f64, lo: f64, hi: f64) -> f64 {
+    if v > lo { v.min(hi) } else { lo }
 }
 
 /// Lines of `series` on log-log axes (ranges covering every point and band,
 /// snapped outwards to 1-2-5 values; 1-2-5 ticks over short ranges, decade
-/// ticks over long ones),
-/// each with its band `[low, high]` shaded (a band reaching zero or below is
-/// drawn to the bottom edge; a single point gets an error bar), a marker at
-/// each point, the axis labels and a legend at the top right. Non-finite or
+/// ticks over long ones), each with its band `[low, high]` shaded (a band
+/// reaching zero or below is drawn to the bottom edge; a single point gets
+/// an error bar), a marker at each point, `y_label` as the caption above,
+/// `x_label` under the x axis, and a legend at the top right. Non-finite or
 /// non-positive `x` and `y` are left out.
-pub fn log_log_band_plot(series: &[BandSeries<'_>], x_label: &str, y_label: &str) -> RgbImage {
-    let mut image = RgbImage::from_pixel(WIDTH, HEIGHT, Rgb([255, 255, 255]));
-    let black = Rgb([0, 0, 0]);
-    let grid = GRID;
-    let text_h = (GLYPH_HEIGHT * TEXT_SCALE) as i64;
-    let left = LEFT + 20;
-    let (x0, x1) = (left, WIDTH as i64 - RIGHT);
-    let (y0, y1) = (HEIGHT as i64 - BOTTOM, TOP);
+pub fn log_log_band_plot(
+    series: &[BandSeries<'_>],
+    x_label: &str,
+    y_label: &str,
+) -> Result<RgbImage, PlotError> {
     let valid = |p: &&BandPoint| p.x.is_finite() && p.x > 0.0 && p.y.is_finite() && p.y > 0.0;
-    let (xa, xb) = snapped_log_range(
-        series
-            .iter()
-            .flat_map(|s| s.points.iter().filter(valid).map(|p| p.x)),
-    );
-    let (ya, yb) = snapped_log_range(series.iter().flat_map(|s| {
-        s.points
-            .iter()
-            .filter(valid)
-            .flat_map(|p| [p.y, p.low, p.high])
-    }));
-    let to_px = |x: f64, y: f64| -> (f64, f64) {
-        let fx = (x.log10() - xa) / (xb - xa);
-        let fy = if y > 0.0 {
-            (y.log10() - ya) / (yb - ya)
-        } else {
-            0.0
-        };
-        (
-            x0 as f64 + fx * (x1 - x0) as f64,
-            y0 as f64 - fy.clamp(0.0, 1.0) * (y0 - y1) as f64,
-        )
-    };
-    let px = |x: f64, y: f64| {
-        let (a, b) = to_px(x, y);
-        (a.round() as i64, b.round() as i64)
-    };
-
-    for t in log_ticks(xa, xb) {
-        let (x, _) = px(t, 1.0);
-        line(&mut image, (x, y1), (x, y0), grid, 1, 0);
-        line(&mut image, (x, y0), (x, y0 + 6), black, 1, 0);
-        let label = log_tick_label(t);
-        let w = text_width(&label, TEXT_SCALE) as i64;
-        draw_text(&mut image, x - w / 2, y0 + 10, &label, black, TEXT_SCALE);
-    }
-    for t in log_ticks(ya, yb) {
-        let (_, y) = px(10f64.powf(xa), t);
-        y_tick(&mut image, (x0, x1), y, &log_tick_label(t), text_h);
-    }
-
     let sorted: Vec<Vec<BandPoint>> = series
         .iter()
         .map(|s| {
@@ -169,68 +122,65 @@ pub fn log_log_band_plot(series: &[BandSeries<'_>], x_label: &str, y_label: &str
             p
         })
         .collect();
-    // Bands first, blended, so lines stay on top and overlaps show.
-    for (s, points) in series.iter().zip(&sorted) {
-        if points.len() == 1 {
-            let p = points[0];
-            let (x, top) = px(p.x, p.high);
-            let (_, bottom) = px(p.x, p.low);
-            line(&mut image, (x, top), (x, bottom), s.colour, 2, 0);
-            continue;
+    let (xa, xb) = snapped_log_range(sorted.iter().flatten().map(|p| p.x));
+    let (ya, yb) = snapped_log_range(sorted.iter().flatten().flat_map(|p| [p.y, p.low, p.high]));
+    let (x_lo, x_hi) = (10f64.powf(xa), 10f64.powf(xb));
+    let (y_lo, y_hi) = (10f64.powf(ya), 10f64.powf(yb));
+    let on_y = |v: f64| onto_axis(v, y_lo, y_hi);
+    figure(|root| {
+        let mut chart = chart_builder(root, y_label)
+            .build_cartesian_2d(
+                (x_lo..x_hi).log_scale().with_key_points(log_ticks(xa, xb)),
+                (y_lo..y_hi).log_scale().with_key_points(log_ticks(ya, yb)),
+            )
+            .map_err(PlotError::from_plotters)?;
+        house_style(&mut chart.configure_mesh())
+            .x_desc(x_label)
+            .x_label_formatter(&|v| log_tick_label(*v))
+            .y_label_formatter(&|v| log_tick_label(*v))
+            .draw()
+            .map_err(PlotError::from_plotters)?;
+        // Bands first, blended, so the lines stay on top and overlaps show.
+        for (s, points) in series.iter().zip(&sorted) {
+            let colour = rgb(s.colour);
+            let drawn = if let [p] = points.as_slice() {
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(p.x, on_y(p.low)), (p.x, on_y(p.high))],
+                    colour.stroke_width(2),
+                )))
+            } else {
+                let outline: Vec<(f64, f64)> = points
+                    .iter()
+                    .map(|p| (p.x, on_y(p.high)))
+                    .chain(points.iter().rev().map(|p| (p.x, on_y(p.low))))
+                    .collect();
+                chart.draw_series(std::iter::once(Polygon::new(
+                    outline,
+                    colour.mix(BAND_ALPHA).filled(),
+                )))
+            };
+            drawn.map_err(PlotError::from_plotters)?;
         }
-        for pair in points.windows(2) {
-            let (a, b) = (pair[0], pair[1]);
-            let (ax, ahi) = to_px(a.x, a.high);
-            let (_, alo) = to_px(a.x, a.low);
-            let (bx, bhi) = to_px(b.x, b.high);
-            let (_, blo) = to_px(b.x, b.low);
-            let (start, end) = (ax.round() as i64, bx.round() as i64);
-            // Half-open in x so that adjacent segments do not blend twice.
-            for x in start..end.max(start + 1) {
-                let t = if bx > ax {
-                    ((x as f64 - ax) / (bx - ax)).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                let hi = (ahi + t * (bhi - ahi)).round() as i64;
-                let lo = (alo + t * (blo - alo)).round() as i64;
-                for y in hi.min(lo)..=hi.max(lo) {
-                    blend(&mut image, x, y, s.colour, BAND_ALPHA);
-                }
-            }
+        for (s, points) in series.iter().zip(&sorted) {
+            let colour = rgb(s.colour);
+            chart
+                .draw_series(LineSeries::new(
+                    points.iter().map(|p| (p.x, p.y)),
+                    colour.stroke_width(2),
+                ))
+                .map_err(PlotError::from_plotters)?
+                .label(s.label)
+                .legend(legend_line(colour));
+            chart
+                .draw_series(
+                    points
+                        .iter()
+                        .map(|p| Circle::new((p.x, p.y), MARKER_RADIUS, colour.filled())),
+                )
+                .map_err(PlotError::from_plotters)?;
         }
-    }
-    line(&mut image, (x0, y0), (x1, y0), black, 1, 0);
-    line(&mut image, (x0, y0), (x0, y1), black, 1, 0);
-    for (s, points) in series.iter().zip(&sorted) {
-        let mut previous: Option<(i64, i64)> = None;
-        for p in points {
-            let here = px(p.x, p.y);
-            if let Some(prev) = previous {
-                line(&mut image, prev, here, s.colour, 2, 0);
-            }
-            for dy in -3..=3 {
-                for dx in -3..=3 {
-                    put(&mut image, here.0 + dx, here.1 + dy, s.colour);
-                }
-            }
-            previous = Some(here);
-        }
-    }
-    let w = text_width(x_label, TEXT_SCALE) as i64;
-    draw_text(
-        &mut image,
-        (x0 + x1) / 2 - w / 2,
-        y0 + 14 + text_h,
-        x_label,
-        black,
-        TEXT_SCALE,
-    );
-    draw_text(&mut image, x0, y1 - text_h - 10, y_label, black, TEXT_SCALE);
-
-    let entries: Vec<_> = series.iter().map(|s| (s.label, s.colour)).collect();
-    draw_legend(&mut image, &entries, x1, y1, text_h);
-    image
+        draw_legend(&mut chart)
+    })
 }
 
 #[cfg(test)]
@@ -270,8 +220,9 @@ mod tests {
     #[test]
     fn log_log_band_plot_draws_line_band_and_markers_where_the_data_are() {
         let red = Rgb([255, 0, 0]);
-        // y = 1/x from x = 1 to 100, band ×/÷ 2: on [1, 100] × [0.001, 10].
-        let points: Vec<BandPoint> = [1.0, 10.0, 100.0]
+        // y = 1/x from x = 1 to 100, band ×/÷ 2: a straight falling line on
+        // log-log axes, with a band of constant height around it.
+        let points: Vec<BandPoint> = [1.0, 3.0, 10.0, 30.0, 100.0]
             .iter()
             .map(|&x: &f64| BandPoint {
                 x,
@@ -288,23 +239,103 @@ mod tests {
             }],
             "x",
             "y",
+        )
+        .unwrap();
+        let (w, h) = image.dimensions();
+        // The legend sits in the top-right corner; the data line keeps out of it.
+        let in_legend = |x: u32, y: u32| x > w * 3 / 4 && y < h / 4;
+        let line: Vec<(f64, f64)> = image
+            .enumerate_pixels()
+            .filter(|&(x, y, p)| p.0 == red.0 && !in_legend(x, y))
+            .map(|(x, y, _)| (f64::from(x), f64::from(y)))
+            .collect();
+        assert!(line.len() > 300, "{} line pixels", line.len());
+        // Least-squares fit y = a + b x: a straight falling line.
+        let n = line.len() as f64;
+        let (mx, my) = line
+            .iter()
+            .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x / n, b + y / n));
+        let sxy: f64 = line.iter().map(|&(x, y)| (x - mx) * (y - my)).sum();
+        let sxx: f64 = line.iter().map(|&(x, _)| (x - mx) * (x - mx)).sum();
+        let slope = sxy / sxx;
+        let at = |x: f64| my + slope * (x - mx);
+        assert!(slope > 0.2, "slope {slope} (image y grows downwards)");
+        let worst = line
+            .iter()
+            .map(|&(x, y)| (y - at(x)).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 7.0, "a line pixel {worst} px off the fitted line");
+        let (x_min, x_max) = line
+            .iter()
+            .fold((f64::MAX, 0.0f64), |(a, b), &(x, _)| (a.min(x), b.max(x)));
+        assert!(
+            x_max - x_min > 0.6 * f64::from(w),
+            "line spans {x_min}..{x_max}"
         );
-        let (x0, x1) = (LEFT + 20, WIDTH as i64 - RIGHT);
-        let (y0, y1) = (HEIGHT as i64 - BOTTOM, TOP);
-        // y range 0.005 .. 2 (band ends), x range 1 .. 100: (10, 0.1) is the centre.
-        let mid_x = (x0 + x1) / 2;
-        let mid_y = y0 - (y0 - y1) / 2;
-        assert_eq!(
-            image.get_pixel(mid_x as u32, mid_y as u32).0,
-            red.0,
-            "marker at (10, 0.1)"
+        // The band: red at 25 % over white, on both sides of the line, and
+        // never further from it than its half-height of about 50 px.
+        let band: Vec<(f64, f64)> = image
+            .enumerate_pixels()
+            .filter(|&(x, y, p)| {
+                !in_legend(x, y)
+                    && p.0[0] == 255
+                    && (180..=200).contains(&p.0[1])
+                    && p.0[1] == p.0[2]
+            })
+            .map(|(x, y, _)| (f64::from(x), f64::from(y) - at(f64::from(x))))
+            .collect();
+        assert!(band.len() > 5_000, "{} band pixels", band.len());
+        let above = band.iter().filter(|&&(_, d)| d < -30.0).count();
+        let below = band.iter().filter(|&&(_, d)| d > 30.0).count();
+        assert!(
+            above > 500 && below > 500,
+            "band {above} above, {below} below"
         );
-        // Inside the band but off the line: tinted, neither white nor red.
-        let band_y = mid_y - (y0 - y1) / 4 / 4; // about ×1.8 above the line
-        let p = image.get_pixel((mid_x + 40) as u32, (band_y + 10) as u32).0;
-        assert!(p[0] > 200 && p[1] < 230 && p[1] > 100, "band pixel {p:?}");
-        // Far above the band: background or grid, no red tint.
-        let q = image.get_pixel((x1 - 5) as u32, (y1 + 200) as u32).0;
-        assert!(q[0] == q[1] && q[1] == q[2], "outside pixel {q:?}");
+        let far = band.iter().map(|&(_, d)| d.abs()).fold(0.0, f64::max);
+        assert!(far < 75.0, "band pixel {far} px from the line");
+    }
+
+    #[test]
+    fn a_single_point_gets_an_error_bar_and_bad_values_are_left_out() {
+        let blue = Rgb([0, 0, 255]);
+        let points = [
+            BandPoint {
+                x: 10.0,
+                y: 1.0,
+                low: -1.0,
+                high: 3.0,
+            },
+            BandPoint {
+                x: f64::NAN,
+                y: 1.0,
+                low: 0.5,
+                high: 2.0,
+            },
+        ];
+        let image = log_log_band_plot(
+            &[BandSeries {
+                label: "b",
+                colour: blue,
+                points: &points,
+            }],
+            "x",
+            "y",
+        )
+        .unwrap();
+        let (w, h) = image.dimensions();
+        let bar: Vec<(u32, u32)> = image
+            .enumerate_pixels()
+            .filter(|&(x, y, p)| p.0 == blue.0 && !(x > w * 3 / 4 && y < h / 4))
+            .map(|(x, y, _)| (x, y))
+            .collect();
+        let (x0, x1) = bar
+            .iter()
+            .fold((u32::MAX, 0), |(a, b), &(x, _)| (a.min(x), b.max(x)));
+        let (y0, y1) = bar
+            .iter()
+            .fold((u32::MAX, 0), |(a, b), &(_, y)| (a.min(y), b.max(y)));
+        // A vertical bar, reaching down to the axis for its negative low end.
+        assert!(x1 - x0 <= 10, "bar {x0}..{x1} wide");
+        assert!(y1 - y0 > h / 2, "bar {y0}..{y1} tall");
     }
 }

@@ -1,18 +1,24 @@
-//! The analysis figures, drawn directly into `image::RgbImage`: the mean
-//! periodogram (DC at the centre, DC removed, gamma-mapped grey as in the
-//! paper's Figures 6 and 7), a dot plot of one realisation, and the radially
-//! averaged power of several sources on one line plot with axes, ticks,
-//! labels (the [`super::font`] bitmap font) and a legend; and a general
-//! log-log line plot with a shaded band per line ([`log_log_band_plot`]),
-//! which `polyomino compare` uses for error against spp and against time.
+//! The analysis figures. Two are rasters written pixel by pixel into an
+//! `image::RgbImage`: the mean periodogram (DC at the centre, DC removed,
+//! gamma-mapped grey as in the paper's Figures 6 and 7) and a dot plot of
+//! one realisation. The line plots are drawn by plotters, with the
+//! [`super::font`] typeface: the radially averaged power of several sources
+//! ([`radial_plot`]), and a log-log plot with a shaded band per line
+//! ([`log_log_band_plot`]), which `polyomino compare` uses for error against
+//! spp and against time.
 
 mod band;
 
 pub use band::{BandPoint, BandSeries, log_log_band_plot};
 
-use super::font::{GLYPH_HEIGHT, draw_text, text_width};
+pub use super::font::PlotError;
+
+use super::font::font;
 use super::{Point2, periodogram::Periodogram, radial::RadialSpectrum};
 use image::{Rgb, RgbImage};
+use plotters::chart::MeshStyle;
+use plotters::coord::Shift;
+use plotters::prelude::*;
 
 /// Power mapped to full white in [`periodogram_image`].
 pub const PERIODOGRAM_WHITE_LEVEL: f64 = 2.0;
@@ -103,189 +109,148 @@ pub fn source_colour(name: &str) -> Rgb<u8> {
     }
 }
 
+/// Width and height of the line plots, in pixels.
 const WIDTH: u32 = 1000;
 const HEIGHT: u32 = 560;
-const LEFT: i64 = 70;
-const RIGHT: i64 = 20;
-const TOP: i64 = 40;
-const BOTTOM: i64 = 60;
-const TEXT_SCALE: u32 = 2;
+/// Text sizes in pixels: the caption above a plot, and tick labels, axis
+/// descriptions and legend entries.
+const CAPTION_SIZE: f64 = 20.0;
+const LABEL_SIZE: f64 = 17.0;
 /// Grid lines.
-const GRID: Rgb<u8> = Rgb([225, 225, 225]);
+const GRID: RGBColor = RGBColor(225, 225, 225);
 
-fn put(image: &mut RgbImage, x: i64, y: i64, c: Rgb<u8>) {
-    if x >= 0 && y >= 0 && (x as u32) < image.width() && (y as u32) < image.height() {
-        image.put_pixel(x as u32, y as u32, c);
-    }
+/// `c` as a plotters colour.
+fn rgb(c: Rgb<u8>) -> RGBColor {
+    RGBColor(c.0[0], c.0[1], c.0[2])
 }
 
-/// A 2-pixel-wide line from `a` to `b` (Bresenham); `dash` > 0 draws dashes
-/// of that many steps.
-fn line(image: &mut RgbImage, a: (i64, i64), b: (i64, i64), c: Rgb<u8>, width: i64, dash: i64) {
-    let (mut x, mut y) = a;
-    let (dx, dy) = ((b.0 - a.0).abs(), -(b.1 - a.1).abs());
-    let (sx, sy) = (
-        if a.0 < b.0 { 1 } else { -1 },
-        if a.1 < b.1 { 1 } else { -1 },
-    );
-    let mut err = dx + dy;
-    let mut step = 0i64;
-    loop {
-        if dash == 0 || (step / dash) % 2 == 0 {
-            for ox in 0..width {
-                for oy in 0..width {
-                    put(image, x + ox, y + oy, c);
-                }
-            }
-        }
-        step += 1;
-        if (x, y) == b {
-            break;
-        }
-        let e2 = 2 * err;
-        if e2 >= dy {
-            err += dy;
-            x += sx;
-        }
-        if e2 <= dx {
-            err += dx;
-            y += sy;
-        }
+/// Draws a `WIDTH × HEIGHT` figure on white with `draw` and returns it.
+fn figure(
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), PlotError>,
+) -> Result<RgbImage, PlotError> {
+    let mut buffer = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buffer, (WIDTH, HEIGHT)).into_drawing_area();
+        draw(&root)?;
+        root.present().map_err(PlotError::from_plotters)?;
     }
+    RgbImage::from_raw(WIDTH, HEIGHT, buffer)
+        .ok_or_else(|| PlotError("figure buffer has the wrong size".into()))
+}
+
+/// The chart builder every line plot starts from: margins, caption and
+/// room for the tick labels.
+fn chart_builder<'a, 'b>(
+    root: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    caption: &str,
+) -> ChartBuilder<'a, 'b, BitMapBackend<'b>> {
+    let mut builder = ChartBuilder::on(root);
+    builder
+        .margin(16)
+        .caption(caption, font(CAPTION_SIZE))
+        .x_label_area_size(52)
+        .y_label_area_size(72);
+    builder
+}
+
+/// The text and grid of every plot's axes: labels in the house font, grid
+/// lines at the ticks only.
+fn house_style<'m, 'a, 'b, X: Ranged, Y: Ranged, DB: DrawingBackend>(
+    mesh: &'m mut MeshStyle<'a, 'b, X, Y, DB>,
+) -> &'m mut MeshStyle<'a, 'b, X, Y, DB> {
+    mesh.label_style(font(LABEL_SIZE))
+        .axis_desc_style(font(LABEL_SIZE))
+        .bold_line_style(GRID)
+        .light_line_style(TRANSPARENT)
+}
+
+/// A legend entry's sample: a short thick line in `colour`.
+fn legend_line(colour: RGBColor) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 26, y)], colour.stroke_width(3))
+}
+
+/// The legend of the labelled series, at the top right.
+fn draw_legend<'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, BitMapBackend<'a>, CT>,
+) -> Result<(), PlotError> {
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .margin(12)
+        .legend_area_size(34)
+        .label_font(font(LABEL_SIZE))
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(160, 160, 160))
+        .draw()
+        .map_err(PlotError::from_plotters)
+}
+
+/// The number of ticks `0, 0.5, 1, …` up to `max`; given as plotters' label
+/// count, its 1-2-5 rule then picks exactly that step.
+fn half_ticks(max: f64) -> usize {
+    (max / 0.5 + 1e-9).floor() as usize + 1
 }
 
 /// The radially averaged power of `curves` against frequency / √N on
-/// `[0, x_max]`, with a dashed line at the white-noise level 1. The y range
-/// is `[0, max(3, highest point)]` rounded up to 0.5.
-pub fn radial_plot(curves: &[Curve<'_>], x_max: f64) -> RgbImage {
-    let mut image = RgbImage::from_pixel(WIDTH, HEIGHT, Rgb([255, 255, 255]));
-    let black = Rgb([0, 0, 0]);
-    let grid = GRID;
-    let (x0, x1) = (LEFT, WIDTH as i64 - RIGHT);
-    let (y0, y1) = (HEIGHT as i64 - BOTTOM, TOP);
-    let highest = curves
+/// `[0, x_max]` (`0.5` when `x_max` is not a positive number), with a
+/// dashed line at the white-noise level 1. The y range is
+/// `[0, max(3, highest point)]` rounded up to 0.5; both axes are ticked
+/// every 0.5.
+pub fn radial_plot(curves: &[Curve<'_>], x_max: f64) -> Result<RgbImage, PlotError> {
+    let x_max = if x_max.is_finite() && x_max > 0.0 {
+        x_max
+    } else {
+        0.5
+    };
+    let lines: Vec<Vec<(f64, f64)>> = curves
         .iter()
-        .flat_map(|c| {
+        .map(|c| {
             let sqrt_n = (c.radial.points_per_set() as f64).sqrt();
             c.radial
                 .power()
                 .iter()
                 .enumerate()
-                .filter(move |&(i, _)| (i + 1) as f64 / sqrt_n <= x_max)
-                .map(|(_, &p)| p)
+                .map(|(i, &p)| ((i + 1) as f64 / sqrt_n, p))
+                .take_while(|&(f, _)| f <= x_max)
+                .filter(|&(_, p)| p.is_finite())
+                .collect()
         })
-        .fold(0.0f64, f64::max);
-    let y_max = ((highest.max(3.0) * 2.0).ceil()) / 2.0;
-    let to_px = |fx: f64, p: f64| -> (i64, i64) {
-        let x = x0 as f64 + fx / x_max * (x1 - x0) as f64;
-        let y = y0 as f64 - p.clamp(0.0, y_max) / y_max * (y0 - y1) as f64;
-        (x.round() as i64, y.round() as i64)
-    };
-    let text_h = (GLYPH_HEIGHT * TEXT_SCALE) as i64;
-
-    // Grid, ticks and tick labels every 0.5 on both axes.
-    let mut t = 0.0;
-    while t <= x_max + 1e-9 {
-        let (x, _) = to_px(t, 0.0);
-        line(&mut image, (x, y1), (x, y0), grid, 1, 0);
-        line(&mut image, (x, y0), (x, y0 + 6), black, 1, 0);
-        let label = format!("{t:.1}");
-        let w = text_width(&label, TEXT_SCALE) as i64;
-        draw_text(&mut image, x - w / 2, y0 + 10, &label, black, TEXT_SCALE);
-        t += 0.5;
-    }
-    let mut t = 0.0;
-    while t <= y_max + 1e-9 {
-        let (_, y) = to_px(0.0, t);
-        y_tick(&mut image, (x0, x1), y, &format!("{t:.1}"), text_h);
-        t += 0.5;
-    }
-    // White-noise reference level.
-    let (_, y_one) = to_px(0.0, 1.0);
-    line(
-        &mut image,
-        (x0, y_one),
-        (x1, y_one),
-        Rgb([90, 90, 90]),
-        1,
-        6,
-    );
-    // Axes.
-    line(&mut image, (x0, y0), (x1, y0), black, 1, 0);
-    line(&mut image, (x0, y0), (x0, y1), black, 1, 0);
-    let xlabel = "frequency / sqrt(N)";
-    let w = text_width(xlabel, TEXT_SCALE) as i64;
-    draw_text(
-        &mut image,
-        (x0 + x1) / 2 - w / 2,
-        y0 + 14 + text_h,
-        xlabel,
-        black,
-        TEXT_SCALE,
-    );
-    draw_text(
-        &mut image,
-        x0,
-        y1 - text_h - 10,
-        "radial power (white noise = 1)",
-        black,
-        TEXT_SCALE,
-    );
-
-    for c in curves {
-        let sqrt_n = (c.radial.points_per_set() as f64).sqrt();
-        let mut previous: Option<(i64, i64)> = None;
-        for (i, &p) in c.radial.power().iter().enumerate() {
-            let f = (i + 1) as f64 / sqrt_n;
-            if f > x_max {
-                break;
-            }
-            let here = to_px(f, p);
-            if let Some(prev) = previous {
-                line(&mut image, prev, here, c.colour, 2, 0);
-            }
-            previous = Some(here);
+        .collect();
+    let highest = lines.iter().flatten().map(|&(_, p)| p).fold(0.0, f64::max);
+    let y_max = (highest.max(3.0) * 2.0).ceil() / 2.0;
+    figure(|root| {
+        let mut chart = chart_builder(root, "radial power (white noise = 1)")
+            .build_cartesian_2d(0.0..x_max, 0.0..y_max)
+            .map_err(PlotError::from_plotters)?;
+        house_style(&mut chart.configure_mesh())
+            .x_desc("frequency / √N")
+            .x_labels(half_ticks(x_max))
+            .y_labels(half_ticks(y_max))
+            .x_label_formatter(&|v| format!("{v:.1}"))
+            .y_label_formatter(&|v| format!("{v:.1}"))
+            .draw()
+            .map_err(PlotError::from_plotters)?;
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(0.0, 1.0), (x_max, 1.0)],
+                8,
+                6,
+                RGBColor(90, 90, 90).stroke_width(1),
+            ))
+            .map_err(PlotError::from_plotters)?;
+        for (c, points) in curves.iter().zip(&lines) {
+            let colour = rgb(c.colour);
+            chart
+                .draw_series(LineSeries::new(
+                    points.iter().map(|&(f, p)| (f, p.clamp(0.0, y_max))),
+                    colour.stroke_width(2),
+                ))
+                .map_err(PlotError::from_plotters)?
+                .label(c.label)
+                .legend(legend_line(colour));
         }
-    }
-
-    // Legend, top right.
-    let entries: Vec<_> = curves.iter().map(|c| (c.label, c.colour)).collect();
-    draw_legend(&mut image, &entries, x1, y1, text_h);
-    image
-}
-
-/// A horizontal grid line across `[x0, x1]` at `y`, a tick left of the axis,
-/// and its label right-aligned before it.
-fn y_tick(image: &mut RgbImage, (x0, x1): (i64, i64), y: i64, label: &str, text_h: i64) {
-    let black = Rgb([0, 0, 0]);
-    line(image, (x0, y), (x1, y), GRID, 1, 0);
-    line(image, (x0 - 6, y), (x0, y), black, 1, 0);
-    let w = text_width(label, TEXT_SCALE) as i64;
-    draw_text(image, x0 - 10 - w, y - text_h / 2, label, black, TEXT_SCALE);
-}
-
-/// A legend of coloured line samples and labels, right-aligned at `x1`,
-/// starting below `y1`.
-fn draw_legend(image: &mut RgbImage, entries: &[(&str, Rgb<u8>)], x1: i64, y1: i64, text_h: i64) {
-    let black = Rgb([0, 0, 0]);
-    let longest = entries
-        .iter()
-        .map(|(label, _)| text_width(label, TEXT_SCALE))
-        .max()
-        .unwrap_or(0) as i64;
-    let lx = x1 - longest - 50;
-    for (i, &(label, colour)) in entries.iter().enumerate() {
-        let ly = y1 + 10 + i as i64 * (text_h + 8);
-        line(
-            image,
-            (lx, ly + text_h / 2),
-            (lx + 30, ly + text_h / 2),
-            colour,
-            3,
-            0,
-        );
-        draw_text(image, lx + 38, ly, label, black, TEXT_SCALE);
-    }
+        draw_legend(&mut chart)
+    })
 }
 
 #[cfg(test)]
@@ -310,5 +275,40 @@ mod tests {
         assert_eq!(image.get_pixel(16, 48).0, [0, 0, 0]);
         assert_eq!(image.get_pixel(48, 16).0, [0, 0, 0]);
         assert_eq!(image.get_pixel(32, 32).0, [255, 255, 255]);
+    }
+
+    #[test]
+    fn radial_plot_is_linear_in_power() {
+        // Three flat spectra at 1, 2 and 3 (the top of the y range): their
+        // lines are evenly spaced rows, in that order from the bottom.
+        let colours = [Rgb([255, 0, 0]), Rgb([0, 160, 0]), Rgb([0, 0, 255])];
+        let spectra: Vec<RadialSpectrum> = (1..=3)
+            .map(|level| RadialSpectrum::flat(64, 16, f64::from(level)))
+            .collect();
+        let curves: Vec<Curve<'_>> = spectra
+            .iter()
+            .zip(colours)
+            .map(|(radial, colour)| Curve {
+                label: "s",
+                radial,
+                colour,
+            })
+            .collect();
+        let image = radial_plot(&curves, 1.5).unwrap();
+        let (w, h) = image.dimensions();
+        let row_of = |c: Rgb<u8>| {
+            let rows: Vec<u32> = image
+                .enumerate_pixels()
+                .filter(|&(x, y, p)| p.0 == c.0 && !(x > w * 3 / 4 && y < h / 3))
+                .map(|(_, y, _)| y)
+                .collect();
+            assert!(rows.len() > 200, "{} pixels of {c:?}", rows.len());
+            let (lo, hi) = (rows.iter().min().unwrap(), rows.iter().max().unwrap());
+            assert!(hi - lo <= 2, "line {lo}..{hi} not flat");
+            f64::from(lo + hi) / 2.0
+        };
+        let [r1, r2, r3] = colours.map(row_of);
+        assert!(r1 > r2 && r2 > r3, "rows {r1} {r2} {r3}");
+        assert!(((r1 - r2) - (r2 - r3)).abs() <= 1.5, "rows {r1} {r2} {r3}");
     }
 }
