@@ -76,6 +76,8 @@ fn json_lists_every_metric_for_every_source() {
         assert_eq!(csv.lines().count(), 1 + 48, "one row per annulus");
     }
     assert!(dir.path().join("radial.png").is_file());
+    let svg = std::fs::read_to_string(dir.path().join("radial.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("<polyline"));
 }
 
 #[test]

@@ -136,6 +136,18 @@ fn tiny_run_writes_results_and_caches_the_reference() {
         let image = image::open(out.join(png)).unwrap_or_else(|e| panic!("{png}: {e}"));
         assert!(image.width() > 100 && image.height() > 50, "{png}");
     }
+    // The same plots as SVG, with a legend entry per sampler.
+    for svg in ["error-vs-spp.svg", "error-vs-time.svg"] {
+        let text = std::fs::read_to_string(out.join(svg)).unwrap_or_else(|e| panic!("{svg}: {e}"));
+        assert!(
+            text.starts_with("<svg") && text.trim_end().ends_with("</svg>"),
+            "{svg}"
+        );
+        for sampler in ["polyomino", "jitter"] {
+            let label = text.lines().any(|line| line.trim() == sampler);
+            assert!(label, "{svg}: no legend entry {sampler}");
+        }
+    }
     let reference = out.join("reference.exr");
     let mtime = std::fs::metadata(&reference).unwrap().modified().unwrap();
     let record = std::fs::read_to_string(out.join("reference.toml")).unwrap();

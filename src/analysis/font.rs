@@ -10,7 +10,7 @@ use plotters::style::{FontStyle, register_font};
 use std::sync::Once;
 
 /// The family name the embedded face is registered under.
-const FAMILY: &str = "polyomino-dejavu-sans";
+const FAMILY: &str = "DejaVu Sans";
 
 /// A failure drawing a figure or a label, with plotters' own message.
 #[derive(Debug, thiserror::Error)]

@@ -1,16 +1,16 @@
 //! `polyomino compare`: run time against error for the environment
 //! samplers on one scene. Checks every input and output before rendering,
 //! obtains the reference (cached in DIR with its parameters), sweeps samplers
-//! × spp × seeds with one progress bar, then writes DIR/results.csv,
-//! DIR/error-vs-spp.png, DIR/error-vs-time.png and DIR/crops-<spp>spp.png and
-//! prints a summary table. The machinery is [`polyomino::analysis::compare`].
+//! × spp × seeds with one progress bar, then writes DIR/results.csv, the
+//! plots DIR/error-vs-spp.{png,svg} and DIR/error-vs-time.{png,svg}, and
+//! DIR/crops-<spp>spp.png, and prints a summary table. The machinery is [`polyomino::analysis::compare`].
 
 use anyhow::{Context, bail, ensure};
 use polyomino::analysis::compare::{
     self, ReferenceParams, ReferenceStatus, Run, SummaryRow, SweepConfig, crops, csv, reference,
 };
 use polyomino::analysis::plot::{
-    BandPoint, BandSeries, PlotError, log_log_band_plot, source_colour,
+    BandPoint, BandSeries, PlotError, log_log_band_plot, log_log_band_plot_svg, source_colour,
 };
 use polyomino::render::integrator::MAX_ENV_SAMPLES;
 use polyomino::render::{Environment, Image, RenderSettings, Scene, Strategy, film};
@@ -210,12 +210,19 @@ fn write_png(path: &Path, image: &image::RgbImage) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn write_svg(path: &Path, document: &str) -> anyhow::Result<()> {
+    film::write_atomically(path, |tmp| {
+        std::fs::write(tmp, document).with_context(|| format!("writing {}", path.display()))
+    })
+}
+
+/// The error plot against spp, or against time, as PNG and as SVG.
 fn plot(
     rows: &[SummaryRow],
     samplers: &[String],
     by_time: bool,
     seeds: u32,
-) -> Result<image::RgbImage, PlotError> {
+) -> Result<(image::RgbImage, String), PlotError> {
     let points: Vec<Vec<BandPoint>> = samplers
         .iter()
         .map(|s| {
@@ -249,7 +256,10 @@ fn plot(
         "samples per pixel"
     };
     let y_label = format!("RMSE against the reference (mean and ±1σ band over {seeds} seeds)");
-    log_log_band_plot(&series, x_label, &y_label)
+    Ok((
+        log_log_band_plot(&series, x_label, &y_label)?,
+        log_log_band_plot_svg(&series, x_label, &y_label)?,
+    ))
 }
 
 fn print_summary(rows: &[SummaryRow]) {
@@ -339,10 +349,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let csv_file = dir.join("results.csv");
     let spp_plot = dir.join("error-vs-spp.png");
     let time_plot = dir.join("error-vs-time.png");
+    let spp_svg = spp_plot.with_extension("svg");
+    let time_svg = time_plot.with_extension("svg");
     for path in [
         &csv_file,
         &spp_plot,
         &time_plot,
+        &spp_svg,
+        &time_svg,
         &crops_file,
         &dir.join(reference::REFERENCE_EXR),
         &dir.join(reference::REFERENCE_TOML),
@@ -445,8 +459,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
     csv::write_csv(&csv_file, &name, &probe, &runs)?;
     let rows = compare::summarise(&runs);
-    write_png(&spp_plot, &plot(&rows, &samplers, false, args.seeds)?)?;
-    write_png(&time_plot, &plot(&rows, &samplers, true, args.seeds)?)?;
+    for (by_time, png, svg) in [(false, &spp_plot, &spp_svg), (true, &time_plot, &time_svg)] {
+        let (image, document) = plot(&rows, &samplers, by_time, args.seeds)?;
+        write_png(png, &image)?;
+        write_svg(svg, &document)?;
+    }
 
     let side = args
         .crop_size
@@ -476,7 +493,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         rect.side, rect.side, rect.x, rect.y
     );
     println!(
-        "{} renders in {:.1} s -> {}, {}, {}, {}",
+        "{} renders in {:.1} s -> {}, {} (and .svg), {} (and .svg), {}",
         runs.len(),
         started.elapsed().as_secs_f64(),
         csv_file.display(),

@@ -1,7 +1,8 @@
 //! `polyomino spectrum`: analyses point sets of one or all sources on the
 //! unit torus and writes, per source, `<source>-periodogram.png`,
-//! `<source>-radial.csv` and `<source>-points.png`, plus `radial.png` with
-//! every source on one plot; prints a metrics table, or JSON with `--json`.
+//! `<source>-radial.csv` and `<source>-points.png`, plus `radial.png` and
+//! `radial.svg` with every source on one plot; prints a metrics table, or
+//! JSON with `--json`.
 
 use anyhow::Context as _;
 use polyomino::analysis::{
@@ -159,6 +160,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &plot::radial_plot(&curves, x_max.max(0.5))?,
         &args.out.join("radial.png"),
     )?;
+    let radial_svg = args.out.join("radial.svg");
+    let document = plot::radial_plot_svg(&curves, x_max.max(0.5))?;
+    polyomino::render::film::write_atomically(&radial_svg, |tmp| {
+        std::fs::write(tmp, &document).with_context(|| format!("writing {}", radial_svg.display()))
+    })?;
 
     let metrics: Vec<Metrics> = analyses.iter().map(|a| a.metrics()).collect();
     if args.json {

@@ -1,9 +1,12 @@
 //! The log-log line plot with a shaded ±σ band per line that `polyomino
 //! compare` draws for error against spp and against time, with 1-2-5 axis
-//! ranges and ticks, drawn by plotters with the helpers of [`super`].
+//! ranges and ticks, drawn by plotters in the frame of `canvas`, as PNG or
+//! SVG.
 
-use super::{PlotError, chart_builder, draw_legend, figure, house_style, legend_line, rgb};
+use super::PlotError;
+use super::canvas::{chart_builder, draw_legend, house_style, legend_line, png, rgb, svg};
 use image::{Rgb, RgbImage};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// A point of a [`BandSeries`]: the value `y` at `x` and its band `[low, high]`.
@@ -113,21 +116,60 @@ pub fn log_log_band_plot(
     x_label: &str,
     y_label: &str,
 ) -> Result<RgbImage, PlotError> {
-    let valid = |p: &&BandPoint| p.x.is_finite() && p.x > 0.0 && p.y.is_finite() && p.y > 0.0;
-    let sorted: Vec<Vec<BandPoint>> = series
-        .iter()
-        .map(|s| {
-            let mut p: Vec<BandPoint> = s.points.iter().filter(valid).copied().collect();
-            p.sort_by(|a, b| a.x.total_cmp(&b.x));
-            p
-        })
-        .collect();
-    let (xa, xb) = snapped_log_range(sorted.iter().flatten().map(|p| p.x));
-    let (ya, yb) = snapped_log_range(sorted.iter().flatten().flat_map(|p| [p.y, p.low, p.high]));
-    let (x_lo, x_hi) = (10f64.powf(xa), 10f64.powf(xb));
-    let (y_lo, y_hi) = (10f64.powf(ya), 10f64.powf(yb));
-    let on_y = |v: f64| onto_axis(v, y_lo, y_hi);
-    figure(|root| {
+    let layout = BandLayout::new(series);
+    png(|root| layout.draw(root, series, x_label, y_label))
+}
+
+/// [`log_log_band_plot`] as an SVG document.
+pub fn log_log_band_plot_svg(
+    series: &[BandSeries<'_>],
+    x_label: &str,
+    y_label: &str,
+) -> Result<String, PlotError> {
+    let layout = BandLayout::new(series);
+    svg(|root| layout.draw(root, series, x_label, y_label))
+}
+
+/// What a band plot draws, worked out once for either backend.
+struct BandLayout {
+    /// Each series' valid points, sorted by `x`.
+    sorted: Vec<Vec<BandPoint>>,
+    /// The axes' log10 ranges.
+    x_range: (f64, f64),
+    y_range: (f64, f64),
+}
+
+impl BandLayout {
+    fn new(series: &[BandSeries<'_>]) -> Self {
+        let valid = |p: &&BandPoint| p.x.is_finite() && p.x > 0.0 && p.y.is_finite() && p.y > 0.0;
+        let sorted: Vec<Vec<BandPoint>> = series
+            .iter()
+            .map(|s| {
+                let mut p: Vec<BandPoint> = s.points.iter().filter(valid).copied().collect();
+                p.sort_by(|a, b| a.x.total_cmp(&b.x));
+                p
+            })
+            .collect();
+        let x_range = snapped_log_range(sorted.iter().flatten().map(|p| p.x));
+        let y_range = snapped_log_range(sorted.iter().flatten().flat_map(|p| [p.y, p.low, p.high]));
+        Self {
+            sorted,
+            x_range,
+            y_range,
+        }
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        series: &[BandSeries<'_>],
+        x_label: &str,
+        y_label: &str,
+    ) -> Result<(), PlotError> {
+        let ((xa, xb), (ya, yb)) = (self.x_range, self.y_range);
+        let (x_lo, x_hi) = (10f64.powf(xa), 10f64.powf(xb));
+        let (y_lo, y_hi) = (10f64.powf(ya), 10f64.powf(yb));
+        let on_y = |v: f64| onto_axis(v, y_lo, y_hi);
         let mut chart = chart_builder(root, y_label)
             .build_cartesian_2d(
                 (x_lo..x_hi).log_scale().with_key_points(log_ticks(xa, xb)),
@@ -141,7 +183,7 @@ pub fn log_log_band_plot(
             .draw()
             .map_err(PlotError::from_plotters)?;
         // Bands first, blended, so the lines stay on top and overlaps show.
-        for (s, points) in series.iter().zip(&sorted) {
+        for (s, points) in series.iter().zip(&self.sorted) {
             let colour = rgb(s.colour);
             let drawn = if let [p] = points.as_slice() {
                 chart.draw_series(std::iter::once(PathElement::new(
@@ -161,7 +203,7 @@ pub fn log_log_band_plot(
             };
             drawn.map_err(PlotError::from_plotters)?;
         }
-        for (s, points) in series.iter().zip(&sorted) {
+        for (s, points) in series.iter().zip(&self.sorted) {
             let colour = rgb(s.colour);
             chart
                 .draw_series(LineSeries::new(
@@ -180,7 +222,7 @@ pub fn log_log_band_plot(
                 .map_err(PlotError::from_plotters)?;
         }
         draw_legend(&mut chart)
-    })
+    }
 }
 
 #[cfg(test)]
