@@ -1,5 +1,6 @@
 //! `polyomino spectrum` end to end: the JSON parses and holds every metric for
-//! every source (the polyomino sampler included), and the files are written.
+//! every source (the polyomino sampler included), the files are written, and
+//! an unwritable output fails before the analysis.
 
 use polyomino::analysis::report::METRIC_FIELDS;
 use std::process::Command;
@@ -124,4 +125,30 @@ fn table_is_printed_without_json() {
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(stdout.lines().next().unwrap().starts_with("source"));
     assert!(stdout.contains("jitter"));
+}
+
+/// An output that cannot be written fails before the analysis, with exit
+/// code 1 and a message naming it, and nothing else is written.
+#[test]
+fn an_unwritable_output_fails_before_any_analysis() {
+    for blocked in ["radial.svg", "lloyd-points.png"] {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir(dir.path().join(blocked)).unwrap();
+        let run = spectrum(&[
+            "--source",
+            "lloyd",
+            "-n",
+            "256",
+            "--realisations",
+            "2",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ]);
+        assert_eq!(run.status.code(), Some(1), "{blocked}");
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(stderr.contains(blocked), "{blocked}: {stderr}");
+        assert!(run.stdout.is_empty(), "{blocked}: the analysis ran");
+        let written: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert_eq!(written.len(), 1, "{blocked}: {written:?}");
+    }
 }

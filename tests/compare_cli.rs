@@ -144,7 +144,11 @@ fn tiny_run_writes_results_and_caches_the_reference() {
             "{svg}"
         );
         for sampler in ["polyomino", "jitter"] {
-            let label = text.lines().any(|line| line.trim() == sampler);
+            let label = text
+                .split("<text")
+                .skip(1)
+                .filter_map(|t| Some(t[t.find('>')? + 1..t.find("</text>")?].trim()))
+                .any(|t| t == sampler);
             assert!(label, "{svg}: no legend entry {sampler}");
         }
     }

@@ -32,8 +32,7 @@ fn committed_scenes_load() {
     );
 }
 
-/// A scene's probe path is resolved relative to the scene file, whatever
-/// the working directory.
+/// A scene's probe path is resolved against the scene file's directory.
 #[test]
 fn probe_environment_is_resolved_relative_to_the_scene() {
     let scene = Scene::load(&scenes_dir().join("default.toml")).unwrap();

@@ -25,7 +25,7 @@ impl PlotError {
 }
 
 /// The embedded face at `size` pixels (the em box plotters lays text in).
-pub fn font(size: f64) -> FontDesc<'static> {
+pub(crate) fn font(size: f64) -> FontDesc<'static> {
     static REGISTER: Once = Once::new();
     REGISTER.call_once(|| {
         // The bytes are a TrueType file compiled into the binary; if they did
@@ -36,14 +36,18 @@ pub fn font(size: f64) -> FontDesc<'static> {
     (FAMILY, size).into_font()
 }
 
-/// The width and height in pixels that `text` takes at `size`.
-pub fn text_size(text: &str, size: f64) -> Result<(u32, u32), PlotError> {
+/// The layout box of `text` at `size`, in pixels: the sum of its glyphs'
+/// advances wide, and plotters' line height `size / 1.24` tall whatever the
+/// text (ink may reach a little past it, above and below).
+pub(crate) fn text_size(text: &str, size: f64) -> Result<(u32, u32), PlotError> {
     font(size).box_size(text).map_err(PlotError::from_plotters)
 }
 
-/// Draws `text` at `size` with its top-left corner at `(x, y)`, blended
-/// over what is there; what falls outside the image is clipped.
-pub fn draw_label(
+/// Draws `text` at `size` with the top-left corner of its layout box (see
+/// [`text_size`]) at `(x, y)`, blended over what is there; ink may reach a
+/// few pixels above and left of that corner, and what falls outside the
+/// image is clipped.
+pub(crate) fn draw_label(
     image: &mut RgbImage,
     (x, y): (i32, i32),
     text: &str,

@@ -460,7 +460,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     csv::write_csv(&csv_file, &name, &probe, &runs)?;
     let rows = compare::summarise(&runs);
     for (by_time, png, svg) in [(false, &spp_plot, &spp_svg), (true, &time_plot, &time_svg)] {
-        let (image, document) = plot(&rows, &samplers, by_time, args.seeds)?;
+        let (image, document) = plot(&rows, &samplers, by_time, args.seeds)
+            .with_context(|| format!("drawing {} and its SVG", png.display()))?;
         write_png(png, &image)?;
         write_svg(svg, &document)?;
     }

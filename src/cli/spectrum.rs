@@ -116,6 +116,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating output directory {}", args.out.display()))?;
+    // Every output is checked before the analysis, which can take minutes
+    // (Lloyd, CCVT), so that an unwritable one fails at once.
+    let radial_png = args.out.join("radial.png");
+    let radial_svg = args.out.join("radial.svg");
+    let mut outputs = vec![radial_png.clone(), radial_svg.clone()];
+    for source in &sources {
+        for suffix in ["periodogram.png", "points.png", "radial.csv"] {
+            outputs.push(args.out.join(format!("{}-{suffix}", source.name())));
+        }
+    }
+    for path in &outputs {
+        polyomino::render::film::check_writable(path)?;
+    }
 
     let sqrt_n = (args.n as f64).sqrt();
     let mut analyses = Vec::with_capacity(sources.len());
@@ -156,12 +169,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .collect();
     let f = analyses.first().map_or(0, |a| a.radial.max_frequency()) as f64;
     let x_max = ((f / sqrt_n).min(4.0) * 2.0).floor() / 2.0;
-    save(
-        &plot::radial_plot(&curves, x_max.max(0.5))?,
-        &args.out.join("radial.png"),
-    )?;
-    let radial_svg = args.out.join("radial.svg");
-    let document = plot::radial_plot_svg(&curves, x_max.max(0.5))?;
+    let image = plot::radial_plot(&curves, x_max.max(0.5))
+        .with_context(|| format!("drawing {}", radial_png.display()))?;
+    save(&image, &radial_png)?;
+    let document = plot::radial_plot_svg(&curves, x_max.max(0.5))
+        .with_context(|| format!("drawing {}", radial_svg.display()))?;
     polyomino::render::film::write_atomically(&radial_svg, |tmp| {
         std::fs::write(tmp, &document).with_context(|| format!("writing {}", radial_svg.display()))
     })?;

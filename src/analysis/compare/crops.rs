@@ -90,7 +90,8 @@ pub fn crops_image(
 ) -> Result<RgbImage, PlotError> {
     let zoom = (panel / rect.side).max(1);
     let size = rect.side * zoom;
-    let label_h = text_size("Ag", LABEL_SIZE)?.1 + 2 * GAP;
+    // The layout box's height is the same for any text.
+    let label_h = text_size("reference", LABEL_SIZE)?.1 + 2 * GAP;
     let n = panels.len() as u32;
     let width = n * size + (n + 1) * GAP;
     let mut out = RgbImage::from_pixel(width, size + GAP + label_h, Rgb([255, 255, 255]));

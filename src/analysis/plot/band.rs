@@ -339,45 +339,58 @@ mod tests {
 
     #[test]
     fn a_single_point_gets_an_error_bar_and_bad_values_are_left_out() {
-        let blue = Rgb([0, 0, 255]);
-        let points = [
-            BandPoint {
-                x: 10.0,
-                y: 1.0,
-                low: -1.0,
-                high: 3.0,
-            },
-            BandPoint {
-                x: f64::NAN,
-                y: 1.0,
-                low: 0.5,
-                high: 2.0,
-            },
-        ];
+        let (blue, green) = (Rgb([0, 0, 255]), Rgb([0, 160, 0]));
+        let point = |x: f64, y: f64, low: f64, high: f64| BandPoint { x, y, low, high };
+        // Blue's band reaches below zero and a NaN point is left out; green's
+        // sets the bottom of the y range at 0.005, well below blue's point.
+        let blue_points = [point(10.0, 1.0, -1.0, 3.0), point(f64::NAN, 1.0, 0.5, 2.0)];
+        let green_points = [point(20.0, 0.01, 0.005, 0.02)];
         let image = log_log_band_plot(
-            &[BandSeries {
-                label: "b",
-                colour: blue,
-                points: &points,
-            }],
+            &[
+                BandSeries {
+                    label: "b",
+                    colour: blue,
+                    points: &blue_points,
+                },
+                BandSeries {
+                    label: "g",
+                    colour: green,
+                    points: &green_points,
+                },
+            ],
             "x",
             "y",
         )
         .unwrap();
         let (w, h) = image.dimensions();
-        let bar: Vec<(u32, u32)> = image
-            .enumerate_pixels()
-            .filter(|&(x, y, p)| p.0 == blue.0 && !(x > w * 3 / 4 && y < h / 4))
-            .map(|(x, y, _)| (x, y))
-            .collect();
-        let (x0, x1) = bar
-            .iter()
-            .fold((u32::MAX, 0), |(a, b), &(x, _)| (a.min(x), b.max(x)));
-        let (y0, y1) = bar
-            .iter()
-            .fold((u32::MAX, 0), |(a, b), &(_, y)| (a.min(y), b.max(y)));
-        // A vertical bar, reaching down to the axis for its negative low end.
-        assert!(x1 - x0 <= 10, "bar {x0}..{x1} wide");
-        assert!(y1 - y0 > h / 2, "bar {y0}..{y1} tall");
+        let extent = |c: Rgb<u8>| {
+            let ink: Vec<(u32, u32)> = image
+                .enumerate_pixels()
+                .filter(|&(x, y, p)| p.0 == c.0 && !(x > w * 3 / 4 && y < h / 4))
+                .map(|(x, y, _)| (x, y))
+                .collect();
+            assert!(!ink.is_empty(), "no {c:?}");
+            let (x0, x1) = ink
+                .iter()
+                .fold((u32::MAX, 0), |(a, b), &(x, _)| (a.min(x), b.max(x)));
+            let (y0, y1) = ink
+                .iter()
+                .fold((u32::MAX, 0), |(a, b), &(_, y)| (a.min(y), b.max(y)));
+            (x0, x1, y0, y1)
+        };
+        let (bx0, bx1, by0, by1) = extent(blue);
+        let (_, _, gy0, gy1) = extent(green);
+        // Vertical bars (with a marker); blue's runs from above green's down
+        // to the bottom of the range, where green's low end is too.
+        assert!(bx1 - bx0 <= 10, "bar {bx0}..{bx1} wide");
+        assert!(by0 < gy0, "blue top {by0}, green top {gy0}");
+        assert!(
+            by1.abs_diff(gy1) <= 2,
+            "blue bottom {by1}, green bottom {gy1}"
+        );
+        assert!(
+            by1 - by0 > 3 * (gy1 - gy0),
+            "blue {by0}..{by1}, green {gy0}..{gy1}"
+        );
     }
 }

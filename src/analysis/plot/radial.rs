@@ -43,10 +43,15 @@ struct RadialLayout {
     lines: Vec<Vec<(f64, f64)>>,
 }
 
-/// The number of ticks `0, 0.5, 1, …` up to `max`; given as plotters' label
-/// count, its 1-2-5 rule then picks exactly that step.
+/// The most tick labels on an axis.
+const MAX_TICKS: usize = 13;
+
+/// The number of ticks `0, 0.5, 1, …` up to `max`, at most [`MAX_TICKS`];
+/// given as plotters' label count, its 1-2-5 rule picks the step 0.5 up to
+/// `max` = 6 (tested), and a coarser one above, so that a spectrum with a
+/// tall spike does not get a label every 0.5.
 fn half_ticks(max: f64) -> usize {
-    (max / 0.5 + 1e-9).floor() as usize + 1
+    ((max / 0.5 + 1e-9).floor() as usize + 1).min(MAX_TICKS)
 }
 
 impl RadialLayout {
@@ -159,7 +164,7 @@ mod tests {
     }
 
     #[test]
-    fn radial_plot_svg_holds_the_lines_and_labels() {
+    fn radial_plot_svg_holds_the_lines_labels_and_ticks() {
         let radial = RadialSpectrum::flat(64, 16, 1.5);
         let curves = [Curve {
             label: "jitter & co",
@@ -169,10 +174,66 @@ mod tests {
         let svg = radial_plot_svg(&curves, 1.5).unwrap();
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
         assert!(svg.contains("<polyline"), "no line");
-        assert!(svg.contains("#1F77B4"), "no line in the curve's colour");
-        let has_line = |t: &str| svg.lines().any(|line| line.trim() == t);
-        assert!(has_line("jitter &amp; co"), "legend text not escaped");
-        assert!(has_line("frequency / √N"));
-        assert!(svg.contains("font-family=\"DejaVu Sans\""));
+        let lower = svg.to_lowercase();
+        assert!(lower.contains("#1f77b4"), "no line in the curve's colour");
+        assert!(svg.contains("DejaVu Sans"), "font family not named");
+        let texts = svg_texts(&svg);
+        for t in [
+            "jitter &amp; co",
+            "frequency / √N",
+            "radial power (white noise = 1)",
+        ] {
+            assert!(texts.iter().any(|x| x == t), "no text {t:?} in {texts:?}");
+        }
+        // Ticks every 0.5: x to 1.5, y to 3.0 (the floor of the y range).
+        let ticks: Vec<&str> = texts
+            .iter()
+            .map(String::as_str)
+            .filter(|t| t.parse::<f64>().is_ok())
+            .collect();
+        for t in ["0.0", "0.5", "1.0", "1.5", "2.0", "2.5", "3.0"] {
+            assert!(ticks.contains(&t), "no tick {t} in {ticks:?}");
+        }
+        assert!(
+            !ticks.contains(&"0.2") && !ticks.contains(&"3.5"),
+            "{ticks:?}"
+        );
+    }
+
+    #[test]
+    fn half_steps_up_to_six_and_a_tall_spike_gets_fewer_ticks() {
+        // (level, expected step, y labels above 0.5)
+        for (level, step, count) in [(6.0, 0.5, 11), (40.0, 5.0, 8)] {
+            let radial = RadialSpectrum::flat(64, 16, level);
+            let curves = [Curve {
+                label: "s",
+                radial: &radial,
+                colour: Rgb([0, 0, 0]),
+            }];
+            let svg = radial_plot_svg(&curves, 0.5).unwrap();
+            // The y ticks: every label above 0.5 (the x axis ends there).
+            let mut y: Vec<f64> = svg_texts(&svg)
+                .iter()
+                .filter_map(|t| t.parse::<f64>().ok())
+                .filter(|&v| v > 0.5)
+                .collect();
+            y.sort_by(f64::total_cmp);
+            assert_eq!(y.len(), count, "level {level}: {y:?}");
+            assert!(
+                y.windows(2).all(|w| (w[1] - w[0] - step).abs() < 1e-9),
+                "{y:?}"
+            );
+        }
+    }
+
+    /// The text content of every `<text>` element of an SVG document.
+    fn svg_texts(svg: &str) -> Vec<String> {
+        svg.split("<text")
+            .skip(1)
+            .filter_map(|t| {
+                let body = &t[t.find('>')? + 1..t.find("</text>")?];
+                Some(body.trim().to_owned())
+            })
+            .collect()
     }
 }
