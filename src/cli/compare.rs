@@ -255,7 +255,12 @@ fn plot(
     } else {
         "samples per pixel"
     };
-    let y_label = format!("RMSE against the reference (mean and ±1σ band over {seeds} seeds)");
+    let over = if seeds == 1 {
+        "1 seed".to_owned()
+    } else {
+        format!("{seeds} seeds")
+    };
+    let y_label = format!("RMSE against the reference (mean and ±1σ band over {over})");
     Ok((
         log_log_band_plot(&series, x_label, &y_label)?,
         log_log_band_plot_svg(&series, x_label, &y_label)?,
