@@ -2,7 +2,8 @@
 //! 512-wide courtyard probe): the CSV's header and row count, finite errors,
 //! the plots and crops, the reference cache (hit on a second run without a
 //! re-render, miss when --reference-spp changes), error falling with spp,
-//! and one-line exit-1 errors for bad inputs before anything is rendered.
+//! `--replot` from the CSV alone, and one-line exit-1 errors for bad inputs
+//! before anything is rendered.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -271,4 +272,77 @@ fn bad_inputs_exit_1_with_a_one_line_cause_before_rendering() {
         );
         assert!(!stdout(&o).contains("reference:"), "{args:?}");
     }
+}
+
+/// `--replot` redraws the plots from results.csv alone: the same bytes as
+/// the run that wrote it, the tables printed again, nothing rendered; with
+/// no results.csv, or a broken one, it fails naming the file.
+#[test]
+fn replot_redraws_the_plots_from_the_csv_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = tiny_scene(dir.path());
+    let out = dir.path().join("out");
+    let (scene_s, out_s) = (scene.to_str().unwrap(), out.to_str().unwrap());
+    let run = compare(&[
+        scene_s,
+        "--spp",
+        "1,4",
+        "--seeds",
+        "2",
+        "--direct-only",
+        "--reference-spp",
+        "16",
+        "--out",
+        out_s,
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let plots = [
+        "error-vs-spp.png",
+        "error-vs-spp.svg",
+        "error-vs-time.png",
+        "error-vs-time.svg",
+    ];
+    let before: Vec<Vec<u8>> = plots
+        .iter()
+        .map(|p| std::fs::read(out.join(p)).unwrap())
+        .collect();
+    for p in plots {
+        std::fs::remove_file(out.join(p)).unwrap();
+    }
+    let reference = std::fs::metadata(out.join("reference.exr"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    let replot = compare(&[scene_s, "--replot", "--out", out_s]);
+    assert!(replot.status.success(), "{}", stderr(&replot));
+    for (p, bytes) in plots.iter().zip(&before) {
+        assert!(std::fs::read(out.join(p)).unwrap() == *bytes, "{p} differs");
+    }
+    let text = stdout(&replot);
+    assert!(text.contains("RMSE / other sampler's RMSE"), "{text}");
+    assert!(!text.contains("reference:"), "{text}");
+    assert_eq!(
+        std::fs::metadata(out.join("reference.exr"))
+            .unwrap()
+            .modified()
+            .unwrap(),
+        reference
+    );
+
+    std::fs::write(out.join("results.csv"), "scene,probe\n").unwrap();
+    let broken = compare(&[scene_s, "--replot", "--out", out_s]);
+    assert_eq!(broken.status.code(), Some(1));
+    assert!(
+        stderr(&broken).contains("results.csv"),
+        "{}",
+        stderr(&broken)
+    );
+    std::fs::remove_file(out.join("results.csv")).unwrap();
+    let missing = compare(&[scene_s, "--replot", "--out", out_s]);
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(
+        stderr(&missing).contains("results.csv"),
+        "{}",
+        stderr(&missing)
+    );
 }

@@ -38,6 +38,8 @@ pub enum CompareError {
     Read { path: PathBuf, reason: String },
     #[error("cannot write {path}: {reason}")]
     Write { path: PathBuf, reason: String },
+    #[error("results row {row}: {reason}")]
+    Csv { row: usize, reason: String },
     #[error(transparent)]
     Film(#[from] crate::render::film::FilmError),
     #[error(transparent)]

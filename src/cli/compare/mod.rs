@@ -3,18 +3,20 @@
 //! obtains the reference (cached in DIR with its parameters), sweeps samplers
 //! × spp × seeds with one progress bar, then writes DIR/results.csv, the
 //! plots DIR/error-vs-spp.{png,svg} and DIR/error-vs-time.{png,svg}, and
-//! DIR/crops-<spp>spp.png, and prints a summary table. The machinery is [`polyomino::analysis::compare`].
+//! DIR/crops-<spp>spp.png, and prints a summary table; `--replot` redraws
+//! the plots and tables from an earlier run's DIR/results.csv
+//! (`report.rs`). The machinery is [`polyomino::analysis::compare`].
+
+mod report;
 
 use anyhow::{Context, bail, ensure};
 use polyomino::analysis::compare::{
-    self, ReferenceParams, ReferenceStatus, Run, SummaryRow, SweepConfig, crops, csv, reference,
-};
-use polyomino::analysis::plot::{
-    BandPoint, BandSeries, PlotError, log_log_band_plot, log_log_band_plot_svg, source_colour,
+    self, ReferenceParams, ReferenceStatus, Run, SweepConfig, crops, csv, reference,
 };
 use polyomino::render::integrator::MAX_ENV_SAMPLES;
 use polyomino::render::{Environment, Image, RenderSettings, Scene, Strategy, film};
 use polyomino::sampler::build::SAMPLER_NAMES;
+use report::{PlotFiles, print_ratios, print_summary, write_png};
 use std::collections::HashMap;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -69,6 +71,10 @@ pub struct Args {
     /// Worker threads, 1 to 1024 (default: all cores).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=super::MAX_THREADS))]
     pub threads: Option<u32>,
+    /// Render nothing: redraw the plots and tables from DIR/results.csv of an
+    /// earlier run (the crops need the images and are left as they are).
+    #[arg(long)]
+    pub replot: bool,
 }
 
 /// Parses `1,2,4` or `1,2,...,256` (the ratio of the first two continued).
@@ -198,130 +204,18 @@ fn nearest_spp(spps: &[u32], wanted: u32) -> u32 {
         .expect("the spp list is not empty")
 }
 
-fn write_png(path: &Path, image: &image::RgbImage) -> anyhow::Result<()> {
-    film::write_atomically(path, |tmp| {
-        image
-            .save_with_format(tmp, image::ImageFormat::Png)
-            .map_err(|e| film::FilmError::Encode {
-                path: path.to_path_buf(),
-                reason: e.to_string(),
-            })
-    })?;
-    Ok(())
-}
-
-fn write_svg(path: &Path, document: &str) -> anyhow::Result<()> {
-    film::write_atomically(path, |tmp| {
-        std::fs::write(tmp, document).with_context(|| format!("writing {}", path.display()))
-    })
-}
-
-/// The error plot against spp, or against time, as PNG and as SVG.
-fn plot(
-    rows: &[SummaryRow],
-    samplers: &[String],
-    by_time: bool,
-    seeds: u32,
-) -> Result<(image::RgbImage, String), PlotError> {
-    let points: Vec<Vec<BandPoint>> = samplers
-        .iter()
-        .map(|s| {
-            rows.iter()
-                .filter(|r| &r.sampler == s)
-                .map(|r| BandPoint {
-                    x: if by_time {
-                        r.seconds_mean
-                    } else {
-                        f64::from(r.spp)
-                    },
-                    y: r.rmse_mean,
-                    low: r.rmse_mean - r.rmse_sigma,
-                    high: r.rmse_mean + r.rmse_sigma,
-                })
-                .collect()
-        })
-        .collect();
-    let series: Vec<BandSeries<'_>> = samplers
-        .iter()
-        .zip(&points)
-        .map(|(s, p)| BandSeries {
-            label: s,
-            colour: source_colour(s),
-            points: p,
-        })
-        .collect();
-    let x_label = if by_time {
-        "seconds per render (mean over seeds)"
-    } else {
-        "samples per pixel"
-    };
-    let over = if seeds == 1 {
-        "1 seed".to_owned()
-    } else {
-        format!("{seeds} seeds")
-    };
-    let y_label = format!("RMSE against the reference (mean and ±1σ band over {over})");
-    Ok((
-        log_log_band_plot(&series, x_label, &y_label)?,
-        log_log_band_plot_svg(&series, x_label, &y_label)?,
-    ))
-}
-
-fn print_summary(rows: &[SummaryRow]) {
-    println!(
-        "{:<12} {:>6} {:>24} {:>12} {:>10}",
-        "sampler", "spp", "rmse mean ± σ", "relmse mean", "seconds"
-    );
-    for r in rows {
-        println!(
-            "{:<12} {:>6} {:>11.5} ± {:<10.5} {:>12.5} {:>10.3}",
-            r.sampler, r.spp, r.rmse_mean, r.rmse_sigma, r.relmse_mean, r.seconds_mean
-        );
-    }
-}
-
-/// The RMSE ratios of the first sampler to each other one, at equal spp and
-/// at equal time (the other's RMSE read off its error-against-time curve at
-/// the first's render time; `-` outside the time range it was measured over).
-fn print_ratios(rows: &[SummaryRow], samplers: &[String]) {
-    let Some((first, others)) = samplers.split_first() else {
-        return;
-    };
-    if others.is_empty() {
-        return;
-    }
-    println!("{first} RMSE / other sampler's RMSE (below 1: {first} is better):");
-    let mut header = format!("{:>6}", "spp");
-    for o in others {
-        header.push_str(&format!(
-            " {:>16} {:>16}",
-            format!("{o} =spp"),
-            format!("{o} =time")
-        ));
-    }
-    println!("{header}");
-    for r in rows.iter().filter(|r| &r.sampler == first) {
-        let mut line = format!("{:>6}", r.spp);
-        for o in others {
-            let equal_spp = rows
-                .iter()
-                .find(|x| &x.sampler == o && x.spp == r.spp)
-                .map(|x| r.rmse_mean / x.rmse_mean);
-            let equal_time =
-                compare::rmse_at_time(rows, o, r.seconds_mean).map(|e| r.rmse_mean / e);
-            let cell = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.3}"));
-            line.push_str(&format!(
-                " {:>16} {:>16}",
-                cell(equal_spp),
-                cell(equal_time)
-            ));
-        }
-        println!("{line}");
-    }
+/// `--out`, or `compare/<scene name>`.
+fn output_dir(args: &Args) -> PathBuf {
+    args.out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("compare").join(scene_name(&args.scene)))
 }
 
 /// Runs `polyomino compare`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.replot {
+        return report::replot(&output_dir(&args));
+    }
     // Every input and output is checked before anything is rendered.
     let samplers = args.samplers.0.clone();
     let spps = args.spp.0.clone();
@@ -343,29 +237,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (None, None) => {}
     }
     let name = scene_name(&args.scene);
-    let dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("compare").join(&name));
+    let dir = output_dir(&args);
     std::fs::create_dir_all(&dir)
         .with_context(|| format!("cannot create the output directory {}", dir.display()))?;
     let crop_spp = nearest_spp(&spps, args.crop_spp);
     let crops_file = dir.join(format!("crops-{crop_spp}spp.png"));
     let csv_file = dir.join("results.csv");
-    let spp_plot = dir.join("error-vs-spp.png");
-    let time_plot = dir.join("error-vs-time.png");
-    let spp_svg = spp_plot.with_extension("svg");
-    let time_svg = time_plot.with_extension("svg");
-    for path in [
-        &csv_file,
-        &spp_plot,
-        &time_plot,
-        &spp_svg,
-        &time_svg,
+    let plots = PlotFiles::in_dir(&dir);
+    for path in plots.all().into_iter().chain([
+        csv_file.as_path(),
         &crops_file,
         &dir.join(reference::REFERENCE_EXR),
         &dir.join(reference::REFERENCE_TOML),
-    ] {
+    ]) {
         film::check_writable(path)?;
     }
     let settings = RenderSettings {
@@ -464,12 +348,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
     csv::write_csv(&csv_file, &name, &probe, &runs)?;
     let rows = compare::summarise(&runs);
-    for (by_time, png, svg) in [(false, &spp_plot, &spp_svg), (true, &time_plot, &time_svg)] {
-        let (image, document) = plot(&rows, &samplers, by_time, args.seeds)
-            .with_context(|| format!("drawing {} and its SVG", png.display()))?;
-        write_png(png, &image)?;
-        write_svg(svg, &document)?;
-    }
+    plots.write(&rows, &samplers, args.seeds)?;
 
     let side = args
         .crop_size
@@ -503,8 +382,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         runs.len(),
         started.elapsed().as_secs_f64(),
         csv_file.display(),
-        spp_plot.display(),
-        time_plot.display(),
+        plots.spp_png.display(),
+        plots.time_png.display(),
         crops_file.display()
     );
     Ok(())
