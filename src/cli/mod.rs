@@ -8,12 +8,35 @@ pub mod spectrum;
 pub mod tiling;
 pub mod zoneplate;
 
-use std::path::PathBuf;
+use anyhow::Context as _;
+use std::path::{Path, PathBuf};
 
 /// Most worker threads `--threads` accepts in `render` and `compare` (rayon
 /// would try to start any number, and a typo such as 100000 would exhaust
 /// the process's limits).
 const MAX_THREADS: i64 = 1024;
+
+/// Writes `image` to `path` as a PNG, atomically (a temporary file renamed
+/// into place).
+pub(crate) fn write_png<P, C>(path: &Path, image: &image::ImageBuffer<P, C>) -> anyhow::Result<()>
+where
+    P: image::PixelWithColorType,
+    [P::Subpixel]: image::EncodableLayout,
+    C: std::ops::Deref<Target = [P::Subpixel]>,
+{
+    polyomino::render::film::write_atomically(path, |tmp| {
+        image
+            .save_with_format(tmp, image::ImageFormat::Png)
+            .with_context(|| format!("writing {}", path.display()))
+    })
+}
+
+/// Writes `text` to `path`, atomically (CSV tables, SVG figures).
+pub(crate) fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
+    polyomino::render::film::write_atomically(path, |tmp| {
+        std::fs::write(tmp, text).with_context(|| format!("writing {}", path.display()))
+    })
+}
 
 /// Parses an OpenEXR output path (`--out`).
 pub(crate) fn exr_path(s: &str) -> Result<PathBuf, String> {

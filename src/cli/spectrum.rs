@@ -4,13 +4,14 @@
 //! `radial.svg` with every source on one plot; prints a metrics table, or
 //! JSON with `--json`.
 
+use super::{write_png, write_text};
 use anyhow::Context as _;
 use polyomino::analysis::{
     self, CcvtParams, LloydParams, Metrics, RunReport, SourceKind,
     plot::{self, Curve},
     report,
 };
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Which source(s) to analyse.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -75,14 +76,6 @@ fn kinds(source: SourceArg) -> Vec<SourceKind> {
     }
 }
 
-fn save(image: &image::RgbImage, path: &Path) -> anyhow::Result<()> {
-    polyomino::render::film::write_atomically(path, |tmp| {
-        image
-            .save_with_format(tmp, image::ImageFormat::Png)
-            .with_context(|| format!("writing {}", path.display()))
-    })
-}
-
 /// Runs `polyomino spectrum`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     // The library refuses these too; here the message names the flags.
@@ -143,19 +136,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("analysing source `{}`", source.name()))?;
         let name = &analysis.name;
         let extent = (4.0 * sqrt_n).ceil() as usize;
-        save(
-            &plot::periodogram_image(&analysis.periodogram, extent, 512),
+        write_png(
             &args.out.join(format!("{name}-periodogram.png")),
+            &plot::periodogram_image(&analysis.periodogram, extent, 512),
         )?;
-        save(
-            &plot::points_image(&analysis.first_set, 512),
+        write_png(
             &args.out.join(format!("{name}-points.png")),
+            &plot::points_image(&analysis.first_set, 512),
         )?;
-        let csv_path = args.out.join(format!("{name}-radial.csv"));
-        polyomino::render::film::write_atomically(&csv_path, |tmp| {
-            std::fs::write(tmp, report::radial_csv(&analysis.radial))
-                .with_context(|| format!("writing {}", csv_path.display()))
-        })?;
+        write_text(
+            &args.out.join(format!("{name}-radial.csv")),
+            &report::radial_csv(&analysis.radial),
+        )?;
         analyses.push(analysis);
     }
 
@@ -171,12 +163,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let x_max = ((f / sqrt_n).min(4.0) * 2.0).floor() / 2.0;
     let image = plot::radial_plot(&curves, x_max.max(0.5))
         .with_context(|| format!("drawing {}", radial_png.display()))?;
-    save(&image, &radial_png)?;
+    write_png(&radial_png, &image)?;
     let document = plot::radial_plot_svg(&curves, x_max.max(0.5))
         .with_context(|| format!("drawing {}", radial_svg.display()))?;
-    polyomino::render::film::write_atomically(&radial_svg, |tmp| {
-        std::fs::write(tmp, &document).with_context(|| format!("writing {}", radial_svg.display()))
-    })?;
+    write_text(&radial_svg, &document)?;
 
     let metrics: Vec<Metrics> = analyses.iter().map(|a| a.metrics()).collect();
     if args.json {

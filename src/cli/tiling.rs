@@ -161,11 +161,7 @@ fn save_side_by_side(panels: &[RgbImage], path: &std::path::Path) -> anyhow::Res
         image::imageops::replace(&mut image, panel, i64::from(x), i64::from(PANEL_GAP));
         x += panel.width() + PANEL_GAP;
     }
-    polyomino::render::film::write_atomically(path, |tmp| {
-        image
-            .save_with_format(tmp, image::ImageFormat::Png)
-            .with_context(|| format!("writing {}", path.display()))
-    })
+    super::write_png(path, &image)
 }
 
 /// Yellow for scheme 0, blue for scheme 1; mirrored pieces a shade darker.

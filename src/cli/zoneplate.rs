@@ -38,11 +38,7 @@ pub struct Args {
 }
 
 fn save(image: &GreyImage, path: &Path) -> anyhow::Result<()> {
-    let png = image.to_png_image();
-    polyomino::render::film::write_atomically(path, |tmp| {
-        png.save_with_format(tmp, image::ImageFormat::Png)
-            .with_context(|| format!("writing {}", path.display()))
-    })
+    super::write_png(path, &image.to_png_image())
 }
 
 /// Runs `polyomino zoneplate`.

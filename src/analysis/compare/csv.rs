@@ -107,6 +107,26 @@ fn records(text: &str) -> Result<Vec<Vec<String>>, String> {
     Ok(records)
 }
 
+/// The run of one row's fields (as many as [`HEADER`] has), or what is
+/// wrong with the first field that is not a number.
+fn parse_run(fields: &[String]) -> Result<Run, String> {
+    fn number<T: std::str::FromStr>(fields: &[String], k: usize) -> Result<T, String> {
+        fields[k].parse().map_err(|_| {
+            let name = HEADER.split(',').nth(k).unwrap_or("field");
+            format!("{name} `{}` is not a number", fields[k])
+        })
+    }
+    Ok(Run {
+        sampler: fields[2].clone(),
+        spp: number(fields, 3)?,
+        seed: number(fields, 4)?,
+        rmse: number(fields, 5)?,
+        relmse: number(fields, 6)?,
+        seconds: number(fields, 7)?,
+        rays: number(fields, 8)?,
+    })
+}
+
 /// Parses what [`to_csv`] writes: the header [`HEADER`], then one run per
 /// row. An error names the row (1 is the header) and the field.
 pub fn from_csv(text: &str) -> Result<ResultsCsv, CompareError> {
@@ -136,27 +156,7 @@ pub fn from_csv(text: &str) -> Result<ResultsCsv, CompareError> {
                 format!("{} fields, not {}", fields.len(), header.len()),
             ));
         }
-        fn number<T: std::str::FromStr>(fields: &[String], k: usize) -> Result<T, String> {
-            fields[k].parse().map_err(|_| {
-                format!(
-                    "{} `{}` is not a number",
-                    HEADER.split(',').nth(k).unwrap_or("field"),
-                    fields[k]
-                )
-            })
-        }
-        let run = (|| {
-            Ok::<Run, String>(Run {
-                sampler: fields[2].clone(),
-                spp: number(fields, 3)?,
-                seed: number(fields, 4)?,
-                rmse: number(fields, 5)?,
-                relmse: number(fields, 6)?,
-                seconds: number(fields, 7)?,
-                rays: number(fields, 8)?,
-            })
-        })()
-        .map_err(|reason| error(row, reason))?;
+        let run = parse_run(fields).map_err(|reason| error(row, reason))?;
         if parsed.runs.is_empty() {
             parsed.scene = fields[0].clone();
             parsed.probe = fields[1].clone();

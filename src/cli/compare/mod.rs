@@ -9,6 +9,7 @@
 
 mod report;
 
+use super::write_png;
 use anyhow::{Context, bail, ensure};
 use polyomino::analysis::compare::{
     self, ReferenceParams, ReferenceStatus, Run, SweepConfig, crops, csv, reference,
@@ -16,7 +17,7 @@ use polyomino::analysis::compare::{
 use polyomino::render::integrator::MAX_ENV_SAMPLES;
 use polyomino::render::{Environment, Image, RenderSettings, Scene, Strategy, film};
 use polyomino::sampler::build::SAMPLER_NAMES;
-use report::{PlotFiles, print_ratios, print_summary, write_png};
+use report::{PlotFiles, print_ratios, print_summary};
 use std::collections::HashMap;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};

@@ -3,6 +3,7 @@
 //! `--replot`, which redraws the plots and tables from an earlier run's
 //! `results.csv` without rendering anything.
 
+use crate::cli::{write_png, write_text};
 use anyhow::{Context, ensure};
 use polyomino::analysis::compare::{self, SummaryRow, csv};
 use polyomino::analysis::plot::{
@@ -49,7 +50,7 @@ impl PlotFiles {
             let (image, document) = plot(rows, samplers, by_time, seeds)
                 .with_context(|| format!("drawing {} and its SVG", png.display()))?;
             write_png(png, &image)?;
-            write_svg(svg, &document)?;
+            write_text(svg, &document)?;
         }
         Ok(())
     }
@@ -103,24 +104,6 @@ pub(super) fn replot(dir: &Path) -> anyhow::Result<()> {
         files.time_png.display()
     );
     Ok(())
-}
-
-pub(super) fn write_png(path: &Path, image: &image::RgbImage) -> anyhow::Result<()> {
-    film::write_atomically(path, |tmp| {
-        image
-            .save_with_format(tmp, image::ImageFormat::Png)
-            .map_err(|e| film::FilmError::Encode {
-                path: path.to_path_buf(),
-                reason: e.to_string(),
-            })
-    })?;
-    Ok(())
-}
-
-fn write_svg(path: &Path, document: &str) -> anyhow::Result<()> {
-    film::write_atomically(path, |tmp| {
-        std::fs::write(tmp, document).with_context(|| format!("writing {}", path.display()))
-    })
 }
 
 /// The error plot against spp, or against time, as PNG and as SVG.
