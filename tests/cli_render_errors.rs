@@ -246,6 +246,46 @@ fn render_warning_about_a_missing_mtl_names_it() {
     assert!(warning.contains("looks.mtl"), "{warning}");
 }
 
+/// MTL colours tobj cannot read on its own: `Kd 0.8` (one value for all
+/// three channels, as the MTL specification allows) made the render panic
+/// (exit 101); it renders, and an empty `Kd` is a warning that names the
+/// MTL and its line, with the grey default.
+#[test]
+fn mtl_colours_with_fewer_than_three_values_do_not_crash() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let obj = b"mtllib looks.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n";
+    write(d, "tri.obj", obj);
+    let text =
+        format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n[[mesh]]\nobj = \"tri.obj\"\n");
+    write(d, "tri.toml", text.as_bytes());
+    let render = || {
+        polyomino(
+            d,
+            &[
+                "render", "tri.toml", "--spp", "1", "--out", "o.exr", "--png", "o.png",
+            ],
+        )
+    };
+    write(d, "looks.mtl", b"newmtl red\nKd 0.8\nKa 0\nKs 0.1\n");
+    let out = render();
+    let err = stderr_of(&out);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(!err.contains("warning"), "{err}");
+    write(d, "looks.mtl", b"newmtl red\n\nKd\n");
+    let out = render();
+    let err = stderr_of(&out);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    let warning = err
+        .lines()
+        .find(|l| l.starts_with("polyomino: warning:") && l.contains("tri.obj"))
+        .unwrap_or_else(|| panic!("no warning names tri.obj:\n{err}"));
+    assert!(
+        warning.contains("looks.mtl: line 3: `Kd` takes 1 or 3 numbers, found 0"),
+        "{warning}"
+    );
+}
+
 /// `--out` writes OpenEXR and `--png` writes PNG, whatever the name says:
 /// `--out x.png` wrote EXR bytes into a file named .png. A name whose
 /// extension is another format is a usage error, before any work.

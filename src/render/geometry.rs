@@ -1,11 +1,12 @@
 //! The scene's triangle soup as the renderer sees it: world-space triangles
 //! (for the BVH), per-corner shading normals, per-triangle material indices
-//! and the material table. Owns OBJ loading through tobj (triangulated,
-//! single index, MTL Kd/Ks/Ns/Ke), object transforms, and the dropping and
+//! and the material table. Owns the OBJ meshes' triangles and materials (as
+//! [`wavefront`] reads them), object transforms, and the dropping and
 //! counting of degenerate or non-finite triangles.
 
 use crate::render::material::Material;
 use crate::render::meshgen::MeshData;
+use crate::render::wavefront::{self, ObjFile};
 use glam::{Mat3, Mat4, Vec3, Vec3A};
 use std::path::{Path, PathBuf};
 
@@ -187,39 +188,46 @@ impl Geometry {
         xf: &Transform,
         override_material: Option<Material>,
     ) -> Result<MeshReport, MeshError> {
-        let options = tobj::LoadOptions {
-            triangulate: true,
-            single_index: true,
-            ..Default::default()
-        };
-        let (models, materials) = tobj::load_obj(path, &options).map_err(|e| MeshError::Obj {
+        let obj = wavefront::load_obj(path).map_err(|reason| MeshError::Obj {
             path: path.to_path_buf(),
-            reason: e.to_string(),
+            reason,
         })?;
+        Ok(self.add_obj_file(obj, path, xf, override_material))
+    }
+
+    /// Adds an OBJ already read (by [`wavefront::load_obj`] or
+    /// [`wavefront::parse_obj`]); `path` names it in warnings. As
+    /// [`Geometry::add_obj`] otherwise.
+    pub fn add_obj_file(
+        &mut self,
+        obj: ObjFile,
+        path: &Path,
+        xf: &Transform,
+        override_material: Option<Material>,
+    ) -> MeshReport {
         let mut report = MeshReport::default();
-        let mtl_ids: Vec<u32> = match (&override_material, materials) {
+        let mtl_ids: Vec<u32> = match (&override_material, obj.materials) {
             (Some(_), _) => Vec::new(),
             (None, Ok(mats)) => mats
                 .iter()
                 .map(|m| {
-                    let v = |c: Option<[f32; 3]>| c.map(Vec3::from).unwrap_or(Vec3::ZERO);
-                    let kd = m.diffuse.map(Vec3::from).unwrap_or(Vec3::splat(0.5));
-                    self.add_material(Material::new(
-                        kd,
-                        v(m.specular),
-                        m.shininess.unwrap_or(0.0),
-                        v(m.emissive),
-                    ))
+                    let (material, notes) = wavefront::material(m);
+                    if !notes.is_empty() {
+                        report.warnings.push(format!(
+                            "{}: material `{}`: {}",
+                            path.display(),
+                            m.name,
+                            notes.join("; ")
+                        ));
+                    }
+                    self.add_material(material)
                 })
                 .collect(),
             (None, Err(e)) => {
-                // The OBJ is read again only here, to name what failed.
-                let libraries = mtl_libraries(path);
-                if !libraries.is_empty() {
+                if !obj.libraries.is_empty() {
                     report.warnings.push(format!(
-                        "{}: its MTL {} could not be loaded ({e}); using grey diffuse (albedo 0.5)",
+                        "{}: its MTL could not be loaded ({e}); using grey diffuse (albedo 0.5)",
                         path.display(),
-                        libraries.join(", ")
                     ));
                 }
                 Vec::new()
@@ -232,7 +240,7 @@ impl Geometry {
             })
         };
         let mut unknown_material = false;
-        for model in &models {
+        for model in &obj.models {
             let mesh = &model.mesh;
             let material = match mesh.material_id.and_then(|i| mtl_ids.get(i).copied()) {
                 Some(id) => id,
@@ -243,6 +251,13 @@ impl Geometry {
             };
             let vertex_count = mesh.positions.len() / 3;
             let has_normals = mesh.normals.len() == mesh.positions.len();
+            if !has_normals && !mesh.normals.is_empty() {
+                report.warnings.push(format!(
+                    "{}: object `{}` has normals (vn) on some faces only; it is flat-shaded",
+                    path.display(),
+                    model.name
+                ));
+            }
             let position = |i: usize| {
                 Vec3::new(
                     mesh.positions[3 * i],
@@ -277,7 +292,7 @@ impl Geometry {
             report.warnings.push(format!(
                 "{}: some faces name no material of {}; using grey diffuse (albedo 0.5)",
                 path.display(),
-                mtl_libraries(path).join(", ")
+                obj.libraries.join(", ")
             ));
         }
         if report.triangles == 0 {
@@ -291,28 +306,8 @@ impl Geometry {
                 }
             ));
         }
-        Ok(report)
+        report
     }
-}
-
-/// The MTL files the OBJ's `mtllib` lines name (to tell a missing MTL from
-/// none, and to name it in the warning).
-fn mtl_libraries(path: &Path) -> Vec<String> {
-    use std::io::BufRead;
-    let Ok(file) = std::fs::File::open(path) else {
-        return Vec::new();
-    };
-    std::io::BufReader::new(file)
-        .lines()
-        .map_while(Result::ok)
-        .filter_map(|line| {
-            let rest = line.trim_start().strip_prefix("mtllib")?;
-            // "mtllib" must be the whole keyword, not "mtllibrary".
-            rest.starts_with(char::is_whitespace)
-                .then(|| rest.trim().to_string())
-        })
-        .filter(|names| !names.is_empty())
-        .collect()
 }
 
 #[cfg(test)]
@@ -367,6 +362,66 @@ mod tests {
             g.materials[g.shading[0].material as usize],
             Material::DEFAULT_GREY
         );
+    }
+
+    /// What the renderer cannot show of an OBJ is a warning naming the OBJ
+    /// and what: a material's texture map, an object with normals on some
+    /// faces only (tobj then gives it none, so it is flat-shaded).
+    #[test]
+    fn obj_parts_the_renderer_ignores_are_warnings() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("m.mtl"),
+            "newmtl wood\nKd 0.5\nmap_Kd wood.png\n",
+        )
+        .unwrap();
+        let path = dir.path().join("mixed.obj");
+        std::fs::write(
+            &path,
+            "mtllib m.mtl\no half\nusemtl wood\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvn 0 0 1\n\
+             f 1//1 2//1 3//1\nf 2 4 3\n",
+        )
+        .unwrap();
+        let mut g = Geometry::default();
+        let r = g.add_obj(&path, &Transform::IDENTITY, None).unwrap();
+        assert_eq!(r.triangles, 2);
+        assert_eq!(r.warnings.len(), 2, "{:?}", r.warnings);
+        assert!(
+            r.warnings.iter().all(|w| w.contains("mixed.obj")),
+            "{:?}",
+            r.warnings
+        );
+        assert!(
+            r.warnings
+                .iter()
+                .any(|w| w.contains("material `wood`: texture maps are ignored (map_Kd)"))
+        );
+        assert!(
+            r.warnings
+                .iter()
+                .any(|w| w.contains("object `half` has normals (vn) on some faces only"))
+        );
+        assert_eq!(
+            g.materials[g.shading[0].material as usize].diffuse,
+            Vec3::splat(0.5)
+        );
+        // A whole object with normals, or none, is no warning.
+        std::fs::write(dir.path().join("m.mtl"), "newmtl wood\nKd 0.5\n").unwrap();
+        for faces in ["f 1//1 2//1 3//1\nf 2//1 4//1 3//1\n", "f 1 2 3\nf 2 4 3\n"] {
+            let text = format!(
+                "mtllib m.mtl\nusemtl wood\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvn 0 0 1\n{faces}"
+            );
+            std::fs::write(&path, text).unwrap();
+            let r = Geometry::default()
+                .add_obj(&path, &Transform::IDENTITY, None)
+                .unwrap();
+            assert_eq!(
+                (r.triangles, r.warnings.len()),
+                (2, 0),
+                "{faces}: {:?}",
+                r.warnings
+            );
+        }
     }
 
     #[test]

@@ -119,7 +119,9 @@ pub struct RenderStats {
     /// Env samples dropped because BSDF·cos was zero (no shadow ray).
     pub env_culled: u64,
     /// Env samples with non-zero BSDF·cos whose shadow ray was skipped
-    /// because their contribution was zero anyway.
+    /// because their contribution was zero anyway (or not finite, an
+    /// overflow of the path's throughput, which is dropped rather than let
+    /// into the pixel).
     pub shadow_skipped: u64,
     /// Camera rays that hit nothing.
     pub camera_misses: u64,

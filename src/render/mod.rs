@@ -3,7 +3,7 @@
 //! and the film (linear EXR and tonemapped PNG output).
 //!
 //! Layout: [`scene`] parses and loads a scene file into [`geometry`] (OBJ
-//! loading, transforms) and [`accel`] (the CWBVH); [`camera`] makes primary
+//! loading, transforms; [`wavefront`] reads OBJ and MTL files) and [`accel`] (the CWBVH); [`camera`] makes primary
 //! rays; [`material`] holds the BSDF; [`integrator`] traces paths with an
 //! environment sampler ([`environment`] builds the one a scene asks for, and
 //! [`constant_env`] is the constant environment of furnace tests);
@@ -26,6 +26,7 @@ pub mod rng;
 pub mod robust;
 pub mod scene;
 pub mod triangle;
+pub mod wavefront;
 
 pub use constant_env::{ConstantEnvironment, ConstantSampling};
 pub use film::Image;
