@@ -40,8 +40,18 @@ impl JitterSampler {
 /// The `N` jittered points (see the module doc), from the caller's RNG.
 pub fn jittered_points(count: usize, rng: &mut dyn rand::Rng) -> Vec<(f64, f64)> {
     let mut points = Vec::with_capacity(count);
+    visit_jittered_points(count, rng, &mut |p| points.push(p));
+    points
+}
+
+/// [`jittered_points`] handed to `visit` one at a time, in the same order.
+pub fn visit_jittered_points(
+    count: usize,
+    rng: &mut dyn rand::Rng,
+    visit: &mut dyn FnMut((f64, f64)),
+) {
     if count == 0 {
-        return points;
+        return;
     }
     let a = (count as f64).sqrt().floor().max(1.0) as usize;
     let a = if a * a > count { a - 1 } else { a }.max(1);
@@ -51,13 +61,12 @@ pub fn jittered_points(count: usize, rng: &mut dyn rand::Rng) -> Vec<(f64, f64)>
         for col in 0..a {
             let x = (col as f64 + uniform_f64(rng)) * inv_a;
             let y = (row as f64 + uniform_f64(rng)) * inv_b;
-            points.push((x.min(1.0 - f64::EPSILON), y.min(1.0 - f64::EPSILON)));
+            visit((x.min(1.0 - f64::EPSILON), y.min(1.0 - f64::EPSILON)));
         }
     }
-    while points.len() < count {
-        points.push((uniform_f64(rng), uniform_f64(rng)));
+    for _ in a * b..count {
+        visit((uniform_f64(rng), uniform_f64(rng)));
     }
-    points
 }
 
 impl std::fmt::Debug for JitterSampler {
@@ -82,7 +91,7 @@ impl EnvSampler for JitterSampler {
             &self.warp,
             (n, MAX_SAMPLES),
             hemisphere,
-            jittered_points,
+            visit_jittered_points,
             rng,
             out,
         )

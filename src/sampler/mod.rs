@@ -115,15 +115,15 @@ impl SampleError {
     /// Makes room in `out` for `additional` more samples of the `requested`,
     /// or says there is no memory for them, where `Vec::reserve` would
     /// abort the process.
-    pub fn reserve(
-        out: &mut Vec<EnvSample>,
+    pub fn reserve<T>(
+        out: &mut Vec<T>,
         additional: usize,
         requested: usize,
     ) -> Result<(), SampleError> {
         out.try_reserve(additional)
             .map_err(|_| SampleError::OutOfMemory {
                 requested,
-                bytes: additional.saturating_mul(std::mem::size_of::<EnvSample>()),
+                bytes: additional.saturating_mul(std::mem::size_of::<T>()),
             })
     }
 }
@@ -195,7 +195,7 @@ mod tests {
     /// error must not read as if the whole request took `bytes`.
     #[test]
     fn out_of_memory_names_the_failed_allocation_apart_from_the_request() {
-        let mut out = Vec::new();
+        let mut out: Vec<EnvSample> = Vec::new();
         let additional = usize::MAX / 2;
         let err = SampleError::reserve(&mut out, additional, 1000).unwrap_err();
         let bytes = additional.saturating_mul(std::mem::size_of::<EnvSample>());

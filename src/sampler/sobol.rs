@@ -42,6 +42,16 @@ impl SobolSampler {
 /// The first `count` points of the 2D scrambled Sobol sequence, seeded from `rng`.
 pub fn sobol_points(count: usize, rng: &mut dyn rand::Rng) -> Vec<(f64, f64)> {
     let mut points = Vec::with_capacity(count);
+    visit_sobol_points(count, rng, &mut |p| points.push(p));
+    points
+}
+
+/// [`sobol_points`] handed to `visit` one at a time, in the same order.
+pub fn visit_sobol_points(
+    count: usize,
+    rng: &mut dyn rand::Rng,
+    visit: &mut dyn FnMut((f64, f64)),
+) {
     let mut start = 0;
     while start < count {
         let seed = rng.next_u32();
@@ -49,11 +59,10 @@ pub fn sobol_points(count: usize, rng: &mut dyn rand::Rng) -> Vec<(f64, f64)> {
         for k in 0..(end - start) as u32 {
             let x = sobol_burley::sample(k, 0, seed) as f64;
             let y = sobol_burley::sample(k, 1, seed) as f64;
-            points.push((x, y));
+            visit((x, y));
         }
         start = end;
     }
-    points
 }
 
 impl std::fmt::Debug for SobolSampler {
@@ -78,7 +87,7 @@ impl EnvSampler for SobolSampler {
             &self.warp,
             (n, MAX_SAMPLES),
             hemisphere,
-            sobol_points,
+            visit_sobol_points,
             rng,
             out,
         )

@@ -422,35 +422,52 @@ pub fn emit_points(
     hemisphere: Option<Hemisphere>,
     out: &mut Vec<crate::sampler::EnvSample>,
 ) {
-    let probe = warp.probe();
-    for (a, b) in points {
-        let (dir, _) = warp.warp(a, b);
-        // The pdf of the f32 direction itself, not of (a, b): a point on a
-        // pixel edge can round into the neighbouring pixel, and the sample
-        // must agree with `pdf(direction)` and `eval(direction)` (MIS).
-        let pdf = warp.pdf(dir);
-        if hemisphere.is_some_and(|h| !h.contains(dir)) || pdf.is_nan() || pdf <= 0.0 {
-            continue;
-        }
-        let (pdf, weight) = (
-            (pdf / plan.probability) as f32,
-            (1.0 / (plan.draws as f64 * pdf)) as f32,
-        );
-        // That rounding can also land in a pixel so much dimmer (a probe of
-        // 1e-30..1e30) that its pdf underflows f32 to 0 and the weight
-        // overflows to ∞: a direction the warp draws with probability about
-        // 1e-60, which no f32 weight can carry. It is dropped.
-        if !(pdf > 0.0 && weight.is_finite()) {
-            continue;
-        }
-        out.push(crate::sampler::EnvSample {
-            direction: dir,
-            pdf,
-            weight,
-            radiance: probe.eval(dir),
-        });
+    for point in points {
+        emit_point(warp, point, plan, hemisphere, out);
     }
 }
+
+/// [`emit_points`] for one point.
+#[inline]
+fn emit_point(
+    warp: &LatLongWarp,
+    (a, b): (f64, f64),
+    plan: HemisphereDraw,
+    hemisphere: Option<Hemisphere>,
+    out: &mut Vec<crate::sampler::EnvSample>,
+) {
+    let (dir, _) = warp.warp(a, b);
+    // The pdf of the f32 direction itself, not of (a, b): a point on a
+    // pixel edge can round into the neighbouring pixel, and the sample
+    // must agree with `pdf(direction)` and `eval(direction)` (MIS).
+    let pdf = warp.pdf(dir);
+    if hemisphere.is_some_and(|h| !h.contains(dir)) || pdf.is_nan() || pdf <= 0.0 {
+        return;
+    }
+    let (pdf, weight) = (
+        (pdf / plan.probability) as f32,
+        (1.0 / (plan.draws as f64 * pdf)) as f32,
+    );
+    // That rounding can also land in a pixel so much dimmer (a probe of
+    // 1e-30..1e30) that its pdf underflows f32 to 0 and the weight
+    // overflows to ∞: a direction the warp draws with probability about
+    // 1e-60, which no f32 weight can carry. It is dropped.
+    if !(pdf > 0.0 && weight.is_finite()) {
+        return;
+    }
+    out.push(crate::sampler::EnvSample {
+        direction: dir,
+        pdf,
+        weight,
+        radiance: warp.probe().eval(dir),
+    });
+}
+
+/// A point set for [`sample_warped`]: it hands its first `count` points in
+/// `[0, 1)²`, drawn from the RNG, to the visitor one at a time (so that a
+/// hemisphere call's up to [`MAX_OVERSAMPLING`]·n draws are never held in
+/// memory at once).
+pub type PointSet = fn(usize, &mut dyn rand::Rng, &mut dyn FnMut((f64, f64)));
 
 /// The whole of `EnvSampler::sample` for a warp-based sampler: the count
 /// check, the hemisphere plan, `points` for the planned number of draws, and
@@ -459,7 +476,7 @@ pub fn sample_warped(
     warp: &LatLongWarp,
     (n, max): (usize, usize),
     hemisphere: Option<Hemisphere>,
-    points: fn(usize, &mut dyn rand::Rng) -> Vec<(f64, f64)>,
+    points: PointSet,
     rng: &mut dyn rand::Rng,
     out: &mut Vec<crate::sampler::EnvSample>,
 ) -> Result<(), crate::sampler::SampleError> {
@@ -467,8 +484,9 @@ pub fn sample_warped(
     crate::sampler::SampleError::check_count(n, max)?;
     crate::sampler::SampleError::reserve(out, n, n)?;
     let plan = HemisphereDraw::plan(n, hemisphere.map(|h| warp.hemisphere_probability(h)));
-    let drawn = points(plan.draws, rng);
-    emit_points(warp, drawn.into_iter(), plan, hemisphere, out);
+    points(plan.draws, rng, &mut |point| {
+        emit_point(warp, point, plan, hemisphere, out)
+    });
     Ok(())
 }
 

@@ -415,6 +415,9 @@ impl PolyominoSampler {
         if n == 0 || !positive(normaliser) {
             return Ok(());
         }
+        // About n points (exactly n under systematic acceptance); the
+        // threshold rule's few more grow the buffer as they come.
+        SampleError::reserve(out, n, n)?;
         let randomise = self.options.randomise;
         let shift = if randomise { rng.next_u64() } else { 0 };
         let (patch, symmetry) = choice::patch_choice(self.patches.len(), randomise, rng);
