@@ -65,3 +65,9 @@ pub mod tables;
 pub mod tiling;
 
 pub use huge_pages::HugePages;
+
+/// The `glam` and `rand` this crate's signatures use (`Vec3` directions,
+/// `&mut dyn rand::Rng`), re-exported so that a user on other versions of
+/// either can name the ones it expects: `polyomino::glam::Vec3`.
+pub use glam;
+pub use rand;

@@ -210,7 +210,14 @@ albedo = [0.6, 0.6, 0.6]
     );
     // The cosine sampler does not follow the probe, so it needs more samples.
     let mut samplers: Vec<(Box<dyn EnvSampler>, u32)> = vec![(Box::new(CosineProbe(probe)), 1024)];
-    for &name in SAMPLER_NAMES {
+    // Not the ablation of the paper's Figure 6b (`polyomino-tabulated-uniform`
+    // and its systematic form): its points are the uniform table's quadrature
+    // points, a bias of −0.8 % and −0.9 % here that more samples do not
+    // remove (measured at 512 spp; the other samplers were within 0.2 %).
+    for &name in SAMPLER_NAMES
+        .iter()
+        .filter(|n| !n.contains("tabulated-uniform"))
+    {
         samplers.push((build_sampler(&scene.environment, name).unwrap(), 64));
     }
     for (env, spp) in &samplers {

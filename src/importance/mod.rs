@@ -66,11 +66,26 @@ pub fn depth_for_resolution(width: usize, height: usize) -> u8 {
 
 /// A probe's luminance as energies (`∫_cell L dω`) on HEALPix cells at every
 /// depth `0..=depth`.
-#[derive(Clone, Debug)]
+///
+/// `Debug` prints the depth and the total energy, not the cells.
+#[derive(Clone)]
 pub struct ImportanceMap {
     depth: u8,
     /// `levels[d][index]` = energy of cell `index` at depth `d`.
     levels: Vec<Vec<f64>>,
+}
+
+impl std::fmt::Debug for ImportanceMap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ImportanceMap")
+            .field("depth", &self.depth)
+            .field("cells", &self.levels.last().map_or(0, Vec::len))
+            .field(
+                "total",
+                &self.levels.first().map_or(0.0, |l| l.iter().sum::<f64>()),
+            )
+            .finish_non_exhaustive()
+    }
 }
 
 impl ImportanceMap {
@@ -156,6 +171,19 @@ pub fn to_healpix(direction: Vec3) -> DVec3 {
 mod tests {
     use super::*;
     use crate::probe::ProbeOptions;
+
+    /// `Debug` is one short line, not the cells (23 MB for a 1024×512
+    /// probe's map).
+    #[test]
+    fn debug_prints_the_depth_and_total_not_the_cells() {
+        let probe = Probe::constant(64, 32, glam::Vec3::ONE).unwrap();
+        let text = format!("{:?}", ImportanceMap::build_at_depth(&probe, 5));
+        assert!(
+            text.starts_with("ImportanceMap { depth: 5, cells: 12288, total: 12.56"),
+            "{text}"
+        );
+        assert!(text.len() < 100, "{text}");
+    }
 
     #[test]
     fn depth_rule() {

@@ -40,12 +40,14 @@ impl ProbeOptions {
     }
 
     /// Sets the rotation about +Y, in degrees.
+    #[must_use = "the options are returned, not changed in place"]
     pub fn rotation_degrees(mut self, degrees: f64) -> Self {
         self.rotation_degrees = degrees;
         self
     }
 
     /// Sets the radiance scale.
+    #[must_use = "the options are returned, not changed in place"]
     pub fn scale(mut self, scale: f32) -> Self {
         self.scale = scale;
         self
@@ -53,6 +55,7 @@ impl ProbeOptions {
 
     /// Sets the most pixels a probe may have, at most [`MAX_PROBE_PIXELS`]
     /// (a larger value is clamped to it).
+    #[must_use = "the options are returned, not changed in place"]
     pub fn max_pixels(mut self, pixels: usize) -> Self {
         self.max_pixels = pixels.min(MAX_PROBE_PIXELS);
         self

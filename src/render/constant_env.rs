@@ -30,9 +30,14 @@ pub struct ConstantEnvironment {
 }
 
 impl ConstantEnvironment {
-    /// An environment of radiance `radiance` sampled by `sampling`.
+    /// An environment of radiance `radiance` sampled by `sampling`. A
+    /// negative, NaN or infinite channel is 0, as a probe's bad pixels are.
     pub fn new(radiance: Vec3, sampling: ConstantSampling) -> Self {
-        Self { radiance, sampling }
+        let valid = radiance.cmpge(Vec3::ZERO) & radiance.is_finite_mask();
+        Self {
+            radiance: Vec3::select(valid, radiance, Vec3::ZERO),
+            sampling,
+        }
     }
 
     /// The radiance in every direction.
@@ -148,6 +153,26 @@ impl EnvSampler for ConstantEnvironment {
 mod tests {
     use super::*;
     use crate::render::rng::sample_rng;
+
+    /// Bad channels are 0, as a probe's bad pixels are: no NaN, negative or
+    /// infinite radiance reaches a sample or `eval`.
+    #[test]
+    fn bad_radiance_channels_are_zero() {
+        let env = ConstantEnvironment::new(
+            Vec3::new(f32::NAN, -1.0, f32::INFINITY),
+            ConstantSampling::Cosine,
+        );
+        assert_eq!(env.radiance(), Vec3::ZERO);
+        let env = ConstantEnvironment::new(
+            Vec3::new(0.5, f32::NEG_INFINITY, 2.0),
+            ConstantSampling::Uniform,
+        );
+        assert_eq!(env.eval(Vec3::Y), Vec3::new(0.5, 0.0, 2.0));
+        let mut out = Vec::new();
+        env.sample(16, None, &mut sample_rng(1, 2, 3), &mut out)
+            .unwrap();
+        assert!(out.iter().all(|s| s.radiance == Vec3::new(0.5, 0.0, 2.0)));
+    }
 
     #[test]
     fn samples_stay_in_the_hemisphere_and_weights_integrate_cosine() {

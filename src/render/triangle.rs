@@ -83,6 +83,7 @@ impl WatertightRay {
     /// triangle (a floor) takes the f64 path every time. `primitive` is a
     /// BVH slot; copies of the triangle in other slots are still tested.
     #[inline]
+    #[must_use = "the ray is returned, not changed in place"]
     pub fn leaving(mut self, primitive: u32) -> Self {
         self.leaving = primitive;
         self

@@ -14,7 +14,9 @@ use crate::sampler::polyomino::{
 use crate::sampler::sobol::SobolSampler;
 use std::sync::Arc;
 
-/// The names [`build`] accepts.
+/// The names [`build`] accepts: the default `polyomino`, the three
+/// baselines, and every polyomino configuration by the name its sampler's
+/// `name()` gives, so that a name printed by one run rebuilds its sampler.
 pub const SAMPLER_NAMES: &[&str] = &[
     "polyomino",
     "independent",
@@ -24,6 +26,54 @@ pub const SAMPLER_NAMES: &[&str] = &[
     "polyomino-density",
     "polyomino-hybrid",
     "polyomino-systematic",
+    "polyomino-tabulated-systematic",
+    "polyomino-tabulated-uniform",
+    "polyomino-tabulated-uniform-systematic",
+    "polyomino-hybrid-systematic",
+];
+
+/// The polyomino configurations by name. `polyomino`, the renderer's
+/// default, is density placement with systematic acceptance: exact counts,
+/// 4–22 % lower RMSE than the paper's thresholds (README); its sampler's
+/// own name is `polyomino-systematic`.
+const POLYOMINO_VARIANTS: [(&str, Placement, Acceptance); 9] = [
+    ("polyomino", Placement::Density, Acceptance::Systematic),
+    (
+        "polyomino-systematic",
+        Placement::Density,
+        Acceptance::Systematic,
+    ),
+    (
+        "polyomino-density",
+        Placement::Density,
+        Acceptance::Threshold,
+    ),
+    (
+        "polyomino-tabulated",
+        Placement::Tabulated,
+        Acceptance::Threshold,
+    ),
+    (
+        "polyomino-tabulated-systematic",
+        Placement::Tabulated,
+        Acceptance::Systematic,
+    ),
+    (
+        "polyomino-tabulated-uniform",
+        Placement::TabulatedUniform,
+        Acceptance::Threshold,
+    ),
+    (
+        "polyomino-tabulated-uniform-systematic",
+        Placement::TabulatedUniform,
+        Acceptance::Systematic,
+    ),
+    ("polyomino-hybrid", Placement::Hybrid, Acceptance::Threshold),
+    (
+        "polyomino-hybrid-systematic",
+        Placement::Hybrid,
+        Acceptance::Systematic,
+    ),
 ];
 
 /// Why [`build`] could not make a sampler.
@@ -51,31 +101,18 @@ pub fn build(name: &str, probe: Arc<Probe>) -> Result<Box<dyn EnvSampler>, Build
             let map = Arc::new(ImportanceMap::build(&probe));
             Ok(Box::new(IndependentSampler::new(probe, map)))
         }
-        "polyomino"
-        | "polyomino-tabulated"
-        | "polyomino-density"
-        | "polyomino-hybrid"
-        | "polyomino-systematic" => {
-            let placement = match name {
-                "polyomino-tabulated" => Placement::Tabulated,
-                "polyomino-density" => Placement::Density,
-                "polyomino-hybrid" => Placement::Hybrid,
-                _ => Placement::default(),
-            };
+        _ if POLYOMINO_VARIANTS.iter().any(|v| v.0 == name) => {
+            let (_, placement, acceptance) = POLYOMINO_VARIANTS
+                .into_iter()
+                .find(|v| v.0 == name)
+                .expect("just found");
             let map = ImportanceMap::build_at_depth(&probe, polyomino_map_depth(&probe));
             Ok(Box::new(PolyominoSampler::new(
                 probe,
                 &map,
-                // `polyomino`, the renderer's default, is density placement
-                // with systematic acceptance: exact counts, 4–22 % lower
-                // RMSE than the paper's thresholds (README).
-                PolyominoOptions::new().placement(placement).acceptance(
-                    if matches!(name, "polyomino" | "polyomino-systematic") {
-                        Acceptance::Systematic
-                    } else {
-                        Acceptance::Threshold
-                    },
-                ),
+                PolyominoOptions::new()
+                    .placement(placement)
+                    .acceptance(acceptance),
             )))
         }
         "jitter" => Ok(Box::new(JitterSampler::new(probe))),
@@ -115,6 +152,15 @@ mod tests {
             build("polyomino", probe.clone()).unwrap().name(),
             "polyomino-systematic"
         );
+        // Every configuration's own name is one `build` takes back.
+        for (_, placement, acceptance) in POLYOMINO_VARIANTS {
+            let options = PolyominoOptions::new()
+                .placement(placement)
+                .acceptance(acceptance);
+            let map = ImportanceMap::build_at_depth(&probe, 4);
+            let name = PolyominoSampler::new(probe.clone(), &map, options).name();
+            assert_eq!(build(name, probe.clone()).unwrap().name(), name);
+        }
         let err = build("halton", probe).err().unwrap();
         let msg = err.to_string();
         assert!(

@@ -30,11 +30,21 @@ use std::sync::Arc;
 pub const MAX_SAMPLES: usize = 1 << 26;
 
 /// A Walker/Vose alias table over `n` outcomes.
-#[derive(Clone, Debug)]
+///
+/// `Debug` prints the number of outcomes, not the table.
+#[derive(Clone)]
 pub struct AliasTable {
     /// Probability of keeping the drawn bin (else take its alias).
     keep: Vec<f64>,
     alias: Vec<u32>,
+}
+
+impl std::fmt::Debug for AliasTable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("AliasTable")
+            .field("outcomes", &self.alias.len())
+            .finish_non_exhaustive()
+    }
 }
 
 impl AliasTable {
@@ -332,6 +342,13 @@ impl EnvSampler for IndependentSampler {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `Debug` is one short line, not the table (22 MB for a probe's map).
+    #[test]
+    fn debug_prints_the_size_not_the_table() {
+        let text = format!("{:?}", AliasTable::new(&vec![1.0; 100_000]));
+        assert_eq!(text, "AliasTable { outcomes: 100000, .. }");
+    }
 
     #[test]
     fn alias_table_reproduces_weights() {

@@ -73,6 +73,7 @@ impl PolyominoOptions {
     }
 
     /// Sets where accepted pentominoes' points go.
+    #[must_use = "the options are returned, not changed in place"]
     pub fn placement(mut self, placement: Placement) -> Self {
         self.placement = placement;
         self
@@ -80,12 +81,14 @@ impl PolyominoOptions {
 
     /// Sets the pseudo-non-deterministic mode: a random seed patch and
     /// symmetry per face and a random shift per call, or none.
+    #[must_use = "the options are returned, not changed in place"]
     pub fn randomise(mut self, randomise: bool) -> Self {
         self.randomise = randomise;
         self
     }
 
     /// Sets how terminal pentominoes are accepted.
+    #[must_use = "the options are returned, not changed in place"]
     pub fn acceptance(mut self, acceptance: Acceptance) -> Self {
         self.acceptance = acceptance;
         self
