@@ -34,6 +34,10 @@
 //! order, and the pyramid is summed child by child, so the map is
 //! bit-identical for any thread count.
 
+// Internal: public for the integration tests and benches, not the
+// library API (hidden from the docs; its functions assume valid depths,
+// faces and indices).
+#[doc(hidden)]
 pub mod cells;
 mod splat;
 
@@ -145,6 +149,11 @@ impl ImportanceMap {
     }
 
     /// The world direction of a cell's centre.
+    ///
+    /// # Panics
+    ///
+    /// For a depth past 29 or an index of no cell at `depth` (at least
+    /// `12·4^depth`).
     pub fn cell_center_world(depth: u8, index: u64) -> Vec3 {
         healpix_to_world(cells::cell_center(depth, index))
     }
@@ -158,6 +167,10 @@ fn sub_rows(probe: &Probe, cell_size: f64) -> usize {
 }
 
 /// The unit world direction of face-local `(x, y)` on base `face`.
+///
+/// # Panics
+///
+/// For a face past 11.
 pub fn face_xy_to_world(face: u8, x: f64, y: f64) -> Vec3 {
     healpix_to_world(cells::face_xy_to_vec(face, x, y))
 }

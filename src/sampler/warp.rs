@@ -413,6 +413,7 @@ impl HemisphereDraw {
     }
 }
 
+#[doc(hidden)] // internal to the warp baselines
 /// Warps `plan.draws` points through `warp`, keeping those above the horizon
 /// of `hemisphere`, into `out` (see [`HemisphereDraw`] for pdf and weight).
 pub fn emit_points(
@@ -463,12 +464,14 @@ fn emit_point(
     });
 }
 
+#[doc(hidden)] // internal to the warp baselines
 /// A point set for [`sample_warped`]: it hands its first `count` points in
 /// `[0, 1)²`, drawn from the RNG, to the visitor one at a time (so that a
 /// hemisphere call's up to [`MAX_OVERSAMPLING`]·n draws are never held in
 /// memory at once).
 pub type PointSet = fn(usize, &mut dyn rand::Rng, &mut dyn FnMut((f64, f64)));
 
+#[doc(hidden)] // internal to the warp baselines
 /// The whole of `EnvSampler::sample` for a warp-based sampler: the count
 /// check, the hemisphere plan, `points` for the planned number of draws, and
 /// the warp. `max` is the sampler's per-call limit.

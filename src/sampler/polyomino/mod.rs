@@ -48,10 +48,26 @@ mod bulk;
 mod call;
 mod cell_alias;
 mod choice;
+// Internal: public for the integration tests and benches, not the
+// library API (hidden from the docs; its functions assume valid depths,
+// faces and indices).
+#[doc(hidden)]
 pub mod face_sat;
+// Internal: public for the integration tests and benches, not the
+// library API (hidden from the docs; its functions assume valid depths,
+// faces and indices).
+#[doc(hidden)]
 pub mod frame;
+// Internal: public for the integration tests and benches, not the
+// library API (hidden from the docs; its functions assume valid depths,
+// faces and indices).
+#[doc(hidden)]
 pub mod hemisphere;
 mod horizon;
+// Internal: public for the integration tests and benches, not the
+// library API (hidden from the docs; its functions assume valid depths,
+// faces and indices).
+#[doc(hidden)]
 pub mod lattice;
 mod options;
 mod piece_energy;
