@@ -7,7 +7,9 @@
 use glam::Vec3;
 use polyomino::probe::{Probe, ProbeOptions};
 use polyomino::render::Scene;
+use polyomino::render::geometry::{Geometry, Transform};
 use polyomino::render::scene::SceneDesc;
+use polyomino::render::wavefront;
 use std::path::{Path, PathBuf};
 
 fn repo(path: &str) -> PathBuf {
@@ -360,4 +362,29 @@ fn exr_claiming_more_chunks_than_its_file_can_hold_is_refused() {
         msg.contains("chunks.exr") && msg.contains("268435456 chunks"),
         "{msg}"
     );
+}
+
+/// An OBJ face index far past the texture coordinates it may refer to
+/// (`f 1/-16666666607`): tobj multiplied it out of range, a panic where
+/// overflow is checked (debug builds, the fuzzer) and a wrapped index
+/// elsewhere. It is refused with its line; the mesh seeds still load.
+#[test]
+fn obj_face_index_past_its_elements_is_an_error_naming_the_line() {
+    let data = std::fs::read(repo(
+        "fuzz/regressions/mesh_loader/obj-face-index-overflow.bin",
+    ))
+    .unwrap();
+    let (obj, mtl) = data.split_at(data.iter().position(|&b| b == 0).unwrap_or(data.len()));
+    let mtl = mtl.get(1..).unwrap_or_default().to_vec();
+    let err = wavefront::parse_obj(obj, |_| Ok(mtl.clone())).unwrap_err();
+    assert!(err.starts_with("line 12: index -16666666607 "), "{err}");
+    for seed in ["quad.obj", "mixed.obj"] {
+        let data = std::fs::read(repo(&format!("fuzz/seeds/mesh_loader/{seed}"))).unwrap();
+        let (obj, mtl) = data.split_at(data.iter().position(|&b| b == 0).unwrap_or(data.len()));
+        let mtl = mtl.get(1..).unwrap_or_default().to_vec();
+        let file = wavefront::parse_obj(obj, |_| Ok(mtl.clone())).unwrap();
+        let report =
+            Geometry::default().add_obj_file(file, Path::new(seed), &Transform::IDENTITY, None);
+        assert!(report.triangles >= 2, "{seed}: {report:?}");
+    }
 }

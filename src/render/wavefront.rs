@@ -48,6 +48,9 @@ pub fn parse_obj(
         single_index: true,
         ..Default::default()
     };
+    if let Ok(text) = std::str::from_utf8(obj) {
+        check_face_indices(text)?;
+    }
     let libraries = RefCell::new(Vec::new());
     let failure = RefCell::new(None);
     let loader = |name: &Path| {
@@ -82,6 +85,66 @@ pub fn parse_obj(
         materials,
         libraries: libraries.into_inner(),
     })
+}
+
+/// Refuses a face or line index that names no vertex, texture coordinate
+/// or normal: a negative one past the elements before it, a positive one
+/// past those in the file (tobj resolves those when the object ends, so a
+/// face may come before its vertices), or 0. Past them tobj's index
+/// arithmetic overflows (`3 · index`): a panic where overflow is checked,
+/// and a wrapped index, which can land inside the arrays, where it is not.
+/// (Text tobj cannot parse is left to its own error.)
+fn check_face_indices(text: &str) -> Result<(), String> {
+    const KINDS: [&str; 3] = ["vertex", "texture coordinate", "normal"];
+    let kind_of = |word: Option<&str>| match word {
+        Some("v") => Some(0),
+        Some("vt") => Some(1),
+        Some("vn") => Some(2),
+        _ => None,
+    };
+    let mut in_file = [0u64; 3];
+    for line in text.lines() {
+        if let Some(kind) = kind_of(line.split_whitespace().next()) {
+            in_file[kind] += 1;
+        }
+    }
+    let mut before = [0u64; 3];
+    for (number, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        let first = words.next();
+        if let Some(kind) = kind_of(first) {
+            before[kind] += 1;
+            continue;
+        }
+        if !matches!(first, Some("f" | "l")) {
+            continue;
+        }
+        for word in words {
+            for (kind, part) in word.split('/').enumerate().take(3) {
+                let Ok(index) = part.parse::<i64>() else {
+                    continue;
+                };
+                let problem = match index {
+                    0 => Some("indices start at 1".to_string()),
+                    i if i < 0 && i.unsigned_abs() > before[kind] => {
+                        Some(format!("{} before it", before[kind]))
+                    }
+                    i if i > 0 && i.unsigned_abs() > in_file[kind] => {
+                        Some(format!("{} in the file", in_file[kind]))
+                    }
+                    _ => None,
+                };
+                if let Some(problem) = problem {
+                    return Err(format!(
+                        "line {}: index {index} refers to no {} ({problem})",
+                        number + 1,
+                        KINDS[kind]
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The colour statements tobj reads as exactly three numbers.
@@ -254,6 +317,50 @@ mod tests {
         }
         let file = parse(QUAD, "newmtl a\nKd x 1 1\n").unwrap();
         assert!(file.materials.unwrap_err().starts_with("m.mtl: "));
+    }
+
+    /// A face index must name an element that exists: counting back from
+    /// the elements so far, or forward to those in the file. Past them,
+    /// tobj's index arithmetic overflowed (a panic where that is checked).
+    #[test]
+    fn a_face_index_past_its_elements_names_its_line() {
+        let head = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\n";
+        for (face, expect) in [
+            (
+                "f 1/-16666666607 2 3",
+                "line 6: index -16666666607 refers to no texture coordinate (1 before it)",
+            ),
+            (
+                "f 1 2 -4",
+                "line 6: index -4 refers to no vertex (3 before it)",
+            ),
+            (
+                "f 1//2 2//1 3//1",
+                "line 6: index 2 refers to no normal (1 in the file)",
+            ),
+            (
+                "l 1 9223372036854775807",
+                "line 6: index 9223372036854775807 refers to no vertex (3 in the file)",
+            ),
+            (
+                "f 1/1/1 2/0/1 3",
+                "line 6: index 0 refers to no texture coordinate (indices start at 1)",
+            ),
+        ] {
+            let err = parse_obj(format!("{head}{face}\n").as_bytes(), |_| Err("none".into()))
+                .unwrap_err();
+            assert_eq!(err, expect, "{face}");
+        }
+        // In range, backwards and forwards (a face may come before the
+        // vertices it names, as tobj reads them), with spaces and CRLF.
+        for face in [
+            "f -3/-1/-1 -2/1 -1//1",
+            "f 1 2 3 4\r\nv 1 1 0",
+            "  f   1  2   3  ",
+        ] {
+            let file = parse_obj(format!("{head}{face}\n").as_bytes(), |_| Err("none".into()));
+            assert!(file.is_ok(), "{face}: {:?}", file.err());
+        }
     }
 
     #[test]
