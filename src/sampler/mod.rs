@@ -144,7 +144,7 @@ pub trait EnvSampler: Send + Sync + std::fmt::Debug {
     /// RNG state gives the same samples.
     ///
     /// Each sampler has a largest `n` per call (2^28 for polyomino, 2^26 for
-    /// the baselines); past it the call is [`SampleError::TooManySamples`],
+    /// the baselines, 2^20 for the renderer's constant environment); past it the call is [`SampleError::TooManySamples`],
     /// which names the limit. The polyomino sampler runs a call of 4096 to
     /// 2^22 samples as tasks on rayon's current pool (see
     /// [`polyomino::SPLIT_BY_FACE_MIN`]) and waits for them, so such a call
