@@ -81,26 +81,71 @@ pub fn points_image(points: &[Point2], size: u32) -> RgbImage {
     image
 }
 
-/// A colour per source or sampler name, stable across runs.
+/// A colour per source or sampler name, stable across runs: each of the
+/// point-set sources and of [`crate::sampler::build::SAMPLER_NAMES`] (and
+/// the constant environment's `uniform` and `cosine`) has its own; any other
+/// name gets a hue from a hash of it.
 pub fn source_colour(name: &str) -> Rgb<u8> {
     match name {
         "white" => Rgb([140, 140, 140]),
         "jitter" => Rgb([31, 119, 180]),
         "sobol" => Rgb([44, 160, 44]),
         "lloyd" => Rgb([214, 39, 40]),
+        "ccvt" => Rgb([0, 95, 95]),
         "polyomino" => Rgb([255, 127, 14]),
         "independent" => Rgb([148, 103, 189]),
         "polyomino-tabulated" => Rgb([140, 86, 75]),
         "polyomino-density" => Rgb([227, 119, 194]),
         "polyomino-hybrid" => Rgb([188, 189, 34]),
         "polyomino-systematic" => Rgb([23, 190, 207]),
-        _ => Rgb([148, 103, 189]),
+        "polyomino-tabulated-systematic" => Rgb([90, 50, 40]),
+        "polyomino-tabulated-uniform" => Rgb([196, 156, 148]),
+        "polyomino-tabulated-uniform-systematic" => Rgb([120, 0, 60]),
+        "polyomino-hybrid-systematic" => Rgb([110, 110, 0]),
+        "uniform" => Rgb([70, 70, 70]),
+        "cosine" => Rgb([0, 0, 160]),
+        other => hashed_colour(other),
     }
+}
+
+/// A mid-bright colour whose hue comes from a hash of `name`.
+fn hashed_colour(name: &str) -> Rgb<u8> {
+    let hue = (crate::analysis::compare::reference::fnv1a64(name.as_bytes()) % 360) as f64;
+    // HSV with S = 0.8, V = 0.75.
+    let (v, c) = (0.75, 0.75 * 0.8);
+    let x = c * (1.0 - ((hue / 60.0) % 2.0 - 1.0).abs());
+    let (r, g, b) = match (hue / 60.0) as u32 {
+        0 => (c, x, 0.0),
+        1 => (x, c, 0.0),
+        2 => (0.0, c, x),
+        3 => (0.0, x, c),
+        4 => (x, 0.0, c),
+        _ => (c, 0.0, x),
+    };
+    let m = v - c;
+    let byte = |f: f64| ((f + m) * 255.0).round() as u8;
+    Rgb([byte(r), byte(g), byte(b)])
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every name a plot can show has its own colour: four sampler names
+    /// once shared `independent`'s purple, so their curves looked the same.
+    #[test]
+    fn every_source_and_sampler_has_its_own_colour() {
+        let mut names: Vec<&str> = crate::sampler::build::SAMPLER_NAMES.to_vec();
+        names.extend(crate::analysis::sources::SourceKind::AVAILABLE.map(|k| k.name()));
+        names.extend(["uniform", "cosine", "polyomino-systematic"]);
+        names.sort_unstable();
+        names.dedup();
+        let colours: std::collections::HashSet<[u8; 3]> =
+            names.iter().map(|n| source_colour(n).0).collect();
+        assert_eq!(colours.len(), names.len(), "{names:?}");
+        assert_ne!(source_colour("halton"), source_colour("halton2"));
+        assert_eq!(source_colour("halton"), source_colour("halton"));
+    }
 
     #[test]
     fn periodogram_image_is_centred_and_dc_free() {
