@@ -157,6 +157,17 @@ fn tiny_run_writes_results_and_caches_the_reference() {
     let mtime = std::fs::metadata(&reference).unwrap().modified().unwrap();
     let record = std::fs::read_to_string(out.join("reference.toml")).unwrap();
     assert!(record.contains("spp = 64"), "{record}");
+    // Two halves of 32 spp beside their mean, and the noise they show,
+    // which the errors leave out.
+    for half in ["reference-a.exr", "reference-b.exr"] {
+        assert!(out.join(half).is_file(), "{half}");
+    }
+    let noise = text
+        .lines()
+        .find_map(|l| l.strip_prefix("reference: its own noise, RMSE "))
+        .unwrap_or_else(|| panic!("no noise line:\n{text}"));
+    let noise: f64 = noise.split_whitespace().next().unwrap().parse().unwrap();
+    assert!(noise > 0.0 && noise < rows.iter().map(|r| r.3).fold(f64::INFINITY, f64::min));
 
     let second = compare(&[&base[..], &["--reference-spp", "64"]].concat());
     assert!(second.status.success(), "{}", stderr(&second));
@@ -178,6 +189,52 @@ fn tiny_run_writes_results_and_caches_the_reference() {
     );
     let record = std::fs::read_to_string(out.join("reference.toml")).unwrap();
     assert!(record.contains("spp = 32"), "{record}");
+}
+
+/// The cached reference is keyed on what the scene loads, not only on the
+/// scene file: an edited MTL (or OBJ) renders it again. Before, only the
+/// scene file was hashed, and a reference of the old material was reused.
+#[test]
+fn an_edited_mtl_renders_the_reference_again() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("quad.obj"),
+        "mtllib m.mtl\nv -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nusemtl a\nf 1 4 3 2\n",
+    )
+    .unwrap();
+    std::fs::write(d.join("m.mtl"), "newmtl a\nKd 0.5 0.5 0.5\n").unwrap();
+    let scene = d.join("quad.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\neye = [0, 2, 2]\ntarget = [0, 0, 0]\n[film]\nwidth = 8\nheight = 8\n\
+         [environment]\nconstant = [1, 1, 1]\n[[mesh]]\nobj = \"quad.obj\"\n",
+    )
+    .unwrap();
+    let out = d.join("out");
+    let args = [
+        scene.to_str().unwrap(),
+        "--samplers",
+        "independent",
+        "--spp",
+        "1",
+        "--seeds",
+        "1",
+        "--reference-spp",
+        "4",
+        "--direct-only",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let run = |expect: &str| {
+        let o = compare(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stdout(&o).contains(expect), "{expect}: {}", stdout(&o));
+    };
+    run("reference: rendering (no cached reference");
+    run("reference: cached");
+    std::fs::write(d.join("m.mtl"), "newmtl a\nKd 0.8 0.2 0.2\n").unwrap();
+    run("reference: rendering (parameters changed: geometry_hash");
 }
 
 #[test]

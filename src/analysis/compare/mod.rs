@@ -16,8 +16,10 @@ pub mod reference;
 pub mod runner;
 pub mod summary;
 
-pub use error::{ImageError, RELMSE_EPSILON, image_error, mean_and_sigma, relative_error_map};
-pub use reference::{REFERENCE_SEED, ReferenceParams, ReferenceStatus};
+pub use error::{
+    ImageError, RELMSE_EPSILON, ReferenceNoise, image_error, mean_and_sigma, relative_error_map,
+};
+pub use reference::{REFERENCE_SEED, Reference, ReferenceParams, ReferenceStatus};
 pub use runner::{Run, SweepConfig, sweep};
 pub use summary::{SummaryRow, rmse_at_time, summarise};
 

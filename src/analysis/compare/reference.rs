@@ -1,12 +1,18 @@
-//! The reference image of a comparison and its cache: `DIR/reference.exr`
-//! beside `DIR/reference.toml`, which records every parameter that made it
-//! (content hashes of the scene file and the probe, the probe path,
+//! The reference image of a comparison and its cache. It is rendered as
+//! two independent halves (seeds [`REFERENCE_SEED`] and the one after it),
+//! kept as `DIR/reference-a.exr` and `DIR/reference-b.exr`, whose
+//! difference estimates the reference's own noise ([`ReferenceNoise`]),
+//! which every error then leaves out; their mean is `DIR/reference.exr`.
+//! Beside them, `DIR/reference.toml` records every parameter that made them
+//! (content hashes of the scene file, of the loaded geometry and materials
+//! (so an edited OBJ or MTL counts) and of the probe, the probe path,
 //! resolution, spp, seed, direct-only, max depth, env samples, sampler,
-//! strategy, sampling domain, crate version). A cached reference is used only
-//! when all of them match the run's; otherwise it is re-rendered and the
-//! reason names the parameters that changed. The TOML is removed before a
-//! new EXR is written and written after it, so an interrupted run can never
-//! pair an image with parameters it was not made with.
+//! strategy, sampling domain, crate version and [`RENDERER_REVISION`]). A
+//! cached reference is used only when all of them match the run's;
+//! otherwise it is re-rendered and the reason names the parameters that
+//! changed. The TOML is removed before new EXRs are written and written
+//! after them, so an interrupted run can never pair images with parameters
+//! they were not made with.
 //!
 //! The reference is the independent sampler with MIS, its directions drawn
 //! over the whole sphere (those below the horizon culled): the simplest
@@ -14,7 +20,7 @@
 //! the compared samplers may use, and far cheaper per sample than the
 //! independent sampler's hemisphere restriction.
 
-use super::CompareError;
+use super::{CompareError, ReferenceNoise};
 use crate::render::environment::build_sampler;
 use crate::render::{Environment, Image, RenderSettings, Scene, Strategy, film, render};
 use serde::{Deserialize, Serialize};
@@ -24,23 +30,37 @@ use std::path::{Path, PathBuf};
 pub const REFERENCE_SEED: u64 = 1 << 40;
 /// The sampler of every reference render.
 pub const REFERENCE_SAMPLER: &str = "independent";
-/// File names inside the comparison directory.
+/// The revision of the renderer's output: raised by a change that alters
+/// rendered images (the integrator, materials, the loaders), so that
+/// references cached before it are rendered again. 2: session 34 (MTL
+/// colours and `illum` read differently; references in two halves).
+pub const RENDERER_REVISION: u32 = 2;
+/// File names inside the comparison directory: the mean and the halves.
 pub const REFERENCE_EXR: &str = "reference.exr";
+pub const REFERENCE_HALVES: [&str; 2] = ["reference-a.exr", "reference-b.exr"];
 pub const REFERENCE_TOML: &str = "reference.toml";
 
 /// Everything a reference image depends on.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ReferenceParams {
     pub crate_version: String,
+    /// [`RENDERER_REVISION`] when it was made.
+    pub renderer_revision: u32,
     /// FNV-1a 64 of the scene file's bytes, hex.
     pub scene_hash: String,
+    /// FNV-1a 64 of the loaded triangles, shading normals and materials,
+    /// hex: what the scene's OBJ and MTL files (and spheres and planes)
+    /// gave, which the scene file's hash does not see.
+    pub geometry_hash: String,
     /// The probe file as resolved from the scene, or `constant r g b`.
     pub probe: String,
     /// FNV-1a 64 of the probe file's bytes, hex (empty for a constant).
     pub probe_hash: String,
     pub width: u32,
     pub height: u32,
+    /// The whole reference's: the halves have ⌈spp/2⌉ and ⌊spp/2⌋.
     pub spp: u32,
+    /// Half a's seed; half b's is the next.
     pub seed: u64,
     pub direct_only: bool,
     pub max_depth: u32,
@@ -72,6 +92,34 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
     h
 }
 
+/// FNV-1a 64 of what the renderer loaded: every triangle's corners, its
+/// shading normals and material index, and every material's parameters,
+/// as f32 bits in order.
+pub fn geometry_hash(geometry: &crate::render::geometry::Geometry) -> String {
+    let mut bytes = Vec::with_capacity(geometry.triangles.len() * 76 + 64);
+    let mut put = |values: &[f32]| {
+        for c in values {
+            bytes.extend_from_slice(&c.to_bits().to_le_bytes());
+        }
+    };
+    for (t, s) in geometry.triangles.iter().zip(&geometry.shading) {
+        for v in [t.v0, t.v1, t.v2] {
+            put(&v.to_array());
+        }
+        for n in s.normals {
+            put(&n.to_array());
+        }
+        put(&[f32::from(s.material as u16), (s.material >> 16) as f32]);
+    }
+    for m in &geometry.materials {
+        put(&m.diffuse.to_array());
+        put(&m.specular.to_array());
+        put(&m.emission.to_array());
+        put(&[m.exponent]);
+    }
+    format!("{:016x}", fnv1a64(&bytes))
+}
+
 fn hash_file(path: &Path) -> Result<String, CompareError> {
     let bytes = std::fs::read(path).map_err(|e| CompareError::Read {
         path: path.to_path_buf(),
@@ -97,7 +145,9 @@ impl ReferenceParams {
         };
         Ok(Self {
             crate_version: env!("CARGO_PKG_VERSION").to_owned(),
+            renderer_revision: RENDERER_REVISION,
             scene_hash: hash_file(scene_path)?,
+            geometry_hash: geometry_hash(&scene.geometry),
             probe,
             probe_hash,
             width: scene.width,
@@ -113,14 +163,19 @@ impl ReferenceParams {
         })
     }
 
-    /// The render settings of the reference.
-    pub fn settings(&self) -> RenderSettings {
+    /// The samples per pixel of each half: ⌈spp/2⌉ and ⌊spp/2⌋.
+    pub fn half_spp(&self) -> [u32; 2] {
+        [self.spp.div_ceil(2), self.spp / 2]
+    }
+
+    /// The render settings of half `half` (0 or 1).
+    pub fn settings(&self, half: usize) -> RenderSettings {
         RenderSettings {
-            spp: self.spp,
+            spp: self.half_spp()[half],
             max_depth: self.max_depth,
             env_samples: self.env_samples,
             direct_only: self.direct_only,
-            seed: self.seed,
+            seed: self.seed + half as u64,
             strategy: Strategy::Mis,
             env_hemisphere: false,
         }
@@ -168,9 +223,32 @@ pub fn read_exr(path: &Path) -> Result<Image, CompareError> {
     Ok(read.layer_data.channel_data.pixels)
 }
 
+/// A comparison's reference: the mean of its two halves, and its own noise
+/// estimated from their difference.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reference {
+    pub image: Image,
+    pub noise: ReferenceNoise,
+}
+
+impl Reference {
+    /// The reference of halves `a` and `b`, of `spp` samples per pixel each.
+    pub fn from_halves(a: &Image, b: &Image, spp: [u32; 2]) -> Self {
+        let (ca, cb) = (spp[0] as f32, spp[1] as f32);
+        let mut image = a.clone();
+        for (m, q) in image.pixels.iter_mut().zip(&b.pixels) {
+            *m = (*m * ca + *q * cb) / (ca + cb);
+        }
+        Self {
+            noise: ReferenceNoise::from_halves(a, spp[0], b, spp[1]),
+            image,
+        }
+    }
+}
+
 /// The cached reference in `dir` if its recorded parameters are `params`;
 /// otherwise why it must be rendered.
-pub fn load_cached(dir: &Path, params: &ReferenceParams) -> Result<Image, String> {
+pub fn load_cached(dir: &Path, params: &ReferenceParams) -> Result<Reference, String> {
     let toml_file = toml_path(dir);
     let text = match std::fs::read_to_string(&toml_file) {
         Ok(t) => t,
@@ -190,34 +268,52 @@ pub fn load_cached(dir: &Path, params: &ReferenceParams) -> Result<Image, String
     if !changed.is_empty() {
         return Err(format!("parameters changed: {}", changed.join(", ")));
     }
-    let image = read_exr(&exr_path(dir)).map_err(|e| e.to_string())?;
-    if (image.width, image.height) != (params.width, params.height) {
-        return Err(format!(
-            "{} is {}x{}, expected {}x{}",
-            exr_path(dir).display(),
-            image.width,
-            image.height,
-            params.width,
-            params.height
-        ));
+    let mut halves = Vec::with_capacity(2);
+    for name in REFERENCE_HALVES {
+        let path = dir.join(name);
+        let image = read_exr(&path).map_err(|e| e.to_string())?;
+        if (image.width, image.height) != (params.width, params.height) {
+            return Err(format!(
+                "{} is {}x{}, expected {}x{}",
+                path.display(),
+                image.width,
+                image.height,
+                params.width,
+                params.height
+            ));
+        }
+        halves.push(image);
     }
-    Ok(image)
+    Ok(Reference::from_halves(
+        &halves[0],
+        &halves[1],
+        params.half_spp(),
+    ))
 }
 
-/// Renders the reference of `params` for `scene` (on the current rayon pool).
+/// Renders the two halves of the reference of `params` for `scene` (on the
+/// current rayon pool).
 pub fn render_reference(
     scene: &Scene,
     params: &ReferenceParams,
     progress: &indicatif::ProgressBar,
-) -> Result<Image, CompareError> {
+) -> Result<[Image; 2], CompareError> {
     let env = build_sampler(&scene.environment, &params.sampler)?;
-    let (image, _stats) = render(scene, env.as_ref(), &params.settings(), progress)?;
-    Ok(image)
+    let half = |k: usize| -> Result<Image, CompareError> {
+        Ok(render(scene, env.as_ref(), &params.settings(k), progress)?.0)
+    };
+    Ok([half(0)?, half(1)?])
 }
 
-/// Stores `image` as the reference of `params` in `dir`: the old record is
-/// removed first and the new one written last.
-pub fn store(dir: &Path, params: &ReferenceParams, image: &Image) -> Result<(), CompareError> {
+/// Stores the halves (and their mean, for the user) as the reference of
+/// `params` in `dir`: the old record is removed first and the new one
+/// written last.
+pub fn store(
+    dir: &Path,
+    params: &ReferenceParams,
+    halves: &[Image; 2],
+    reference: &Reference,
+) -> Result<(), CompareError> {
     let toml_file = toml_path(dir);
     match std::fs::remove_file(&toml_file) {
         Ok(()) => {}
@@ -229,9 +325,14 @@ pub fn store(dir: &Path, params: &ReferenceParams, image: &Image) -> Result<(), 
             });
         }
     }
-    image.write_exr(&exr_path(dir))?;
+    for (name, image) in REFERENCE_HALVES.iter().zip(halves) {
+        image.write_exr(&dir.join(name))?;
+    }
+    reference.image.write_exr(&exr_path(dir))?;
     let text = format!(
-        "# The parameters of reference.exr; `polyomino compare` re-renders it when any differ.\n{}",
+        "# The parameters of reference-a.exr and reference-b.exr (the reference's two halves,\n\
+         # seeds `seed` and `seed + 1`; reference.exr is their mean); `polyomino compare`\n\
+         # re-renders them when any differ.\n{}",
         toml::to_string(params).expect("plain fields serialise")
     );
     film::write_atomically(&toml_file, |tmp| {
@@ -250,14 +351,15 @@ pub fn obtain(
     params: &ReferenceParams,
     progress: &indicatif::ProgressBar,
     before_render: impl FnOnce(&str),
-) -> Result<(Image, ReferenceStatus), CompareError> {
+) -> Result<(Reference, ReferenceStatus), CompareError> {
     match load_cached(dir, params) {
-        Ok(image) => Ok((image, ReferenceStatus::Cached)),
+        Ok(reference) => Ok((reference, ReferenceStatus::Cached)),
         Err(reason) => {
             before_render(&reason);
-            let image = render_reference(scene, params, progress)?;
-            store(dir, params, &image)?;
-            Ok((image, ReferenceStatus::Rendered { reason }))
+            let halves = render_reference(scene, params, progress)?;
+            let reference = Reference::from_halves(&halves[0], &halves[1], params.half_spp());
+            store(dir, params, &halves, &reference)?;
+            Ok((reference, ReferenceStatus::Rendered { reason }))
         }
     }
 }
@@ -270,7 +372,9 @@ mod tests {
     fn params() -> ReferenceParams {
         ReferenceParams {
             crate_version: "0.1.0".into(),
+            renderer_revision: RENDERER_REVISION,
             scene_hash: "00ff".into(),
+            geometry_hash: "abcd".into(),
             probe: "probes/a.exr".into(),
             probe_hash: "1234".into(),
             width: 3,
@@ -293,6 +397,15 @@ mod tests {
         assert_eq!(fnv1a64(b"foobar"), 0x8594_4171_f739_67e8);
     }
 
+    /// Two halves of 3×2 with one pixel apart, as a store would keep them.
+    fn halves() -> [Image; 2] {
+        let mut a = Image::new(3, 2);
+        a.pixels[5] = Vec3::new(0.5, 2.0, 7.0);
+        let mut b = a.clone();
+        b.pixels[5] = Vec3::new(0.7, 2.0, 6.0);
+        [a, b]
+    }
+
     #[test]
     fn cache_hits_only_with_identical_parameters() {
         let dir = tempfile::tempdir().unwrap();
@@ -301,10 +414,20 @@ mod tests {
             load_cached(dir.path(), &p).unwrap_err(),
             "no cached reference"
         );
-        let mut image = Image::new(3, 2);
-        image.pixels[5] = Vec3::new(0.5, 2.0, 7.0);
-        store(dir.path(), &p, &image).unwrap();
-        assert_eq!(load_cached(dir.path(), &p).unwrap(), image);
+        let halves = halves();
+        let reference = Reference::from_halves(&halves[0], &halves[1], p.half_spp());
+        store(dir.path(), &p, &halves, &reference).unwrap();
+        let loaded = load_cached(dir.path(), &p).unwrap();
+        assert_eq!(loaded, reference);
+        // The mean of equal halves, and a quarter of their squared
+        // difference over the 18 values.
+        assert_eq!(loaded.image.pixels[5], Vec3::new(0.6, 2.0, 6.5));
+        let want = (0.2f64.powi(2) + 1.0) / 4.0 / 18.0;
+        assert!((loaded.noise.mse - want).abs() < 1e-7, "{:?}", loaded.noise);
+        assert_eq!(
+            read_exr(&dir.path().join(REFERENCE_EXR)).unwrap(),
+            reference.image
+        );
 
         let mut q = p.clone();
         q.spp = 128;
@@ -313,13 +436,56 @@ mod tests {
         assert!(reason.contains("spp 64 → 128"), "{reason}");
         assert!(reason.contains("direct_only"), "{reason}");
         assert!(!reason.contains("width"), "{reason}");
+        let mut q = p.clone();
+        q.geometry_hash = "ef01".into();
+        q.renderer_revision += 1;
+        let reason = load_cached(dir.path(), &q).unwrap_err();
+        assert!(reason.contains("geometry_hash"), "{reason}");
+        assert!(reason.contains("renderer_revision"), "{reason}");
+    }
+
+    /// Halves of ⌈spp/2⌉ and ⌊spp/2⌋ samples, with consecutive seeds.
+    #[test]
+    fn the_halves_split_the_samples_and_the_seeds() {
+        let mut p = params();
+        p.spp = 9;
+        assert_eq!(p.half_spp(), [5, 4]);
+        assert_eq!((p.settings(0).spp, p.settings(1).spp), (5, 4));
+        assert_eq!(p.settings(1).seed, p.settings(0).seed + 1);
+    }
+
+    /// The geometry hash sees a material's colour and a vertex's position.
+    #[test]
+    fn the_geometry_hash_sees_materials_and_vertices() {
+        use crate::render::geometry::{Geometry, Transform};
+        use crate::render::material::Material;
+        let quad = |kd: f32, y: f32| {
+            let mesh = crate::render::meshgen::MeshData {
+                positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(0.0, y, 1.0)],
+                normals: Vec::new(),
+                triangles: vec![[0, 1, 2]],
+                quads: Vec::new(),
+            };
+            let mut g = Geometry::default();
+            g.add_mesh_data(
+                &mesh,
+                &Transform::IDENTITY,
+                Material::diffuse(Vec3::splat(kd)),
+            );
+            geometry_hash(&g)
+        };
+        assert_eq!(quad(0.5, 0.0), quad(0.5, 0.0));
+        assert_ne!(quad(0.5, 0.0), quad(0.6, 0.0));
+        assert_ne!(quad(0.5, 0.0), quad(0.5, 1e-3));
     }
 
     #[test]
     fn a_reference_of_the_wrong_size_or_a_corrupt_record_is_not_used() {
         let dir = tempfile::tempdir().unwrap();
         let p = params();
-        store(dir.path(), &p, &Image::new(4, 2)).unwrap();
+        let halves = [Image::new(4, 2), Image::new(4, 2)];
+        let reference = Reference::from_halves(&halves[0], &halves[1], p.half_spp());
+        store(dir.path(), &p, &halves, &reference).unwrap();
         let reason = load_cached(dir.path(), &p).unwrap_err();
         assert!(reason.contains("4x2"), "{reason}");
         std::fs::write(dir.path().join(REFERENCE_TOML), "spp = \"x\"").unwrap();

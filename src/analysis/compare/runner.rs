@@ -8,7 +8,7 @@
 //! seed → spp → sampler, so that load from elsewhere on the machine falls on
 //! every sampler alike instead of on whichever ran last.
 
-use super::{CompareError, image_error};
+use super::{CompareError, Reference, image_error};
 use crate::render::environment::build_sampler;
 use crate::render::{Image, RenderSettings, Scene, render};
 use crate::sampler::EnvSampler;
@@ -56,7 +56,7 @@ pub struct Run {
 /// bar); renders use a hidden per-render progress bar.
 pub fn sweep(
     scene: &Scene,
-    reference: &Image,
+    reference: &Reference,
     config: &SweepConfig,
     mut on_render: impl FnMut(&Run, &Image),
 ) -> Result<Vec<Run>, CompareError> {
@@ -100,7 +100,7 @@ pub fn sweep(
                 let start = Instant::now();
                 let (image, stats) = render(scene, sampler.as_ref(), &settings, &hidden)?;
                 let seconds = start.elapsed().as_secs_f64();
-                let error = image_error(&image, reference)?;
+                let error = image_error(&image, &reference.image, reference.noise)?;
                 let run = Run {
                     sampler: name.clone(),
                     spp,

@@ -34,8 +34,10 @@ pub struct Args {
     /// Comma-separated samples per pixel; `a,b,...,c` continues the ratio b/a up to c.
     #[arg(long, default_value = "1,2,4,...,256", value_parser = spp_list)]
     pub spp: SppList,
-    /// Samples per pixel of the reference (independent sampler, MIS).
-    #[arg(long, default_value_t = 4096, value_parser = clap::value_parser!(u32).range(1..))]
+    /// Samples per pixel of the reference (independent sampler, MIS), at
+    /// least 2: it is rendered in two halves, whose difference measures
+    /// its own noise.
+    #[arg(long, default_value_t = 4096, value_parser = clap::value_parser!(u32).range(2..))]
     pub reference_spp: u32,
     /// One bounce, environment light only.
     #[arg(long)]
@@ -297,11 +299,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "{spinner} reference {bar:40} {pos}/{len} tiles {elapsed}/{eta}",
     );
     let started = Instant::now();
-    let (reference_image, status) = pool.install(|| {
+    let (reference, status) = pool.install(|| {
         reference::obtain(&dir, &scene, &params, &reference_bar, |reason| {
+            let [a, b] = params.half_spp();
             println!(
-                "reference: rendering ({reason}; independent, MIS, {} spp, seed {})",
-                params.spp, params.seed
+                "reference: rendering ({reason}; independent, MIS, {} spp in halves of {a} and {b}, seeds {} and {})",
+                params.spp,
+                params.seed,
+                params.seed + 1
             );
         })
     })?;
@@ -318,6 +323,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             dir.join(reference::REFERENCE_EXR).display()
         ),
     }
+    println!(
+        "reference: its own noise, RMSE {:.5} and relMSE {:.5} (from its halves), is taken out of every error",
+        reference.noise.mse.sqrt(),
+        reference.noise.relmse
+    );
+    let reference_image = &reference.image;
 
     let config = SweepConfig {
         samplers: samplers.clone(),
@@ -331,7 +342,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     let mut crop_images: HashMap<String, Image> = HashMap::new();
     let runs: Vec<Run> = pool.install(|| {
-        compare::sweep(&scene, &reference_image, &config, |run, image| {
+        compare::sweep(&scene, &reference, &config, |run, image| {
             if run.spp == crop_spp && run.seed == 0 {
                 crop_images.insert(run.sampler.clone(), image.clone());
             }
@@ -355,8 +366,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .crop_size
         .unwrap_or((scene.width.min(scene.height) / 4).max(16));
     let cropped: Vec<&Image> = samplers.iter().map(|s| &crop_images[s]).collect();
-    let rect = crops::choose_crop(&reference_image, &cropped, side)?;
-    let mut panels: Vec<(&str, &Image)> = vec![("reference", &reference_image)];
+    let rect = crops::choose_crop(reference_image, &cropped, side)?;
+    let mut panels: Vec<(&str, &Image)> = vec![("reference", reference_image)];
     let labels: Vec<String> = samplers
         .iter()
         .map(|s| format!("{s} {crop_spp} spp"))
