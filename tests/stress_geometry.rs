@@ -126,18 +126,26 @@ fn huge_vertices_do_not_poison_the_render() {
 
 #[test]
 fn out_of_range_indices_are_refused_naming_the_file() {
-    for obj in [
-        format!("{GOOD_TRIANGLE}f 1 2 99\n"),
-        format!("{GOOD_TRIANGLE}f 1 2 -99\n"),
-        format!("{GOOD_TRIANGLE}f 0 1 2\n"),
+    for (obj, cause) in [
+        (
+            format!("{GOOD_TRIANGLE}f 1 2 99\n"),
+            "index 99 refers to no vertex (3 in the file)",
+        ),
+        (
+            format!("{GOOD_TRIANGLE}f 1 2 -99\n"),
+            "index -99 refers to no vertex (3 before it)",
+        ),
+        (
+            format!("{GOOD_TRIANGLE}f 0 1 2\n"),
+            "index 0 refers to no vertex (indices start at 1)",
+        ),
     ] {
         let (_dir, scene) = load(&obj, true);
-        // tobj refuses the whole file; the error names it and the cause.
+        // The whole file is refused; the error names it, the line and the cause.
         let msg = scene.err().expect("out-of-range index refused").to_string();
+        let line = format!("line {}: {cause}", GOOD_TRIANGLE.lines().count() + 1);
         assert!(
-            msg.contains("mesh.obj")
-                && msg.contains("mesh[0].obj")
-                && msg.contains("out of bounds"),
+            msg.contains("mesh.obj") && msg.contains("mesh[0].obj") && msg.contains(&line),
             "{msg}"
         );
     }
