@@ -24,11 +24,15 @@ where
     [P::Subpixel]: image::EncodableLayout,
     C: std::ops::Deref<Target = [P::Subpixel]>,
 {
-    polyomino::render::film::write_atomically(path, |tmp| {
-        image
-            .save_with_format(tmp, image::ImageFormat::Png)
-            .with_context(|| format!("writing {}", path.display()))
-    })
+    // Encoded in memory and written with every error checked (see
+    // `film::write_png_rgb8`: the image crate's file writer drops the error
+    // of its last bytes).
+    let mut png = std::io::Cursor::new(Vec::new());
+    image
+        .write_to(&mut png, image::ImageFormat::Png)
+        .with_context(|| format!("encoding {}", path.display()))?;
+    polyomino::render::film::write_bytes_atomically(path, png.get_ref())
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// Writes `text` to `path`, atomically (CSV tables, SVG figures).

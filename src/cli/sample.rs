@@ -182,15 +182,6 @@ fn write_png(path: &Path, probe: &Probe, samples: &[EnvSample]) -> anyhow::Resul
     if w > u32::MAX as usize || h > u32::MAX as usize {
         bail!("probe too large for a PNG");
     }
-    polyomino::render::film::write_atomically(path, |tmp| {
-        image::save_buffer_with_format(
-            tmp,
-            &buf,
-            w as u32,
-            h as u32,
-            image::ExtendedColorType::Rgb8,
-            image::ImageFormat::Png,
-        )
+    polyomino::render::film::write_png_rgb8(path, &buf, w as u32, h as u32)
         .with_context(|| format!("cannot write {}", path.display()))
-    })
 }

@@ -96,22 +96,35 @@ impl Image {
 
     /// Writes a tonemapped sRGB PNG, atomically.
     pub fn write_png(&self, path: &Path, exposure: f32) -> Result<(), FilmError> {
-        let bytes = self.to_srgb8(exposure);
-        write_atomically(path, |tmp| {
-            image::save_buffer_with_format(
-                tmp,
-                &bytes,
-                self.width,
-                self.height,
-                image::ExtendedColorType::Rgb8,
-                image::ImageFormat::Png,
-            )
-            .map_err(|e| FilmError::Encode {
-                path: path.to_path_buf(),
-                reason: e.to_string(),
-            })
-        })
+        let rgb = self.to_srgb8(exposure);
+        write_png_rgb8(path, &rgb, self.width, self.height)
     }
+}
+
+/// Writes 8-bit RGB pixels as a PNG at `path`, atomically. The PNG is
+/// encoded in memory and then written with every error checked: the image
+/// crate's file writer buffers its last bytes and drops the error of their
+/// write, so on a full disk it left a truncated PNG and reported success.
+pub fn write_png_rgb8(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<(), FilmError> {
+    use image::ImageEncoder;
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(rgb, width, height, image::ExtendedColorType::Rgb8)
+        .map_err(|e| FilmError::Encode {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+    write_bytes_atomically(path, &png)
+}
+
+/// Writes `bytes` to `path`, atomically, every error checked.
+pub fn write_bytes_atomically(path: &Path, bytes: &[u8]) -> Result<(), FilmError> {
+    write_atomically(path, |tmp| {
+        std::fs::write(tmp, bytes).map_err(|source| FilmError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    })
 }
 
 /// The sRGB opto-electronic transfer function for a linear value in [0, 1].
@@ -264,15 +277,17 @@ pub fn check_writable(path: &Path) -> Result<(), FilmError> {
 /// leaves a truncated file where a good one stood. Any output of the tool
 /// (images, CSVs) goes through here. A symbolic link is followed, and the
 /// file it names replaced; a path that is not a regular file (a FIFO,
-/// `/dev/stdout`) is written in place.
+/// `/dev/stdout`) is written in place, through a spool file: the encoders
+/// write to a path, an EXR's seeks (a FIFO cannot), and on an error the exr
+/// crate deletes the path it wrote, which must not be the FIFO or device.
 pub fn write_atomically<E: From<FilmError>>(
     path: &Path,
     write: impl FnOnce(&Path) -> Result<(), E>,
 ) -> Result<(), E> {
     check_writable(path)?;
     let target = match destination(path)? {
-        Destination::InPlace(target) => return write(&target),
-        Destination::Stream(stream) => return write_to_stream(path, stream, write),
+        Destination::InPlace(target) => return write_via_spool(path, Sink::Path(target), write),
+        Destination::Stream(stream) => return write_via_spool(path, Sink::Stream(stream), write),
         Destination::Replace(target) => target,
     };
     let tmp = temp_path(&target);
@@ -289,13 +304,21 @@ pub fn write_atomically<E: From<FilmError>>(
     })
 }
 
+/// Where [`write_via_spool`] copies its spool file.
+enum Sink {
+    /// A FIFO, terminal or device, opened for writing.
+    Path(PathBuf),
+    /// Standard output (1) or error (2).
+    Stream(u8),
+}
+
 /// Writes through a spool file in the temporary directory (the encoders
-/// write to a path, and an EXR's may seek), then copies it to standard
-/// output or error, whose descriptor, and so its position and mode, the
-/// shell chose.
-fn write_to_stream<E: From<FilmError>>(
+/// write to a path, and an EXR's may seek), then copies it to `sink`: a
+/// path written in place, or standard output or error, whose descriptor,
+/// and so its position and mode, the shell chose.
+fn write_via_spool<E: From<FilmError>>(
     path: &Path,
-    stream: u8,
+    sink: Sink,
     write: impl FnOnce(&Path) -> Result<(), E>,
 ) -> Result<(), E> {
     let name = path.file_name().unwrap_or_default().to_string_lossy();
@@ -308,9 +331,15 @@ fn write_to_stream<E: From<FilmError>>(
             })
         };
         let mut file = std::fs::File::open(&spool).map_err(io)?;
-        let mut out: Box<dyn std::io::Write> = match stream {
-            1 => Box::new(std::io::stdout().lock()),
-            _ => Box::new(std::io::stderr().lock()),
+        let mut out: Box<dyn std::io::Write> = match &sink {
+            Sink::Path(target) => Box::new(
+                std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(target)
+                    .map_err(io)?,
+            ),
+            Sink::Stream(1) => Box::new(std::io::stdout().lock()),
+            Sink::Stream(_) => Box::new(std::io::stderr().lock()),
         };
         std::io::copy(&mut file, &mut out)
             .and_then(|_| out.flush())

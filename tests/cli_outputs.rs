@@ -1,0 +1,129 @@
+//! Outputs that cannot be written whole, and outputs that are not regular
+//! files: a write that fails is an error (exit 1) that leaves the old file
+//! as it was, and a FIFO or device is written through, not replaced or
+//! deleted. (Linux: the tests use /dev/full, mkfifo and bash's ulimit.)
+#![cfg(target_os = "linux")]
+
+mod cli;
+
+use cli::*;
+use std::os::unix::fs::FileTypeExt;
+use std::process::Command;
+
+/// A PNG that does not fit the disk: the image crate's file writer dropped
+/// the error of its last buffered bytes, so a truncated PNG replaced the
+/// good one and the run exited 0. Simulated with a file-size limit of
+/// 1 KiB (the 64-pixel tiling PNG is about 2 kB).
+#[test]
+fn a_png_that_does_not_fit_is_an_error_and_the_old_one_stays() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let args = [
+        "tiling", "--patch", "0", "--level", "2", "--size", "64", "--png", "t.png",
+    ];
+    let out = polyomino(d, &args);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
+    let good = std::fs::read(d.join("t.png")).unwrap();
+    assert!(good.len() > 1024, "{} bytes", good.len());
+    let mut limited = args.to_vec();
+    limited[2] = "1";
+    let out = Command::new("bash")
+        .arg("-c")
+        .arg("trap '' XFSZ; ulimit -f 1; exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_polyomino"))
+        .args(&limited)
+        .current_dir(d)
+        .output()
+        .unwrap();
+    assert_bad_input(&out, &["t.png"]);
+    assert_eq!(std::fs::read(d.join("t.png")).unwrap(), good);
+    let leftovers: Vec<_> = std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+/// A device that refuses the bytes (/dev/full) is an error, not a silent
+/// exit 0. (Only PNGs are sent there: before the spool, the exr crate
+/// deleted the path it failed to write, which as root removed /dev/full
+/// itself; the FIFO test below checks that path is kept.)
+#[test]
+fn a_full_device_is_an_error_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let text = format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n");
+    write(d, "s.toml", text.as_bytes());
+    let out = polyomino(
+        d,
+        &[
+            "render",
+            "s.toml",
+            "--spp",
+            "1",
+            "--out",
+            "o.exr",
+            "--png",
+            "/dev/full",
+        ],
+    );
+    assert_bad_input(&out, &["/dev/full", "No space left on device"]);
+    let kind = std::fs::metadata("/dev/full").unwrap().file_type();
+    assert!(kind.is_char_device(), "/dev/full is no longer a device");
+    let out = polyomino(
+        d,
+        &[
+            "sample",
+            committed_probe("courtyard-512.hdr").to_str().unwrap(),
+            "-n",
+            "4",
+            "--png",
+            "/dev/full",
+        ],
+    );
+    assert_bad_input(&out, &["/dev/full"]);
+}
+
+/// An EXR written to a FIFO arrives whole and the FIFO stays a FIFO: the
+/// exr crate seeks back to write its offset table, which a FIFO cannot,
+/// and then deleted the FIFO. It now goes through a spool file.
+#[test]
+fn an_exr_can_be_written_to_a_fifo() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let text = format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n");
+    write(d, "s.toml", text.as_bytes());
+    let fifo = d.join("f.exr");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    // The reader is bounded in time, so a failure cannot hang the test.
+    let reader = Command::new("timeout")
+        .args(["60", "cat"])
+        .arg(&fifo)
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let out = polyomino(
+        d,
+        &[
+            "render", "s.toml", "--spp", "1", "--out", "f.exr", "--png", "o.png",
+        ],
+    );
+    let got = reader.wait_with_output().unwrap().stdout;
+    assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
+    assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+    let out = polyomino(
+        d,
+        &[
+            "render", "s.toml", "--spp", "1", "--out", "r.exr", "--png", "o.png",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
+    assert_eq!(got, std::fs::read(d.join("r.exr")).unwrap());
+}
