@@ -54,6 +54,29 @@ fn default_sigpipe() {
     }
 }
 
+/// Makes a failed write to standard output or error (a full disk behind a
+/// redirection, `> /dev/full`) exit with code 1 and a message, where
+/// `println!` and `eprintln!` panic (exit 101). Any other panic is a bug,
+/// and is reported as the default hook does.
+fn exit_1_on_a_failed_print() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.starts_with("failed printing to std") {
+            use std::io::Write;
+            // Standard error itself may be the stream that failed.
+            let _ = writeln!(std::io::stderr(), "polyomino: error: {message}");
+            std::process::exit(1);
+        }
+        default(info);
+    }));
+}
+
 /// The error and its causes on one line, each cause once: a message that
 /// already quotes its source (`cannot write to x: is a directory`) does not
 /// get it appended again.
@@ -72,6 +95,7 @@ fn error_line(err: &anyhow::Error) -> String {
 fn main() -> ExitCode {
     #[cfg(unix)]
     default_sigpipe();
+    exit_1_on_a_failed_print();
     // clap exits with code 2 on a usage error, after printing it.
     let cli = Cli::parse();
     let result = match cli.command {

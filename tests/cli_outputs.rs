@@ -127,3 +127,36 @@ fn an_exr_can_be_written_to_a_fifo() {
     assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
     assert_eq!(got, std::fs::read(d.join("r.exr")).unwrap());
 }
+
+/// Standard output or error that cannot be written (redirected to a full
+/// disk) ends the run with code 1, not a panic's 101.
+#[test]
+fn a_full_standard_stream_exits_1_not_101() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = || {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap()
+    };
+    let probe = committed_probe("courtyard-512.hdr");
+    let run = |args: &[&str], stdout_full: bool| {
+        let mut command = Command::new(env!("CARGO_BIN_EXE_polyomino"));
+        command.args(args).current_dir(dir.path());
+        if stdout_full {
+            command.stdout(full());
+        } else {
+            command.stderr(full());
+        }
+        command.output().unwrap()
+    };
+    let out = run(&["sample", probe.to_str().unwrap(), "-n", "4"], true);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr_of(&out));
+    assert!(
+        stderr_of(&out).contains("failed printing to stdout"),
+        "{}",
+        stderr_of(&out)
+    );
+    let out = run(&["render", "no-such-scene.toml"], false);
+    assert_eq!(out.status.code(), Some(1));
+}

@@ -77,18 +77,17 @@ impl Image {
     }
 
     /// The 8-bit sRGB bytes (RGB interleaved) of `2^exposure · pixel`,
-    /// clamped to [0, 1] before the sRGB transfer function.
+    /// clamped to [0, 1] before the sRGB transfer function. A value past
+    /// f32's range is white (an exposure of 128 stops or more overflows
+    /// the gain: every lit pixel is then +∞, and was drawn black), and a
+    /// NaN (0 · ∞, an unlit pixel at such a gain) black.
     pub fn to_srgb8(&self, exposure: f32) -> Vec<u8> {
         let gain = exposure.exp2();
         self.pixels
             .iter()
             .flat_map(|p| (*p * gain).to_array())
             .map(|c| {
-                let c = if c.is_finite() {
-                    c.clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
+                let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
                 (srgb_oetf(c) * 255.0 + 0.5) as u8
             })
             .collect()
@@ -384,6 +383,24 @@ mod tests {
         });
         ok.unwrap();
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "new\n");
+    }
+
+    /// An exposure whose gain overflows f32 draws lit pixels white, not
+    /// black (`--exposure 128` turned every lit pixel black), and unlit
+    /// ones stay black.
+    #[test]
+    fn a_huge_exposure_saturates_to_white() {
+        let mut image = Image::new(2, 1);
+        image.pixels[0] = Vec3::new(0.25, 1e-30, 0.0);
+        assert_eq!(image.to_srgb8(127.0)[..3], [255, 255, 0]);
+        for exposure in [128.0, 1e30, f32::INFINITY] {
+            assert_eq!(
+                image.to_srgb8(exposure),
+                [255, 255, 0, 0, 0, 0],
+                "{exposure}"
+            );
+        }
+        assert_eq!(image.to_srgb8(-1e30), [0; 6]);
     }
 
     #[test]
