@@ -14,6 +14,17 @@ fn render_missing_scene_file_is_named() {
     assert_bad_input(&out, &["no-such-scene.toml", "No such file"]);
 }
 
+/// A scene path that is a device or a directory is refused at once: from
+/// /dev/zero the loader read 16.7 GB before it failed.
+#[test]
+fn render_scene_that_is_not_a_file_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = polyomino(dir.path(), &["render", "/dev/zero"]);
+    assert_bad_input(&out, &["/dev/zero", "not a regular file"]);
+    let out = polyomino(dir.path(), &["render", "."]);
+    assert_bad_input(&out, &["a directory, not a file"]);
+}
+
 fn unknown_key_scene(dir: &Path) {
     let text = format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\nbrightnes = 2\n");
     write(dir, "unknown.toml", text.as_bytes());

@@ -32,8 +32,28 @@ pub fn load_obj(path: &Path) -> Result<ObjFile, String> {
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     parse_obj(&obj, |name| {
         let file = dir.join(name);
-        std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))
+        read_mtl_file(&file).map_err(|e| format!("{}: {e}", file.display()))
     })
+}
+
+/// The largest MTL file read: material libraries are a few kilobytes, and
+/// `mtllib /dev/zero` grew to 16.7 GB before it failed.
+pub const MAX_MTL_BYTES: u64 = 64 << 20;
+
+/// An MTL file's bytes, if it is a regular file of at most
+/// [`MAX_MTL_BYTES`] (a FIFO would block the load, a device never end).
+fn read_mtl_file(file: &Path) -> Result<Vec<u8>, String> {
+    let meta = std::fs::metadata(file).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err("not a regular file".to_string());
+    }
+    if meta.len() > MAX_MTL_BYTES {
+        return Err(format!(
+            "{} bytes, more than an MTL file's limit of {MAX_MTL_BYTES}",
+            meta.len()
+        ));
+    }
+    std::fs::read(file).map_err(|e| e.to_string())
 }
 
 /// Parses an OBJ held in memory; `read_mtl` gives the bytes of the MTL
@@ -361,6 +381,17 @@ mod tests {
             let file = parse_obj(format!("{head}{face}\n").as_bytes(), |_| Err("none".into()));
             assert!(file.is_ok(), "{face}: {:?}", file.err());
         }
+    }
+
+    /// An `mtllib` naming a device or a FIFO is refused, not read without
+    /// end or waited on.
+    #[test]
+    fn an_mtl_that_is_not_a_regular_file_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let obj = dir.path().join("q.obj");
+        std::fs::write(&obj, QUAD.replace("m.mtl", "/dev/zero")).unwrap();
+        let err = load_obj(&obj).unwrap().materials.unwrap_err();
+        assert_eq!(err, "/dev/zero: not a regular file");
     }
 
     #[test]

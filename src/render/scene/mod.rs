@@ -108,6 +108,8 @@ pub struct Scene {
 /// by under a degree (furnace tests rely on that).
 const SPHERE_SEGMENTS: u32 = 256;
 const SPHERE_RINGS: u32 = 128;
+/// The largest scene file read.
+pub const MAX_SCENE_BYTES: u64 = 16 << 20;
 /// Largest film side accepted.
 const MAX_FILM_SIDE: u32 = 16_384;
 
@@ -136,10 +138,29 @@ impl Scene {
     /// Reads, validates and loads the scene file at `path` (meshes loaded,
     /// BVH built; the environment is only resolved, not loaded).
     pub fn load(path: &Path) -> Result<Self, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+        let read = |source| SceneError::Read {
             path: path.to_path_buf(),
             source,
-        })?;
+        };
+        // A scene file is a few kilobytes; `render /dev/zero` read 16.7 GB
+        // before it failed, and a FIFO would wait for a writer.
+        let meta = std::fs::metadata(path).map_err(read)?;
+        if !meta.is_file() || meta.len() > MAX_SCENE_BYTES {
+            return Err(read(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                if meta.is_file() {
+                    format!(
+                        "{} bytes, more than a scene file's limit of {MAX_SCENE_BYTES}",
+                        meta.len()
+                    )
+                } else if meta.is_dir() {
+                    "a directory, not a file".to_string()
+                } else {
+                    "not a regular file".to_string()
+                },
+            )));
+        }
+        let text = std::fs::read_to_string(path).map_err(read)?;
         let desc = SceneDesc::parse(&text, path)?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Self::from_desc(desc, path, &base)
