@@ -325,6 +325,17 @@ where
         })
         .collect();
     let sums: Vec<f64> = spans.iter().map(|(_, w)| w.iter().sum()).collect();
+    // A filter narrower than the sub-sample spacing can miss every
+    // sub-sample of a pixel (σ = 0.01 at k = 2: 3σ < 1/(2k)); its weights
+    // would sum to 0 and the reference be NaN.
+    if sums.iter().any(|&sum| sum.is_nan() || sum <= 0.0) {
+        return Err(AnalysisError::InvalidParameter {
+            name: "sigma",
+            value: filter.sigma().to_string(),
+            reason: "the filter is narrower than the reference's sub-sample spacing, so no \
+                     sub-sample falls inside it: raise --sigma or --supersampling",
+        });
+    }
 
     // Row pass: horizontal[b][i] = Σ_a w_i(a) f(u_a, v_b).
     let mut horizontal = vec![0.0; dense * size];
@@ -492,6 +503,20 @@ pub fn zone_plate_reference(
 
 #[cfg(test)]
 mod tests {
+    /// A filter that misses every sub-sample of a pixel is an error, not a
+    /// NaN reference (`--sigma 0.01` printed NaN for every sampler).
+    #[test]
+    fn a_filter_narrower_than_the_sub_samples_is_refused() {
+        for (sigma, k) in [(0.01, 2), (0.05, 2), (1e-30, 4)] {
+            let filter = super::GaussianFilter::from_sigma(sigma).unwrap();
+            let err = super::reference(16, &filter, k, |_, _| 1.0).unwrap_err();
+            assert!(err.to_string().contains("sub-sample"), "{sigma} {k}: {err}");
+        }
+        let filter = super::GaussianFilter::from_sigma(0.3).unwrap();
+        let image = super::reference(16, &filter, 2, |_, _| 1.0).unwrap();
+        assert!(image.data.iter().all(|v| (v - 1.0).abs() < 1e-12));
+    }
+
     use super::*;
 
     #[test]
