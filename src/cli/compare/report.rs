@@ -150,7 +150,8 @@ fn plot(
     } else {
         format!("{seeds} seeds")
     };
-    let y_label = format!("RMSE against the reference (mean and ±1σ band over {over})");
+    let y_label =
+        format!("RMSE, the reference's own noise taken out (mean and ±1σ band over {over})");
     Ok((
         log_log_band_plot(&series, x_label, &y_label)?,
         log_log_band_plot_svg(&series, x_label, &y_label)?,
