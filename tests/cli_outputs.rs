@@ -160,3 +160,49 @@ fn a_full_standard_stream_exits_1_not_101() {
     let out = run(&["render", "no-such-scene.toml"], false);
     assert_eq!(out.status.code(), Some(1));
 }
+
+/// Two flags naming one file through different spellings are refused
+/// before any work (`--out oo --png ./oo` wrote the PNG over the EXR), and
+/// an image sent to standard output is not followed there by the summary.
+#[test]
+fn one_file_named_twice_is_refused_and_stdout_images_stay_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let text = format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n");
+    write(d, "s.toml", text.as_bytes());
+    let out = polyomino(d, &["render", "s.toml", "--out", "oo", "--png", "./oo"]);
+    assert_bad_input(&out, &["--out oo", "--png ./oo", "one file"]);
+    assert!(!d.join("oo").exists());
+    let probe = committed_probe("courtyard-512.hdr");
+    let probe = probe.to_str().unwrap();
+    let out = polyomino(
+        d,
+        &[
+            "sample", probe, "-n", "4", "--csv", "x.png", "--png", "./x.png",
+        ],
+    );
+    assert_bad_input(&out, &["one file"]);
+    let out = polyomino(
+        d,
+        &[
+            "render",
+            "s.toml",
+            "--spp",
+            "1",
+            "--out",
+            "o.exr",
+            "--png",
+            "/dev/stdout",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
+    assert!(out.stdout.starts_with(b"\x89PNG") && out.stdout.ends_with(b"IEND\xaeB`\x82"));
+    assert!(
+        stderr_of(&out).contains("rendered s.toml"),
+        "{}",
+        stderr_of(&out)
+    );
+    let out = polyomino(d, &["sample", probe, "-n", "4", "--png", "/dev/stdout"]);
+    assert!(out.stdout.starts_with(b"\x89PNG") && out.stdout.ends_with(b"IEND\xaeB`\x82"));
+    assert!(stderr_of(&out).contains("Σ w·L"), "{}", stderr_of(&out));
+}

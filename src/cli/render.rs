@@ -74,9 +74,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // Fail on unwritable outputs before any work; one would overwrite the
     // other.
     anyhow::ensure!(
-        args.out != args.png,
-        "--out and --png are both {}: give each its own file",
-        args.out.display()
+        !film::same_output(&args.out, &args.png),
+        "--out {} and --png {} are one file: give each its own",
+        args.out.display(),
+        args.png.display()
     );
     film::check_writable(&args.out)?;
     film::check_writable(&args.png)?;
@@ -131,7 +132,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     image.write_exr(&args.out)?;
     image.write_png(&args.png, args.exposure.unwrap_or(scene.exposure))?;
     let secs = render_time.as_secs_f64();
-    println!(
+    let summary = format!(
         "rendered {} ({}x{}, {} spp, sampler {}, {} env samples/vertex{}{}) in {:.2} s (+{:.2} s setup, {} triangles, {} thread{}): \
          {:.2} M rays/s ({} primary + {} shadow + {} bounce), {} samples; env samples {} drawn, {} culled (BSDF·cos = 0), \
          {} shadow rays skipped (zero contribution){} -> {}, {}",
@@ -176,5 +177,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.out.display(),
         args.png.display(),
     );
+    // Not after an image's bytes on standard output.
+    if film::is_standard_output(&args.out) || film::is_standard_output(&args.png) {
+        eprintln!("{summary}");
+    } else {
+        println!("{summary}");
+    }
     Ok(())
 }

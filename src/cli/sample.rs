@@ -68,6 +68,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for path in args.csv.iter().chain(args.png.iter()) {
         polyomino::render::film::check_writable(path)?;
     }
+    if let (Some(csv), Some(png)) = (&args.csv, &args.png) {
+        anyhow::ensure!(
+            !polyomino::render::film::same_output(csv, png),
+            "--csv {} and --png {} are one file: give each its own",
+            csv.display(),
+            png.display()
+        );
+    }
     let probe = Arc::new(Probe::load(&args.probe, options)?);
     for warning in probe.load_warnings() {
         eprintln!("polyomino: warning: {warning}");
@@ -106,13 +114,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 "hemisphere",
             ),
         };
-        println!("sampler      {}", sampler.name());
-        println!("samples      {} (requested {})", samples.len(), args.count);
-        println!("mean weight  {mean_weight:.6e} sr");
-        println!("Σ w·L        {estimate:.6e}");
-        println!("∫ L dω       {reference:.6e} (brute force over the {domain})");
+        let mut summary = format!(
+            "sampler      {}\nsamples      {} (requested {})\nmean weight  {mean_weight:.6e} sr\n\
+             Σ w·L        {estimate:.6e}\n∫ L dω       {reference:.6e} (brute force over the {domain})",
+            sampler.name(),
+            samples.len(),
+            args.count
+        );
         if reference > 0.0 {
-            println!("ratio        {:.5}", estimate / reference);
+            summary.push_str(&format!("\nratio        {:.5}", estimate / reference));
+        }
+        // Not after a PNG's bytes on standard output.
+        if args
+            .png
+            .as_deref()
+            .is_some_and(polyomino::render::film::is_standard_output)
+        {
+            eprintln!("{summary}");
+        } else {
+            println!("{summary}");
         }
     }
     Ok(())

@@ -237,6 +237,49 @@ fn destination(path: &Path) -> Result<Destination, FilmError> {
     })
 }
 
+/// Whether `path` is written to the process's standard output (`/dev/stdout`,
+/// `/dev/fd/1` and the like), so that a command prints its summary to
+/// standard error instead of after the image's bytes.
+pub fn is_standard_output(path: &Path) -> bool {
+    matches!(destination(path), Ok(Destination::Stream(1)))
+}
+
+/// Whether two output paths name one file, so that one write would replace
+/// the other: the same file already there (by device and inode, through
+/// links and other spellings of the path), the same stream, or, for a file
+/// not there yet, the same name in the same directory once both
+/// directories are resolved.
+pub fn same_output(a: &Path, b: &Path) -> bool {
+    let (Ok(da), Ok(db)) = (destination(a), destination(b)) else {
+        return a == b;
+    };
+    match (da, db) {
+        (Destination::Stream(x), Destination::Stream(y)) => x == y,
+        (
+            Destination::Replace(x) | Destination::InPlace(x),
+            Destination::Replace(y) | Destination::InPlace(y),
+        ) => same_file(&x, &y),
+        _ => false,
+    }
+}
+
+fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    if let (Ok(ma), Ok(mb)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+        use std::os::unix::fs::MetadataExt;
+        return (ma.dev(), ma.ino()) == (mb.dev(), mb.ino());
+    }
+    let resolved = |p: &Path| {
+        std::fs::canonicalize(parent_dir(p))
+            .ok()
+            .map(|dir| dir.join(p.file_name().unwrap_or_default()))
+    };
+    match (resolved(a), resolved(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}
+
 /// Checks, before any rendering, that `path` can be written: its directory
 /// exists and accepts a new file (probed by creating and removing the
 /// temporary file the atomic write will use). A path that is not a regular
@@ -351,6 +394,33 @@ fn write_via_spool<E: From<FilmError>>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two spellings of one output are one output: `oo` and `./oo`, a link
+    /// and the file it names, the same stream; two names are not.
+    #[test]
+    fn same_output_sees_through_spellings_and_links() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        let a = d.join("a.png");
+        assert!(same_output(&a, &d.join(".").join("a.png")));
+        assert!(!same_output(&a, &d.join("b.png")));
+        std::fs::write(&a, "x").unwrap();
+        #[cfg(unix)]
+        {
+            std::os::unix::fs::symlink(&a, d.join("link.png")).unwrap();
+            assert!(same_output(&a, &d.join("link.png")));
+        }
+        assert!(same_output(
+            Path::new("/dev/stdout"),
+            Path::new("/dev/fd/1")
+        ));
+        assert!(!same_output(
+            Path::new("/dev/stdout"),
+            Path::new("/dev/stderr")
+        ));
+        assert!(is_standard_output(Path::new("/dev/stdout")));
+        assert!(!is_standard_output(&a));
+    }
 
     #[test]
     fn a_failed_atomic_write_leaves_the_old_file_and_no_temporary() {
