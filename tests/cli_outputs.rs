@@ -8,7 +8,14 @@ mod cli;
 
 use cli::*;
 use std::os::unix::fs::FileTypeExt;
+use std::path::Path;
 use std::process::Command;
+
+/// `s.toml` in `dir`: the small scene head under a constant sky.
+fn constant_scene(dir: &Path) {
+    let text = format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n");
+    write(dir, "s.toml", text.as_bytes());
+}
 
 /// A PNG that does not fit the disk: the image crate's file writer dropped
 /// the error of its last buffered bytes, so a truncated PNG replaced the
@@ -53,8 +60,7 @@ fn a_png_that_does_not_fit_is_an_error_and_the_old_one_stays() {
 fn a_full_device_is_an_error_naming_it() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let text = format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n");
-    write(d, "s.toml", text.as_bytes());
+    constant_scene(d);
     let out = polyomino(
         d,
         &[
@@ -92,8 +98,7 @@ fn a_full_device_is_an_error_naming_it() {
 fn an_exr_can_be_written_to_a_fifo() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let text = format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n");
-    write(d, "s.toml", text.as_bytes());
+    constant_scene(d);
     let fifo = d.join("f.exr");
     assert!(
         Command::new("mkfifo")
@@ -168,8 +173,7 @@ fn a_full_standard_stream_exits_1_not_101() {
 fn one_file_named_twice_is_refused_and_stdout_images_stay_whole() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let text = format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n");
-    write(d, "s.toml", text.as_bytes());
+    constant_scene(d);
     let out = polyomino(d, &["render", "s.toml", "--out", "oo", "--png", "./oo"]);
     assert_bad_input(&out, &["--out oo", "--png ./oo", "one file"]);
     assert!(!d.join("oo").exists());

@@ -6,6 +6,17 @@ mod cli;
 
 use cli::*;
 use std::path::Path;
+use std::process::Output;
+
+/// The warning line of a successful run (exit 0) that names `file`.
+fn warning_naming(out: &Output, file: &str) -> String {
+    let err = stderr_of(out);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    err.lines()
+        .find(|l| l.starts_with("polyomino: warning:") && l.contains(file))
+        .unwrap_or_else(|| panic!("no warning names {file}:\n{err}"))
+        .to_string()
+}
 
 #[test]
 fn render_missing_scene_file_is_named() {
@@ -219,12 +230,7 @@ fn render_warns_about_an_obj_without_triangles() {
             "o.png",
         ],
     );
-    let err = stderr_of(&out);
-    assert_eq!(out.status.code(), Some(0), "{err}");
-    let warning = err
-        .lines()
-        .find(|l| l.starts_with("polyomino: warning:") && l.contains("empty.obj"))
-        .unwrap_or_else(|| panic!("no warning names empty.obj:\n{err}"));
+    let warning = warning_naming(&out, "empty.obj");
     assert!(warning.contains("no triangles"), "{warning}");
 }
 
@@ -248,12 +254,7 @@ fn render_warning_about_a_missing_mtl_names_it() {
             "render", "tri.toml", "--spp", "1", "--out", "o.exr", "--png", "o.png",
         ],
     );
-    let err = stderr_of(&out);
-    assert_eq!(out.status.code(), Some(0), "{err}");
-    let warning = err
-        .lines()
-        .find(|l| l.starts_with("polyomino: warning:") && l.contains("tri.obj"))
-        .unwrap_or_else(|| panic!("no warning names tri.obj:\n{err}"));
+    let warning = warning_naming(&out, "tri.obj");
     assert!(warning.contains("looks.mtl"), "{warning}");
 }
 
@@ -285,12 +286,7 @@ fn mtl_colours_with_fewer_than_three_values_do_not_crash() {
     assert!(!err.contains("warning"), "{err}");
     write(d, "looks.mtl", b"newmtl red\n\nKd\n");
     let out = render();
-    let err = stderr_of(&out);
-    assert_eq!(out.status.code(), Some(0), "{err}");
-    let warning = err
-        .lines()
-        .find(|l| l.starts_with("polyomino: warning:") && l.contains("tri.obj"))
-        .unwrap_or_else(|| panic!("no warning names tri.obj:\n{err}"));
+    let warning = warning_naming(&out, "tri.obj");
     assert!(
         warning.contains("looks.mtl: line 3: `Kd` takes 1 or 3 numbers, found 0"),
         "{warning}"

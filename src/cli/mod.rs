@@ -37,9 +37,8 @@ where
 
 /// Writes `text` to `path`, atomically (CSV tables, SVG figures).
 pub(crate) fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
-    polyomino::render::film::write_atomically(path, |tmp| {
-        std::fs::write(tmp, text).with_context(|| format!("writing {}", path.display()))
-    })
+    polyomino::render::film::write_bytes_atomically(path, text.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// Parses an OpenEXR output path (`--out`).

@@ -5,7 +5,7 @@
 //! if the files on disk differ.
 
 use anyhow::{Context, bail};
-use polyomino::render::film::write_atomically;
+use polyomino::render::film::write_bytes_atomically;
 use polyomino::tables::optimize::{OptimizeConfig, Phase, optimize_planned, plan, work_units};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -127,10 +127,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (&positions_path, &generated.positions),
         (&ranks_path, &generated.ranks),
     ] {
-        write_atomically::<anyhow::Error>(path, |tmp| {
-            std::fs::write(tmp, bytes).with_context(|| format!("{}", tmp.display()))
-        })
-        .with_context(|| format!("writing {}", path.display()))?;
+        write_bytes_atomically(path, bytes)
+            .with_context(|| format!("writing {}", path.display()))?;
         println!("wrote {} ({} bytes)", path.display(), bytes.len());
     }
     Ok(())

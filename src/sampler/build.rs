@@ -101,11 +101,9 @@ pub fn build(name: &str, probe: Arc<Probe>) -> Result<Box<dyn EnvSampler>, Build
             let map = Arc::new(ImportanceMap::build(&probe));
             Ok(Box::new(IndependentSampler::new(probe, map)))
         }
-        _ if POLYOMINO_VARIANTS.iter().any(|v| v.0 == name) => {
-            let (_, placement, acceptance) = POLYOMINO_VARIANTS
-                .into_iter()
-                .find(|v| v.0 == name)
-                .expect("just found");
+        _ if let Some(&(_, placement, acceptance)) =
+            POLYOMINO_VARIANTS.iter().find(|v| v.0 == name) =>
+        {
             let map = ImportanceMap::build_at_depth(&probe, polyomino_map_depth(&probe));
             Ok(Box::new(PolyominoSampler::new(
                 probe,

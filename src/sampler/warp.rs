@@ -413,22 +413,8 @@ impl HemisphereDraw {
     }
 }
 
-#[doc(hidden)] // internal to the warp baselines
-/// Warps `plan.draws` points through `warp`, keeping those above the horizon
-/// of `hemisphere`, into `out` (see [`HemisphereDraw`] for pdf and weight).
-pub fn emit_points(
-    warp: &LatLongWarp,
-    points: impl Iterator<Item = (f64, f64)>,
-    plan: HemisphereDraw,
-    hemisphere: Option<Hemisphere>,
-    out: &mut Vec<crate::sampler::EnvSample>,
-) {
-    for point in points {
-        emit_point(warp, point, plan, hemisphere, out);
-    }
-}
-
-/// [`emit_points`] for one point.
+/// Warps one point through `warp` into `out`, if it lies above the
+/// horizon of `hemisphere` (see [`HemisphereDraw`] for pdf and weight).
 #[inline]
 fn emit_point(
     warp: &LatLongWarp,

@@ -44,12 +44,7 @@ pub fn to_csv(scene: &str, probe: &str, runs: &[Run]) -> String {
 /// Writes [`to_csv`] to `path` atomically.
 pub fn write_csv(path: &Path, scene: &str, probe: &str, runs: &[Run]) -> Result<(), CompareError> {
     let text = to_csv(scene, probe, runs);
-    film::write_atomically(path, |tmp| {
-        std::fs::write(tmp, &text).map_err(|e| CompareError::Write {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })
-    })
+    Ok(film::write_bytes_atomically(path, text.as_bytes())?)
 }
 
 /// A `results.csv` read back: the scene and probe of its first row, and

@@ -97,25 +97,25 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
 /// as f32 bits in order.
 pub fn geometry_hash(geometry: &crate::render::geometry::Geometry) -> String {
     let mut bytes = Vec::with_capacity(geometry.triangles.len() * 76 + 64);
-    let mut put = |values: &[f32]| {
+    fn put(bytes: &mut Vec<u8>, values: &[f32]) {
         for c in values {
             bytes.extend_from_slice(&c.to_bits().to_le_bytes());
         }
-    };
+    }
     for (t, s) in geometry.triangles.iter().zip(&geometry.shading) {
         for v in [t.v0, t.v1, t.v2] {
-            put(&v.to_array());
+            put(&mut bytes, &v.to_array());
         }
         for n in s.normals {
-            put(&n.to_array());
+            put(&mut bytes, &n.to_array());
         }
-        put(&[f32::from(s.material as u16), (s.material >> 16) as f32]);
+        bytes.extend_from_slice(&s.material.to_le_bytes());
     }
     for m in &geometry.materials {
-        put(&m.diffuse.to_array());
-        put(&m.specular.to_array());
-        put(&m.emission.to_array());
-        put(&[m.exponent]);
+        put(&mut bytes, &m.diffuse.to_array());
+        put(&mut bytes, &m.specular.to_array());
+        put(&mut bytes, &m.emission.to_array());
+        put(&mut bytes, &[m.exponent]);
     }
     format!("{:016x}", fnv1a64(&bytes))
 }
@@ -335,12 +335,7 @@ pub fn store(
          # re-renders them when any differ.\n{}",
         toml::to_string(params).expect("plain fields serialise")
     );
-    film::write_atomically(&toml_file, |tmp| {
-        std::fs::write(tmp, &text).map_err(|e| CompareError::Write {
-            path: tmp.to_path_buf(),
-            reason: e.to_string(),
-        })
-    })
+    Ok(film::write_bytes_atomically(&toml_file, text.as_bytes())?)
 }
 
 /// The reference of `params`: from the cache in `dir` when valid, otherwise
