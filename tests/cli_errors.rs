@@ -164,7 +164,9 @@ fn tiling_and_spectrum_bad_values_are_bad_input() {
         d,
         &["spectrum", "--source", "white", "-n", "0", "--out", "sp"],
     );
-    assert_bad_input(&out, &["2 points"]);
+    assert_usage_error(&out, "--points");
+    assert!(stderr_of(&out).contains("2..="), "{}", stderr_of(&out));
+    assert!(!d.join("sp").exists());
 }
 
 /// `SceneError::Read` prints its io error in its own message *and* exposes
@@ -249,8 +251,10 @@ fn a_closed_stdout_is_not_a_panic() {
     }
 }
 
-/// Point-set analysis refuses sizes it cannot allocate, with a message
-/// that names the flag, instead of aborting on a failed allocation.
+/// Point-set analysis refuses sizes it cannot allocate, as a usage error
+/// that names the flag (or, for the default that grows with -n, a bad
+/// input naming the flag to give), instead of aborting on a failed
+/// allocation.
 #[test]
 fn spectrum_refuses_sizes_past_its_limits() {
     let dir = tempfile::tempdir().unwrap();
@@ -264,7 +268,7 @@ fn spectrum_refuses_sizes_past_its_limits() {
         "--out",
         "sp",
     ];
-    assert_bad_input(&polyomino_limited(d, &huge), &["-n", "100000000000"]);
+    assert_usage_error(&polyomino_limited(d, &huge), "100000000000");
     let wide = [
         "spectrum",
         "--source",
@@ -276,7 +280,17 @@ fn spectrum_refuses_sizes_past_its_limits() {
         "--out",
         "sp",
     ];
-    assert_bad_input(&polyomino_limited(d, &wide), &["--max-frequency", "100000"]);
+    assert_usage_error(&polyomino_limited(d, &wide), "--max-frequency");
+    // The default range grows with -n: past the limit, the error says which
+    // flag to give.
+    let default_wide = [
+        "spectrum", "--source", "white", "-n", "200000", "--out", "sp",
+    ];
+    assert_bad_input(
+        &polyomino_limited(d, &default_wide),
+        &["--max-frequency 2684", "default", "200000"],
+    );
+    assert!(!d.join("sp").exists());
 }
 
 /// Flags the scene file would refuse are refused on the command line too
@@ -480,6 +494,22 @@ fn analysis_counts_past_their_limits_are_refused() {
             "--realisations",
         ),
         (&["zoneplate", "--size", "16", "--seeds", huge], "--seeds"),
+        (
+            &["spectrum", "--source", "white", "-n", "4194305"],
+            "--points",
+        ),
+        (
+            &["spectrum", "--source", "white", "--max-frequency", "2049"],
+            "--max-frequency",
+        ),
+        (
+            &["spectrum", "--source", "lloyd", "--lloyd-iterations", huge],
+            "--lloyd-iterations",
+        ),
+        (
+            &["optimize", "--check", "--patch-limit", "0"],
+            "--patch-limit",
+        ),
         (
             &[
                 "tiling", "--patch", "0", "--size", "100000", "--png", "t.png",

@@ -210,3 +210,19 @@ fn one_file_named_twice_is_refused_and_stdout_images_stay_whole() {
     assert!(out.stdout.starts_with(b"\x89PNG") && out.stdout.ends_with(b"IEND\xaeB`\x82"));
     assert!(stderr_of(&out).contains("Σ w·L"), "{}", stderr_of(&out));
 }
+
+/// A film larger than the memory there is (16384², 3.2 GB of pixels, under
+/// a 2 GiB address-space limit) is an error that names its size, before any
+/// work, and no output is written: the film's allocation used to abort the
+/// process (exit 134).
+#[test]
+fn a_film_too_large_for_memory_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let text = "[camera]\neye = [0, 1, 4]\ntarget = [0, 0, 0]\n[film]\nwidth = 16384\n\
+                height = 16384\n[environment]\nconstant = [1, 1, 1]\n";
+    write(d, "big.toml", text.as_bytes());
+    let out = polyomino_limited(d, &["render", "big.toml", "--spp", "1"]);
+    assert_bad_input(&out, &["16384×16384", "allocated"]);
+    assert!(!d.join("render.exr").exists() && !d.join("render.png").exists());
+}

@@ -16,6 +16,14 @@
 use super::{AnalysisError, Point2, distance::NeighbourGrid, validate_points};
 use rayon::prelude::*;
 
+/// The most iterations [`lloyd_relax`] runs: 200 times the default, far
+/// past convergence; a count beyond it is a typo that would run for days.
+pub const MAX_LLOYD_ITERATIONS: usize = 10_000;
+
+/// The most raster pixels (`N · pixels_per_point`) [`lloyd_relax`] takes:
+/// its owner map is 4 bytes per pixel, so this is 4 GiB.
+pub const MAX_LLOYD_RASTER: usize = 1 << 30;
+
 /// How to run [`lloyd_relax`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct LloydParams {
@@ -45,8 +53,23 @@ pub fn lloyd_relax(points: &mut [Point2], params: LloydParams) -> Result<(), Ana
             reason: "must be at least 1",
         });
     }
+    if params.iterations > MAX_LLOYD_ITERATIONS {
+        return Err(AnalysisError::InvalidParameter {
+            name: "iterations",
+            value: params.iterations.to_string(),
+            reason: "more than MAX_LLOYD_ITERATIONS (10000)",
+        });
+    }
     let n = points.len();
-    let side = ((n * params.pixels_per_point) as f64).sqrt().ceil() as usize;
+    let pixels = n
+        .checked_mul(params.pixels_per_point)
+        .filter(|&p| p <= MAX_LLOYD_RASTER)
+        .ok_or_else(|| AnalysisError::InvalidParameter {
+            name: "pixels_per_point",
+            value: params.pixels_per_point.to_string(),
+            reason: "N · pixels_per_point is more than MAX_LLOYD_RASTER (2^30) pixels",
+        })?;
+    let side = (pixels as f64).sqrt().ceil() as usize;
     let pixel = 1.0 / side as f64;
     for _ in 0..params.iterations {
         let grid = NeighbourGrid::new(points);
@@ -142,5 +165,42 @@ mod tests {
         );
         assert!(after.min_distance > 0.5, "{after:?}");
         assert!(after.mean_nearest_neighbour > before.mean_nearest_neighbour + 0.2);
+    }
+
+    /// Counts past the limits are refused before any work, the points left
+    /// as they were; the limits themselves run.
+    #[test]
+    fn counts_past_the_limits_are_refused() {
+        let mut points: Vec<Point2> = vec![[0.1, 0.2], [0.6, 0.7]];
+        let before = points.clone();
+        for params in [
+            LloydParams {
+                iterations: MAX_LLOYD_ITERATIONS + 1,
+                pixels_per_point: 4,
+            },
+            LloydParams {
+                iterations: 1,
+                pixels_per_point: MAX_LLOYD_RASTER / 2 + 1,
+            },
+            LloydParams {
+                iterations: 1,
+                pixels_per_point: usize::MAX,
+            },
+        ] {
+            let err = lloyd_relax(&mut points, params).unwrap_err();
+            assert!(
+                matches!(err, AnalysisError::InvalidParameter { .. }),
+                "{params:?}: {err}"
+            );
+            assert_eq!(points, before);
+        }
+        lloyd_relax(
+            &mut points,
+            LloydParams {
+                iterations: MAX_LLOYD_ITERATIONS,
+                pixels_per_point: 1,
+            },
+        )
+        .unwrap();
     }
 }

@@ -23,7 +23,7 @@ pub mod zoneplate;
 
 pub use ccvt::{CcvtParams, ccvt};
 pub use distance::{Spacing, hex_packing_distance, spacing};
-pub use lloyd::{LloydParams, lloyd_relax};
+pub use lloyd::{LloydParams, MAX_LLOYD_ITERATIONS, MAX_LLOYD_RASTER, lloyd_relax};
 pub use periodogram::{MAX_FREQUENCY, Periodogram};
 pub use radial::RadialSpectrum;
 pub use report::{Metrics, RunReport};

@@ -68,11 +68,16 @@ fn output_path(s: &str, ext: &str, format: &str) -> Result<PathBuf, String> {
 /// [`polyomino::analysis::MAX_REALISATIONS`] (more would ask for memory and
 /// time that no run has).
 pub fn realisation_count(text: &str) -> Result<usize, String> {
-    let max = polyomino::analysis::MAX_REALISATIONS;
+    count_in::<1, { polyomino::analysis::MAX_REALISATIONS }>(text)
+}
+
+/// A count flag that must lie in `LO..=HI`, checked by clap, so that a value
+/// outside it is a usage error (exit 2) like any other malformed flag.
+pub fn count_in<const LO: usize, const HI: usize>(text: &str) -> Result<usize, String> {
     let n: usize = text.parse().map_err(|e| format!("{e}"))?;
-    if (1..=max).contains(&n) {
+    if (LO..=HI).contains(&n) {
         Ok(n)
     } else {
-        Err(format!("{n} is not in 1..={max}"))
+        Err(format!("{n} is not in {LO}..={HI}"))
     }
 }

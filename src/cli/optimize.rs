@@ -20,8 +20,8 @@ pub struct Args {
     #[arg(long)]
     pub check: bool,
     /// Use only the first N seed patches (quick experiments; the shipped
-    /// tables use all 1024).
-    #[arg(long)]
+    /// tables use all 1024; at least 1).
+    #[arg(long, value_parser = super::count_in::<1, { usize::MAX }>)]
     pub patch_limit: Option<usize>,
     /// Deepest level of the test patches (default 7).
     #[arg(long)]
@@ -39,9 +39,6 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let mut config = OptimizeConfig::default();
     if let Some(p) = args.patch_limit {
-        if p == 0 {
-            bail!("--patch-limit must be at least 1");
-        }
         config.patch_limit = p;
     }
     if let Some(l) = args.max_level {

@@ -40,8 +40,9 @@ pub struct Args {
     /// Point-set source.
     #[arg(long, value_enum, default_value = "all")]
     pub source: SourceArg,
-    /// Points per set.
-    #[arg(short = 'n', long = "points", default_value_t = 1024)]
+    /// Points per set (2 to 4194304).
+    #[arg(short = 'n', long = "points", default_value_t = 1024,
+          value_parser = super::count_in::<2, { analysis::MAX_POINTS }>)]
     pub n: usize,
     /// Independent sets averaged per source (1 to 100000).
     #[arg(long, default_value_t = 10, value_parser = super::realisation_count)]
@@ -55,11 +56,13 @@ pub struct Args {
     /// Print the metrics as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Periodogram range F (frequencies in [−F, F]²); default ceil(6·√N).
-    #[arg(long)]
+    /// Periodogram range F (frequencies in [−F, F]², 1 to 2048); default
+    /// ceil(6·√N).
+    #[arg(long, value_parser = super::count_in::<1, { analysis::MAX_FREQUENCY }>)]
     pub max_frequency: Option<usize>,
-    /// Lloyd iterations for the lloyd source.
-    #[arg(long, default_value_t = 50)]
+    /// Lloyd iterations for the lloyd source (0 to 10000).
+    #[arg(long, default_value_t = 50,
+          value_parser = super::count_in::<0, { analysis::MAX_LLOYD_ITERATIONS }>)]
     pub lloyd_iterations: usize,
 }
 
@@ -78,24 +81,15 @@ fn kinds(source: SourceArg) -> Vec<SourceKind> {
 
 /// Runs `polyomino spectrum`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    // The library refuses these too; here the message names the flags.
-    anyhow::ensure!(
-        args.n <= analysis::MAX_POINTS,
-        "-n {} exceeds the maximum {}",
-        args.n,
-        analysis::MAX_POINTS
-    );
     let max_frequency = args
         .max_frequency
         .unwrap_or_else(|| analysis::default_max_frequency(args.n));
+    // An explicit value is checked by clap; the default grows with -n.
     anyhow::ensure!(
         max_frequency <= analysis::MAX_FREQUENCY,
-        "--max-frequency {max_frequency}{} exceeds the maximum {}",
-        if args.max_frequency.is_none() {
-            format!(" (the default for -n {})", args.n)
-        } else {
-            String::new()
-        },
+        "--max-frequency {max_frequency} (the default for -n {}) exceeds the maximum {}; \
+         give --max-frequency",
+        args.n,
         analysis::MAX_FREQUENCY
     );
     let lloyd = LloydParams {

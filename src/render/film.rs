@@ -41,6 +41,22 @@ impl Image {
         }
     }
 
+    /// A black image, or the bytes its pixels would take if they cannot be
+    /// allocated (a render's film: the allocator's failure is then an error,
+    /// not an abort).
+    pub fn try_new(width: u32, height: u32) -> Result<Self, usize> {
+        let count = width as usize * height as usize;
+        let bytes = count.saturating_mul(std::mem::size_of::<Vec3>());
+        let mut pixels = Vec::new();
+        pixels.try_reserve_exact(count).map_err(|_| bytes)?;
+        pixels.resize(count, Vec3::ZERO);
+        Ok(Self {
+            width,
+            height,
+            pixels,
+        })
+    }
+
     /// The pixel at column `x`, row `y`.
     pub fn get(&self, x: u32, y: u32) -> Vec3 {
         self.pixels[y as usize * self.width as usize + x as usize]
@@ -82,20 +98,33 @@ impl Image {
     /// the gain: every lit pixel is then +∞, and was drawn black), and a
     /// NaN (0 · ∞, an unlit pixel at such a gain) black.
     pub fn to_srgb8(&self, exposure: f32) -> Vec<u8> {
+        self.srgb8(exposure).collect()
+    }
+
+    /// [`Self::to_srgb8`]'s bytes, one at a time.
+    fn srgb8(&self, exposure: f32) -> impl Iterator<Item = u8> + '_ {
         let gain = exposure.exp2();
         self.pixels
             .iter()
-            .flat_map(|p| (*p * gain).to_array())
+            .flat_map(move |p| (*p * gain).to_array())
             .map(|c| {
                 let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
                 (srgb_oetf(c) * 255.0 + 0.5) as u8
             })
-            .collect()
     }
 
-    /// Writes a tonemapped sRGB PNG, atomically.
+    /// Writes a tonemapped sRGB PNG, atomically. Its 8-bit pixels are a
+    /// quarter of the image's memory; if that cannot be allocated, the
+    /// error says so (a large film under a memory limit).
     pub fn write_png(&self, path: &Path, exposure: f32) -> Result<(), FilmError> {
-        let rgb = self.to_srgb8(exposure);
+        let bytes = self.pixels.len().saturating_mul(3);
+        let mut rgb = Vec::new();
+        rgb.try_reserve_exact(bytes)
+            .map_err(|_| FilmError::Encode {
+                path: path.to_path_buf(),
+                reason: format!("out of memory for its {bytes}-byte sRGB pixels"),
+            })?;
+        rgb.extend(self.srgb8(exposure));
         write_png_rgb8(path, &rgb, self.width, self.height)
     }
 }

@@ -59,6 +59,7 @@ use crate::render::scene::Scene;
 use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
 use glam::Vec3;
 use rayon::prelude::*;
+use std::sync::Mutex;
 
 /// Which estimators of direct environment light are used.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -164,6 +165,13 @@ pub enum RenderError {
         key: &'static str,
         value: String,
         reason: &'static str,
+    },
+    /// The film's pixels (12 bytes each) could not be allocated.
+    #[error("a {width}×{height} film needs {bytes} bytes, which could not be allocated")]
+    OutOfMemory {
+        width: u32,
+        height: u32,
+        bytes: usize,
     },
 }
 
@@ -357,9 +365,6 @@ impl Tracer<'_> {
     }
 }
 
-/// One finished tile: its tile coordinates, its pixels row by row, its counters.
-type RenderedTile = (u32, u32, Vec<Vec3>, RenderStats);
-
 /// Renders `scene` lit by `env` on the current rayon pool, tile by tile.
 /// `progress` is told of every finished tile (pass a hidden bar for none).
 pub fn render(
@@ -403,13 +408,27 @@ pub fn render(
         },
     };
     let (w, h) = (scene.width, scene.height);
+    // The image is allocated first and each tile is copied into its band
+    // of rows as it finishes, so the render holds the image once (plus the
+    // tiles in flight), and a film too large for memory is an error here,
+    // before any work, not an abort at the end.
+    let mut image = Image::try_new(w, h).map_err(|bytes| RenderError::OutOfMemory {
+        width: w,
+        height: h,
+        bytes,
+    })?;
+    let bands: Vec<Mutex<&mut [Vec3]>> = image
+        .pixels
+        .chunks_mut((TILE as usize * w as usize).max(1))
+        .map(Mutex::new)
+        .collect();
     let tiles_x = w.div_ceil(TILE);
     let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
         .flat_map(|ty| (0..tiles_x).map(move |tx| (tx, ty)))
         .collect();
     progress.set_length(tiles.len() as u64);
     let inv_spp = 1.0 / settings.spp as f32;
-    let rendered: Result<Vec<RenderedTile>, SampleError> = tiles
+    let stats = tiles
         .par_iter()
         .map(|&(tx, ty)| {
             let mut stats = RenderStats::default();
@@ -432,25 +451,26 @@ pub fn render(
                     pixels.push(sum * inv_spp);
                 }
             }
+            // A poisoned lock means another tile panicked; its rows are
+            // disjoint from this tile's, so the band is still sound.
+            let mut band = bands[ty as usize]
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            let tile_w = (x1 - x0) as usize;
+            for (row, line) in pixels.chunks_exact(tile_w).enumerate() {
+                let start = row * w as usize + x0 as usize;
+                band[start..start + tile_w].copy_from_slice(line);
+            }
+            drop(band);
             progress.inc(1);
-            Ok((tx, ty, pixels, stats))
+            Ok(stats)
         })
-        .collect();
-    let rendered = rendered.map_err(|source| RenderError::Sampler {
-        sampler: env.name(),
-        source,
-    })?;
-    let mut image = Image::new(w, h);
-    let mut stats = RenderStats::default();
-    for (tx, ty, pixels, tile_stats) in rendered {
-        stats = stats.merge(tile_stats);
-        let (x0, y0) = (tx * TILE, ty * TILE);
-        let tile_w = (x0 + TILE).min(w) - x0;
-        for (i, p) in pixels.into_iter().enumerate() {
-            let (x, y) = (x0 + i as u32 % tile_w, y0 + i as u32 / tile_w);
-            image.pixels[(y * w + x) as usize] = p;
-        }
-    }
+        .try_reduce(RenderStats::default, |a, b| Ok(a.merge(b)))
+        .map_err(|source| RenderError::Sampler {
+            sampler: env.name(),
+            source,
+        })?;
+    drop(bands);
     Ok((image, stats))
 }
 

@@ -103,21 +103,41 @@ fn records(text: &str) -> Result<Vec<Vec<String>>, String> {
 }
 
 /// The run of one row's fields (as many as [`HEADER`] has), or what is
-/// wrong with the first field that is not a number.
+/// wrong with the first field that is not a number, or not one a run can
+/// have: spp 0, or an error or a time that is negative, NaN or infinite
+/// (a plot or a mean would carry it into every figure of its sampler).
 fn parse_run(fields: &[String]) -> Result<Run, String> {
+    fn name(k: usize) -> &'static str {
+        HEADER.split(',').nth(k).unwrap_or("field")
+    }
     fn number<T: std::str::FromStr>(fields: &[String], k: usize) -> Result<T, String> {
-        fields[k].parse().map_err(|_| {
-            let name = HEADER.split(',').nth(k).unwrap_or("field");
-            format!("{name} `{}` is not a number", fields[k])
-        })
+        fields[k]
+            .parse()
+            .map_err(|_| format!("{} `{}` is not a number", name(k), fields[k]))
+    }
+    fn measure(fields: &[String], k: usize) -> Result<f64, String> {
+        let v: f64 = number(fields, k)?;
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(format!(
+                "{} `{}` is not a finite value ≥ 0",
+                name(k),
+                fields[k]
+            ))
+        }
+    }
+    let spp: u32 = number(fields, 3)?;
+    if spp == 0 {
+        return Err("spp `0`: a render takes at least 1 sample per pixel".into());
     }
     Ok(Run {
         sampler: fields[2].clone(),
-        spp: number(fields, 3)?,
+        spp,
         seed: number(fields, 4)?,
-        rmse: number(fields, 5)?,
-        relmse: number(fields, 6)?,
-        seconds: number(fields, 7)?,
+        rmse: measure(fields, 5)?,
+        relmse: measure(fields, 6)?,
+        seconds: measure(fields, 7)?,
         rays: number(fields, 8)?,
     })
 }
@@ -230,16 +250,14 @@ mod tests {
         let runs = vec![
             run("polyomino", 4, 0, 0.1 + 0.2),
             run("jitter", 16, 3, 1e-300),
-            run("odd, \"name\"\nhere", 1, u64::MAX, f64::NAN),
+            run("odd, \"name\"\nhere", 1, u64::MAX, 0.0),
         ];
         let text = to_csv("knot", "probes/a,b \"x\".exr", &runs);
         let back = from_csv(&text).unwrap();
         assert_eq!(back.scene, "knot");
         assert_eq!(back.probe, "probes/a,b \"x\".exr");
         assert_eq!(back.runs.len(), 3);
-        assert_eq!(back.runs[..2], runs[..2], "floats round-trip bit for bit");
-        assert_eq!(back.runs[2].sampler, runs[2].sampler);
-        assert!(back.runs[2].rmse.is_nan());
+        assert_eq!(back.runs, runs, "floats round-trip bit for bit");
         // CRLF line ends and a trailing blank line read the same.
         let crlf = text.replace('\n', "\r\n") + "\r\n";
         assert_eq!(from_csv(&crlf).unwrap().runs[..2], runs[..2]);
@@ -263,6 +281,22 @@ mod tests {
             "{}",
             message(&bad_spp)
         );
+        // Values no render has: the row and the field are named.
+        for (bad, field) in [
+            (run("jitter", 4, 0, f64::NAN), "rmse `NaN`"),
+            (run("jitter", 4, 0, -0.5), "rmse `-0.5`"),
+            (run("jitter", 4, 0, f64::INFINITY), "rmse `inf`"),
+        ] {
+            let text = to_csv("s", "p", &[run("jitter", 4, 1, 0.5), bad]);
+            let m = message(&text);
+            assert!(m.contains("row 3") && m.contains(field), "{m}");
+        }
+        let mut slow = run("jitter", 4, 0, 0.5);
+        slow.seconds = f64::NAN;
+        let m = message(&to_csv("s", "p", &[slow]));
+        assert!(m.contains("seconds `NaN`"), "{m}");
+        let m = message(&good.replace(",4,0,", ",0,0,"));
+        assert!(m.contains("row 2: spp `0`"), "{m}");
         let open_quote = format!("{HEADER}\ns,\"p,jitter,4,0,1,1,1,1\n");
         assert!(
             message(&open_quote).contains("not closed"),

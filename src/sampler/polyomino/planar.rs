@@ -23,6 +23,9 @@ pub enum PlanarError {
     /// The image has no pixels.
     #[error("importance image is empty ({width}×{height})")]
     Empty { width: usize, height: usize },
+    /// `width · height` is more than a `usize` can count.
+    #[error("importance image of {width}×{height} has more pixels than this machine can address")]
+    SizeOverflow { width: usize, height: usize },
     /// The slice's length is not `width · height`.
     #[error("importance image of {width}×{height} needs {expected} values, got {got}")]
     WrongLength {
@@ -98,12 +101,14 @@ impl PlanarSampler {
         if width == 0 || height == 0 {
             return Err(PlanarError::Empty { width, height });
         }
-        let expected = width.checked_mul(height);
-        if expected != Some(importance.len()) {
+        let Some(expected) = width.checked_mul(height) else {
+            return Err(PlanarError::SizeOverflow { width, height });
+        };
+        if expected != importance.len() {
             return Err(PlanarError::WrongLength {
                 width,
                 height,
-                expected: expected.unwrap_or(usize::MAX),
+                expected,
                 got: importance.len(),
             });
         }
@@ -256,10 +261,13 @@ mod tests {
                 ..
             })
         ));
-        assert!(matches!(
-            PlanarSampler::new(&[1.0], usize::MAX, 2, o),
-            Err(PlanarError::WrongLength { .. })
-        ));
+        assert_eq!(
+            PlanarSampler::new(&[1.0], usize::MAX, 2, o).unwrap_err(),
+            PlanarError::SizeOverflow {
+                width: usize::MAX,
+                height: 2
+            }
+        );
     }
 
     /// Ramps in x and in y (row 0 on top) put the points' mean at 2/3 on
