@@ -111,10 +111,19 @@ fn corrupt_patch_data_is_refused_with_a_reason() {
     data[12] = 0xF0;
     let err = decode_layouts(&data).unwrap_err();
     assert!(err.to_string().contains("patch 0"), "{err}");
-    assert!(decode_layouts(&data[..8]).is_err());
+    // A bad header or length is no patch's fault, and names none.
+    let err = decode_layouts(&data[..8]).unwrap_err();
+    assert!(
+        err.to_string().contains("header") && !err.to_string().contains("patch 0"),
+        "{err}"
+    );
     let mut truncated = SEED_PATCH_DATA.to_vec();
     truncated.pop();
-    assert!(decode_layouts(&truncated).is_err());
+    let err = decode_layouts(&truncated).unwrap_err();
+    assert!(
+        err.to_string().contains("length") && !err.to_string().contains("patch 0"),
+        "{err}"
+    );
 }
 
 /// Counts, per cell of the level's grid, how many pieces cover it.

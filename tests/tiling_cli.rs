@@ -44,6 +44,48 @@ fn draws_levels_side_by_side() {
     assert!(has([30, 30, 40]), "piece boundaries");
 }
 
+/// At the smallest size a level allows (1 pixel per cell) every cell
+/// touches a piece boundary, and the boundaries and marks covered the whole
+/// panel; below 3 pixels per cell only the fills are drawn.
+#[test]
+fn the_smallest_size_shows_the_fills() {
+    let dir = tempfile::tempdir().unwrap();
+    for (size, marks) in [(80, false), (160, false), (320, true)] {
+        let out = dir.path().join(format!("small{size}.png"));
+        let status = polyomino(&[
+            "tiling",
+            "--patch",
+            "0",
+            "--level",
+            "3",
+            "--size",
+            &size.to_string(),
+            "--png",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            status.status.success(),
+            "{}",
+            String::from_utf8_lossy(&status.stderr)
+        );
+        let img = image::open(&out).unwrap().to_rgb8();
+        let count = |rgb: [u8; 3]| img.pixels().filter(|p| p.0 == rgb).count();
+        // Fills are every colour but the white margins, the lines and the
+        // discs (each scheme's colour comes in two shades).
+        let fills = img
+            .pixels()
+            .filter(|p| ![[255, 255, 255], [30, 30, 40], [215, 30, 40]].contains(&p.0))
+            .count();
+        // The panel is size² pixels: at 1 or 2 pixels a cell all of it is fill.
+        if marks {
+            assert!(fills > size * size / 3, "{size}: {fills} fill pixels");
+            assert!(count([30, 30, 40]) > 0 && count([215, 30, 40]) > 0);
+        } else {
+            assert_eq!(fills, size * size, "{size}: {fills} fill pixels");
+        }
+    }
+}
+
 #[test]
 fn colours_by_index() {
     let dir = tempfile::tempdir().unwrap();
@@ -75,18 +117,22 @@ fn bad_arguments_are_clear_errors() {
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("x.png");
     let png = png.to_str().unwrap();
-    let cases: [(&[&str], &str); 4] = [
+    // Usage errors (exit 2), then a bad input (exit 1).
+    let cases: [(&[&str], &str, i32); 4] = [
         (
             &["tiling", "--patch", "99999", "--png", png],
             "not a seed patch",
+            2,
         ),
         (
             &["tiling", "--patch", "0", "--level", "32", "--png", png],
             "maximum subdivision level is 31",
+            2,
         ),
         (
             &["tiling", "--patch", "0", "--level", "9", "--png", png],
             "too deep to draw",
+            2,
         ),
         (
             &[
@@ -97,11 +143,12 @@ fn bad_arguments_are_clear_errors() {
                 "/nonexistent-dir/sub/x.png",
             ],
             "/nonexistent-dir/sub/x.png does not exist",
+            1,
         ),
     ];
-    for (args, needle) in cases {
+    for (args, needle, code) in cases {
         let out = polyomino(args);
-        assert!(!out.status.success(), "{args:?} succeeded");
+        assert_eq!(out.status.code(), Some(code), "{args:?}");
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(stderr.contains(needle), "{args:?}: {stderr}");
     }

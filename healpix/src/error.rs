@@ -20,6 +20,15 @@ pub enum Error {
         /// The offending index.
         index: u64,
     },
+    /// Cell coordinates on a face that are not below `2^depth`.
+    InvalidCellCoordinates {
+        /// Depth the coordinates were given at.
+        depth: u8,
+        /// The column.
+        ix: u32,
+        /// The row.
+        iy: u32,
+    },
     /// A base-face number outside `0..12`.
     InvalidFace(u8),
     /// An input coordinate was NaN or infinite.
@@ -61,6 +70,11 @@ impl fmt::Display for Error {
                 f,
                 "invalid nested index {index} at depth {depth}: there are {} cells",
                 crate::n_cells(depth)
+            ),
+            Error::InvalidCellCoordinates { depth, ix, iy } => write!(
+                f,
+                "cell ({ix}, {iy}) is outside the {0}×{0} cells of a base face at depth {depth}",
+                1u64 << depth.min(63)
             ),
             Error::InvalidFace(face) => {
                 write!(f, "invalid HEALPix base face {face}: faces are 0..12")

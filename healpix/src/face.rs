@@ -173,7 +173,7 @@ fn rescale(v: DVec3) -> Result<DVec3, Error> {
 /// [`Error::NonFinite`] and the zero vector [`Error::ZeroVector`]. Points on a boundary between
 /// faces go to the face that owns that boundary in the nested scheme (a cell owns its south→east
 /// and south→west edges), matching cdshealpix's `hash`; on polar-cap meridians the eastern face
-/// wins (its `y = 1` edge).
+/// wins (its `y = 1` edge in the north cap, its `x = 0` edge in the south cap).
 pub fn vec_to_face(v: DVec3) -> Result<FacePoint, Error> {
     let v = well_scaled(v)?;
     let (face, x, y) = project(v);

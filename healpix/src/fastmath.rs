@@ -4,15 +4,20 @@
 //!
 //! Why not `f64::atan2` / `f64::sin_cos`: those are general-range libm calls and dominate the cost
 //! of `hash` and `center`; on these small ranges near-minimax polynomials (Chebyshev fits computed
-//! with mpmath at 50 digits, truncation error ≤ 2.5·10⁻¹⁸) reach the same sub-ulp accuracy with a
-//! handful of multiply-adds and no call. Accuracy versus libm is checked in the unit tests below.
+//! with mpmath at 50 digits, truncation error ≤ 2.5·10⁻¹⁸ in exact arithmetic) reach within a few
+//! ulp of the true values with a handful of multiply-adds and no call. Evaluated in f64 (against a
+//! double-double reference, 2·10⁶ points, session 35): `X` within 3.4 ulp (1.9·10⁻¹⁶ absolute,
+//! mostly the rounding of the coefficient 4/π), the quarter-π sine and cosine within 1.5 and 1.2
+//! ulp, the octant's within 3.2·10⁻¹⁶ absolute: about 10⁻¹⁶ rad of direction. Accuracy versus libm
+//! is checked in the unit tests below.
 
 use core::f64::consts::FRAC_1_SQRT_2;
 
 /// tan(π/8): the reduction threshold that keeps the atan argument within ±tan(π/8).
 const TAN_PI_8: f64 = 0.41421356237309503;
 
-/// (4/π)·atan(√s)/√s on s ∈ [0, tan²(π/8)], increasing powers of s; max abs error 1.6e-18.
+/// (4/π)·atan(√s)/√s on s ∈ [0, tan²(π/8)], increasing powers of s; truncation error 1.6e-18
+/// (with its coefficients rounded to f64, 3.3e-17: the rounding of 4/π).
 const ATAN_X: [f64; 12] = [
     core::f64::consts::FRAC_2_PI * 2.0, // 4/π, as fitted
     -0.42441318157838487,

@@ -86,20 +86,22 @@ pub struct FaceCell {
 
 /// Nested index of cell `(face, ix, iy)` at `depth`.
 ///
-/// Errors: [`Error::InvalidDepth`], [`Error::InvalidFace`], and [`Error::InvalidIndex`] (carrying
-/// the index the coordinates would have had, saturated) when `ix` or `iy` is not below `2^depth`.
+/// Errors: [`Error::InvalidDepth`], [`Error::InvalidFace`], and
+/// [`Error::InvalidCellCoordinates`] when `ix` or `iy` is not below `2^depth`.
 pub fn nested_index(depth: u8, cell: FaceCell) -> Result<u64, Error> {
     check_depth(depth)?;
     if cell.face >= 12 {
         return Err(Error::InvalidFace(cell.face));
     }
     let side = 1u32 << depth;
-    let index =
-        (u64::from(cell.face) << (2 * depth)) | spread_bits(cell.ix) | (spread_bits(cell.iy) << 1);
     if cell.ix >= side || cell.iy >= side {
-        return Err(Error::InvalidIndex { depth, index });
+        return Err(Error::InvalidCellCoordinates {
+            depth,
+            ix: cell.ix,
+            iy: cell.iy,
+        });
     }
-    Ok(index)
+    Ok((u64::from(cell.face) << (2 * depth)) | spread_bits(cell.ix) | (spread_bits(cell.iy) << 1))
 }
 
 /// `(face, ix, iy)` of a nested index at `depth`. Errors on invalid depth or index.
@@ -304,16 +306,39 @@ mod tests {
             ),
             Err(Error::InvalidFace(12))
         );
+        // The coordinates are named, not an index: (2, 0) at depth 1 would
+        // have spread into face 1's first index, 4, a valid one.
+        let err = nested_index(
+            1,
+            FaceCell {
+                face: 0,
+                ix: 2,
+                iy: 0,
+            },
+        )
+        .unwrap_err();
+        assert_eq!(
+            err,
+            Error::InvalidCellCoordinates {
+                depth: 1,
+                ix: 2,
+                iy: 0
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            "cell (2, 0) is outside the 2×2 cells of a base face at depth 1"
+        );
         assert!(matches!(
             nested_index(
-                1,
+                29,
                 FaceCell {
-                    face: 0,
-                    ix: 2,
-                    iy: 0
+                    face: 11,
+                    ix: u32::MAX,
+                    iy: u32::MAX
                 }
             ),
-            Err(Error::InvalidIndex { depth: 1, .. })
+            Err(Error::InvalidCellCoordinates { depth: 29, .. })
         ));
     }
 

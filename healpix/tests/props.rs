@@ -31,8 +31,10 @@ fn max_cell_side(depth: u8) -> f64 {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(4000))]
 
+    /// Every scale from 1e-300 to 1e300, drawn by its exponent: drawn
+    /// uniformly in 1e-200..1e200, nearly every scale was above 1e190.
     #[test]
-    fn vec_face_vec(v in unit_direction(), scale in 1e-200f64..1e200) {
+    fn vec_face_vec(v in unit_direction(), scale in (-300i32..=300).prop_map(|e| 10f64.powi(e))) {
         let p = vec_to_face(v * scale).unwrap();
         prop_assert!(p.face < 12 && (0.0..=1.0).contains(&p.x) && (0.0..=1.0).contains(&p.y));
         let w = face_to_vec(p).unwrap();

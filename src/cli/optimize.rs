@@ -23,12 +23,12 @@ pub struct Args {
     /// tables use all 1024; at least 1).
     #[arg(long, value_parser = super::count_in::<1, { usize::MAX }>)]
     pub patch_limit: Option<usize>,
-    /// Deepest level of the test patches (default 7).
-    #[arg(long)]
+    /// Deepest level of the test patches (0 to 9; default 7).
+    #[arg(long, value_parser = clap::value_parser!(u8).range(0..=9))]
     pub max_level: Option<u8>,
     /// Lloyd iterations of the sub-octave relaxation (default: the shipped
-    /// tables' count).
-    #[arg(long)]
+    /// tables' count; at most 1000).
+    #[arg(long, value_parser = super::count_in::<0, 1000>)]
     pub level_iterations: Option<usize>,
     /// No progress bar.
     #[arg(long)]
@@ -71,8 +71,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )
     };
     println!(
-        "test patches per level: {:?}; {shown} structural indices shown",
-        plans.iter().map(|p| p.patches.len()).collect::<Vec<_>>()
+        "test patches per level: {:?} (ranking {:?}); {shown} structural indices shown",
+        plans.iter().map(|p| p.patches.len()).collect::<Vec<_>>(),
+        plans
+            .iter()
+            .map(|p| p.rank_patches.len())
+            .collect::<Vec<_>>()
     );
     let start = Instant::now();
     let generated = optimize_planned(&config, &plans, shown, &|phase, n| {
@@ -97,7 +101,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "uniform motion per iteration (cells): {:.4?}",
         s.uniform_motion
     );
-    println!("ranking rows changed per sweep: {:?}", s.rank_changes);
+    println!(
+        "ranking rows changed per sweep: {:?}; {} rows ranked",
+        s.rank_changes, s.rows_ranked
+    );
     println!(
         "sub-octave motion per iteration (cells): {:.4?}",
         s.level_motion

@@ -254,7 +254,9 @@ fn draw_rules(size: u32) -> Vec<RgbImage> {
 /// Draws a cell grid of `cells = (width, height)` at `px` pixels per cell,
 /// `y` up: each cell filled with its owner's colour (white where there is
 /// no owner), dark lines where the owner changes, red discs at the given
-/// reference lattice points.
+/// reference lattice points. Below 3 pixels a cell the lines and below 4
+/// the discs are left out: every cell of a P touches a boundary, so at 1
+/// pixel a cell they covered the whole panel.
 fn draw_cells(
     cells: (i64, i64),
     px: u32,
@@ -263,7 +265,7 @@ fn draw_cells(
     refs: &[(i64, i64)],
 ) -> RgbImage {
     let (w, h) = (cells.0 as u32 * px, cells.1 as u32 * px);
-    let line = (px / 10).max(1);
+    let line = if px >= 3 { (px / 10).max(1) } else { 0 };
     let dark = Rgb([30, 30, 40]);
     let mut image = RgbImage::from_pixel(w, h, Rgb([255, 255, 255]));
     for cy in 0..cells.1 {
@@ -292,7 +294,7 @@ fn draw_cells(
     // Reference points: a red disc at each piece's canonical (0, 0).
     let radius = (f64::from(px) / 4.0).max(1.0);
     let r = radius.ceil() as i64;
-    for &(ox, oy) in refs {
+    for &(ox, oy) in refs.iter().filter(|_| px >= 4) {
         let (ox, oy) = (ox * i64::from(px), (cells.1 - oy) * i64::from(px));
         for dy in -r..=r {
             for dx in -r..=r {

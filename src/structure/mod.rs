@@ -45,7 +45,7 @@ pub enum StructureError {
         /// The scheme found.
         scheme: u8,
     },
-    /// More indices than a `u16` holds.
+    /// More indices than a `u32` holds.
     #[error("{count} structural indices do not fit in u32")]
     TooManyIndices {
         /// The count reached.

@@ -1,5 +1,7 @@
 //! The structural indices and the "structural indices production rules"
-//! table (paper §2), discovered once (lazily, in well under a second) by a
+//! table (paper §2). At run time both are decoded from the generated
+//! `production.bin`; [`classification`] regenerates them (a few seconds),
+//! and a test checks the two agree. The table was discovered by a
 //! breadth-first closure: start from the neighbourhood keys of the level-0
 //! pieces of every seed patch; for each key, subdivide only its local
 //! configuration (the piece, its 2-ring and its border cells), classify the

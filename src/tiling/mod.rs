@@ -69,6 +69,13 @@ pub enum TilingError {
         /// What is wrong.
         reason: String,
     },
+    /// The stored seed-patch data is malformed before any patch: its header
+    /// or its length.
+    #[error("seed patch data: {reason}")]
+    CorruptPatchFile {
+        /// What is wrong.
+        reason: String,
+    },
     /// A set of pieces that does not tile the patch.
     #[error("pieces do not tile the patch: cell {cell} is {reason}")]
     NotATiling {

@@ -135,8 +135,7 @@ pub fn encode_layouts(layouts: &[PatchLayout]) -> Result<Vec<u8>, TilingError> {
 /// Decodes the binary form into layouts, checking every patch tiles the
 /// square exactly.
 pub fn decode_layouts(data: &[u8]) -> Result<Vec<PatchLayout>, TilingError> {
-    let bad = |reason: &str| TilingError::CorruptPatchData {
-        patch: 0,
+    let bad = |reason: &str| TilingError::CorruptPatchFile {
         reason: reason.into(),
     };
     if data.len() < HEADER_LEN || &data[0..4] != MAGIC {

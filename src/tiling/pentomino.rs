@@ -200,7 +200,9 @@ impl Pentomino {
         }
     }
 
-    /// The threshold `code / 4^level ∈ [0, 1)`.
+    /// The threshold `code / 4^level`, in `[0, 1)` exactly; rounded to f64
+    /// it is 1.0 for the last codes of levels 27 and deeper (use
+    /// [`Pentomino::threshold_digits`] for the exact fraction).
     pub fn threshold(&self) -> f64 {
         self.code as f64 / 4f64.powi(i32::from(self.level))
     }

@@ -124,6 +124,9 @@ pub struct OptimizeStats {
     pub indices_shown: usize,
     /// Rows changed in each ranking sweep.
     pub rank_changes: Vec<usize>,
+    /// Rows the ranking saw (the others keep the identity digits): every
+    /// index that occurs above the deepest level.
+    pub rows_ranked: usize,
     /// Mean displacement (cells) of the uniform table in each iteration.
     pub uniform_motion: Vec<f64>,
     /// Mean displacement (cells) of the sub-octave table per iteration.
@@ -154,7 +157,7 @@ pub fn work_units(config: &OptimizeConfig, plans: &[LevelPlan]) -> [(Phase, u64)
         relax += units;
         sub_octave += units * shifts_at(config, plan.level) as u64;
         if plan.level >= 1 {
-            rank += plan.patches.len() as u64 * (20u64 << (2 * plan.level));
+            rank += plan.rank_patches.len() as u64 * (20u64 << (2 * u32::from(plan.level)));
         }
     }
     [
@@ -315,10 +318,11 @@ pub fn optimize_planned(
                     ranking::add_energy(&mut all[*row as usize], re);
                 }
             }
-            progress(Phase::Ranking, 20u64 << (2 * level));
+            progress(Phase::Ranking, 20u64 << (2 * u32::from(level)));
             Ok::<(), TilingError>(())
         })?;
         let energies = energies.into_inner().unwrap_or_else(|e| e.into_inner());
+        stats.rows_ranked = energies.iter().filter(|e| e.seen()).count();
         stats
             .rank_changes
             .push(ranking::improve_rows(&mut digits, &energies, sweep as u64));

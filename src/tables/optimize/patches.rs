@@ -7,6 +7,9 @@
 //! unique to their patch. Deep levels repeat the same few thousand indices in
 //! every patch, so a quota of patches is enough there, topped up greedily
 //! with every patch that brings an index no chosen patch has shown yet. The
+//! ranking needs more: a row is ranked from the children of its index's
+//! pieces, so each level's ranking also takes every patch whose pieces one
+//! level up hold an index no ranking patch has had as a parent yet. The
 //! index sets are propagated through the production table, without
 //! geometry, so the selection is cheap.
 
@@ -21,12 +24,19 @@ pub struct LevelPlan {
     pub level: u8,
     /// Seed patches used, ascending.
     pub patches: Vec<usize>,
+    /// Seed patches whose pieces at this level rank their parents' rows
+    /// (level ≥ 1; empty at level 0), ascending: `patches` and those whose
+    /// pieces one level up hold an index not yet ranked.
+    pub rank_patches: Vec<usize>,
 }
 
 /// Chooses the patches per level `0..=max_level`: the first `quota[level]`
 /// patches (of the first `patch_limit`) plus each later one that shows an
-/// index not shown before at any level. Returns the plans and the number of
-/// structural indices the plans show.
+/// index not shown before at any level; for the ranking, those plus each
+/// one with a piece one level up whose index has not been a ranked parent
+/// yet. Returns the plans and the number of structural indices the plans
+/// show. (Until session 35 the ranking took `patches` only, and 2,861 rows
+/// of the shipped table were never ranked.)
 pub fn select_patches(
     max_level: u8,
     quota: &[usize],
@@ -44,39 +54,64 @@ pub fn select_patches(
         })
         .collect();
     let mut shown = vec![false; index_count];
+    let mut ranked = vec![false; index_count];
     let mut shown_count = 0;
     let mut plans = Vec::new();
+    // The index sets of the level above (the parents), for the ranking.
+    let mut parent_sets: Vec<Vec<StructuralIndex>> = Vec::new();
+    let unmarked = |marks: &[bool], set: &[StructuralIndex]| {
+        set.iter()
+            .any(|&i| !marks.get(i as usize).copied().unwrap_or(true))
+    };
+    let mark = |marks: &mut [bool], set: &[StructuralIndex]| {
+        let mut newly = 0;
+        for &i in set {
+            if let Some(m) = marks.get_mut(i as usize)
+                && !*m
+            {
+                *m = true;
+                newly += 1;
+            }
+        }
+        newly
+    };
     for level in 0..=max_level {
-        let q = quota.get(usize::from(level)).copied().unwrap_or(usize::MAX);
-        let mut chosen = Vec::new();
+        // Past the quota's list, its last entry (deep levels repeat the
+        // same indices; every patch there would take days).
+        let q = quota
+            .get(usize::from(level))
+            .or(quota.last())
+            .copied()
+            .unwrap_or(usize::MAX);
+        let (mut chosen, mut rank_patches) = (Vec::new(), Vec::new());
         for (p, set) in sets.iter().enumerate() {
-            let new = set
-                .iter()
-                .filter(|&&i| !shown.get(i as usize).copied().unwrap_or(true))
-                .count();
-            if p < q || new > 0 {
+            let shows_new = unmarked(&shown, set);
+            let ranks_new = level >= 1 && unmarked(&ranked, &parent_sets[p]);
+            if p < q || shows_new {
                 chosen.push(p);
-                for &i in set {
-                    if let Some(s) = shown.get_mut(i as usize)
-                        && !*s
-                    {
-                        *s = true;
-                        shown_count += 1;
-                    }
-                }
+                shown_count += mark(&mut shown, set);
+            }
+            if level >= 1 && (p < q || shows_new || ranks_new) {
+                rank_patches.push(p);
+                mark(&mut ranked, &parent_sets[p]);
             }
         }
         plans.push(LevelPlan {
             level,
             patches: chosen,
+            rank_patches,
         });
         if level < max_level {
-            for set in &mut sets {
-                let mut next: Vec<_> = set.iter().flat_map(|&i| children_of(i)).collect();
-                next.sort_unstable();
-                next.dedup();
-                *set = next;
-            }
+            let next_sets = sets
+                .iter()
+                .map(|set| {
+                    let mut next: Vec<_> = set.iter().flat_map(|&i| children_of(i)).collect();
+                    next.sort_unstable();
+                    next.dedup();
+                    next
+                })
+                .collect();
+            parent_sets = std::mem::replace(&mut sets, next_sets);
         }
     }
     (plans, shown_count)
@@ -183,5 +218,44 @@ mod tests {
             }
         }
         assert_eq!(all.len(), shown);
+    }
+
+    /// Every index shown above the deepest level is ranked: some ranking
+    /// patch has it as a parent one level down. Before session 35 the
+    /// ranking took only the patches chosen for showing, and left rows out.
+    #[test]
+    fn the_ranking_sees_every_parent_above_the_deepest_level() {
+        let n = hierarchy().index_count();
+        let (plans, _) = select_patches(4, &[48, 8, 2, 1, 1], 96, n);
+        let pieces = |p: usize, level: u8| {
+            LevelPieces::build(&seed_patches()[p], level, &RankTable::identity(0)).unwrap()
+        };
+        let mut parents_shown = std::collections::BTreeSet::new();
+        for plan in &plans[..plans.len() - 1] {
+            for &p in &plan.patches {
+                parents_shown.extend(
+                    pieces(p, plan.level)
+                        .pieces
+                        .iter()
+                        .map(|q| q.structural_index),
+                );
+            }
+        }
+        let mut ranked = std::collections::BTreeSet::new();
+        for plan in &plans[1..] {
+            assert!(plan.patches.iter().all(|p| plan.rank_patches.contains(p)));
+            for &p in &plan.rank_patches {
+                ranked.extend(pieces(p, plan.level).parents);
+            }
+        }
+        assert!(plans[0].rank_patches.is_empty());
+        let missing = parents_shown.difference(&ranked).count();
+        assert_eq!(missing, 0, "{missing} rows never ranked");
+        // The configuration leaves rows out without the top-up.
+        let extra: usize = plans
+            .iter()
+            .map(|p| p.rank_patches.len().saturating_sub(p.patches.len()))
+            .sum();
+        assert!(extra > 0, "the test should need the top-up");
     }
 }

@@ -90,6 +90,13 @@ pub struct RowEnergy {
     count: i64,
 }
 
+impl RowEnergy {
+    /// Whether the row was seen in the test patches (it has an energy).
+    pub fn seen(&self) -> bool {
+        self.count > 0
+    }
+}
+
 const PAIRS: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
 
 /// A bucket grid over the unit torus for radius queries.
@@ -125,12 +132,18 @@ impl Buckets {
     }
 
     /// Calls `f(j)` for every point in the 3×3 buckets around `p`
-    /// (wrapping, each bucket once).
+    /// (wrapping, each bucket once: with fewer than 3 buckets a side, the
+    /// offsets −1 and +1 name one bucket). A bucket is at least the query
+    /// radius wide, so these hold every point within it.
     fn around(&self, p: [f64; 2], mut f: impl FnMut(usize)) {
         let s = self.side as isize;
         let cx = ((p[0] * self.side as f64) as isize).min(s - 1);
         let cy = ((p[1] * self.side as f64) as isize).min(s - 1);
-        let reach = if s >= 3 { 1 } else { 0 };
+        // Until session 35 the reach was 0 below 3 buckets a side, which
+        // left out every neighbour in the other buckets: at level 1 (the
+        // radius 0.447 of the patch, 2 buckets a side) the ranking of the
+        // roots' children saw half of its Gaussian weight.
+        let reach = 1;
         let mut visited = [usize::MAX; 9];
         let mut n = 0;
         for dy in -reach..=reach {
@@ -282,12 +295,12 @@ pub fn improve_rows(digits: &mut [[u8; 4]], energies: &[RowEnergy], sweep: u64) 
     changed
 }
 
-/// The jobs of one sweep: every (patch, level ≥ 1) of the plans.
+/// The jobs of one sweep: every (ranking patch, level ≥ 1) of the plans.
 pub fn jobs(plans: &[LevelPlan]) -> Vec<(usize, u8)> {
     plans
         .iter()
         .filter(|p| p.level >= 1)
-        .flat_map(|p| p.patches.iter().map(move |&q| (q, p.level)))
+        .flat_map(|p| p.rank_patches.iter().map(move |&q| (q, p.level)))
         .collect()
 }
 
@@ -310,6 +323,34 @@ mod tests {
         assert_eq!(w[1][0][1], 1.0);
         assert_eq!(w[1][0][2], 0.0);
         assert_eq!(permutations().len(), 24);
+    }
+
+    /// The buckets find every point within the radius on the torus, as a
+    /// search over all points does, at every bucket count from 1 to 20 a
+    /// side: radius 0.447 is level 1's (2 buckets a side).
+    #[test]
+    fn buckets_find_every_point_within_the_radius() {
+        let mut rng = crate::tiling::generator::SplitMix64::new(7);
+        let mut unit = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let points: Vec<[f64; 2]> = (0..80).map(|_| [unit(), unit()]).collect();
+        for radius in [1.0, 0.6, 0.447, 0.34, 0.2, 0.05] {
+            let buckets = Buckets::new(&points, radius);
+            for &p in &points {
+                let near = |q: &[f64; 2]| {
+                    let (dx, dy) = (wrap_offset(q[0] - p[0]), wrap_offset(q[1] - p[1]));
+                    dx * dx + dy * dy <= radius * radius
+                };
+                let mut found = Vec::new();
+                buckets.around(p, |j| found.push(j));
+                let mut unique = found.clone();
+                unique.sort_unstable();
+                unique.dedup();
+                assert_eq!(unique.len(), found.len(), "a point visited twice");
+                let want: Vec<usize> = (0..points.len()).filter(|&j| near(&points[j])).collect();
+                let got: Vec<usize> = unique.into_iter().filter(|&j| near(&points[j])).collect();
+                assert_eq!(got, want, "radius {radius}, point {p:?}");
+            }
+        }
     }
 
     #[test]
