@@ -152,3 +152,36 @@ fn an_unwritable_output_fails_before_any_analysis() {
         assert_eq!(written.len(), 1, "{blocked}: {written:?}");
     }
 }
+
+/// A source that cannot make sets of `-n` points fails before any source
+/// runs and before the output directory is made: `--source all -n 1000`
+/// wrote the polyomino and white-noise files and then failed at jitter (not
+/// a square), and a CCVT of more sites than its memory bound aborted.
+#[test]
+fn a_source_that_cannot_take_n_fails_before_any_work() {
+    for (source, n, needle) in [
+        ("all", "1000", "jitter"),
+        ("sobol", "70000", "2^16"),
+        ("ccvt", "40000", "MAX_CCVT_CAPACITY_POINTS"),
+        ("lloyd", "4000000", "MAX_LLOYD_RASTER"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("sp");
+        let run = spectrum(&[
+            "--source",
+            source,
+            "-n",
+            n,
+            "--realisations",
+            "1",
+            "--max-frequency",
+            "4",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(1), "{source} -n {n}: {stderr}");
+        assert!(stderr.contains(needle), "{source} -n {n}: {stderr}");
+        assert!(!out.exists(), "{source} -n {n}: outputs were made");
+    }
+}

@@ -43,11 +43,17 @@ fn sample_unknown_sampler_lists_the_valid_ones() {
 fn sample_bad_normals_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     write_small_exr(&dir.path().join("p.exr"));
-    for normal in ["0,0,0", "1e-40,0,0", "nan,0,1", "inf,0,0"] {
-        let out = polyomino(dir.path(), &["sample", "p.exr", "--normal", normal]);
-        assert_bad_input(&out, &["--normal"]);
-    }
-    for normal in ["a,b,c", "1,2", "1,2,3,4", ""] {
+    // Every one of them is wrong on its own: a usage error (exit 2).
+    for normal in [
+        "0,0,0",
+        "1e-40,0,0",
+        "nan,0,1",
+        "inf,0,0",
+        "a,b,c",
+        "1,2",
+        "1,2,3,4",
+        "",
+    ] {
         let out = polyomino(dir.path(), &["sample", "p.exr", "--normal", normal]);
         assert_usage_error(&out, "--normal");
     }
@@ -96,10 +102,19 @@ fn sample_unwritable_output_fails_before_work() {
 fn sample_bad_probe_options_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     write_small_exr(&dir.path().join("p.exr"));
-    let out = polyomino(dir.path(), &["sample", "p.exr", "--scale", "nan"]);
-    assert_bad_input(&out, &["scale"]);
-    let out = polyomino(dir.path(), &["sample", "p.exr", "--rotation", "inf"]);
-    assert_bad_input(&out, &["rotation"]);
+    // Wrong on their own, so usage errors (exit 2) naming the flag.
+    for (flag, value) in [
+        ("--scale", "nan"),
+        ("--scale", "-1"),
+        ("--scale", "inf"),
+        ("--rotation", "inf"),
+        ("--rotation", "nan"),
+    ] {
+        let out = polyomino(dir.path(), &["sample", "p.exr", flag, value]);
+        assert_usage_error(&out, flag);
+    }
+    let out = polyomino(dir.path(), &["sample", "p.exr", "--scale", "0", "-n", "4"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
 }
 
 #[test]
@@ -329,7 +344,7 @@ fn render_and_sample_flags_are_checked_like_the_scene() {
     );
     assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
     let out = polyomino(d, &["sample", probe, "-n", "4", "--scale", "-1"]);
-    assert_bad_input(&out, &["scale"]);
+    assert_usage_error(&out, "--scale");
 }
 
 /// `sample` uses the tool's own sampler unless told otherwise, and its help

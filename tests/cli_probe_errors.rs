@@ -45,6 +45,10 @@ fn sample_garbage_and_truncated_probes_are_named() {
         let out = polyomino(d, &["sample", name, "-n", "16"]);
         assert_bad_input(&out, &[name]);
     }
+    // A Radiance file cut short says so (it said "failed to fill whole
+    // buffer").
+    let out = polyomino(d, &["sample", "truncated.hdr", "-n", "16"]);
+    assert_bad_input(&out, &["truncated.hdr", "truncated"]);
     // Control: the untruncated file is accepted.
     let out = polyomino(d, &["sample", "good.exr", "-n", "16"]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
@@ -85,6 +89,30 @@ fn exr_header_with_inconsistent_size_is_refused() {
     write(dir.path(), "shrunk.exr", &bytes);
     let out = polyomino_limited(dir.path(), &["sample", "shrunk.exr", "-n", "4"]);
     assert_bad_input(&out, &["shrunk.exr"]);
+}
+
+/// Radiance files that begin `#?RGBE` instead of `#?RADIANCE` (written by
+/// some tools, and read by stb_image and others) load as the same image; a
+/// `#?` line that is neither is refused with a message naming it.
+#[test]
+fn an_rgbe_signature_reads_like_radiance() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let radiance = std::fs::read(committed_probe("courtyard-512.hdr")).unwrap();
+    let body = &radiance[radiance.iter().position(|&b| b == b'\n').unwrap()..];
+    let rgbe: Vec<u8> = b"#?RGBE".iter().chain(body).copied().collect();
+    write(d, "a.hdr", &radiance);
+    write(d, "b.hdr", &rgbe);
+    let csv = |name: &str| {
+        let out = polyomino(d, &["sample", name, "-n", "64", "--csv", "s.csv"]);
+        assert_eq!(out.status.code(), Some(0), "{name}: {}", stderr_of(&out));
+        std::fs::read(d.join("s.csv")).unwrap()
+    };
+    assert_eq!(csv("a.hdr"), csv("b.hdr"));
+    let other: Vec<u8> = b"#?PFM".iter().chain(body).copied().collect();
+    write(d, "c.hdr", &other);
+    let out = polyomino(d, &["sample", "c.hdr", "-n", "4"]);
+    assert_bad_input(&out, &["c.hdr", "#?PFM"]);
 }
 
 /// Every prefix of a valid EXR and HDR is refused with a message, never a

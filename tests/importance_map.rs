@@ -39,6 +39,38 @@ fn energy_is_conserved_on_shipped_probes() {
     }
 }
 
+/// A constant sky gives every finest cell about its solid angle's share,
+/// whatever the probe's aspect ratio. Very wide, short probes (a pixel row
+/// many cells tall) had their latitude sub-rows capped at 64 per row, about
+/// one cell height apart, so cells that no sub-row crossed got no energy:
+/// a pdf of 0 under a radiance of 1, and the HEALPix samplers' estimate of
+/// a constant sky 5–6 % low (found by a review in session 35).
+#[test]
+fn a_constant_sky_fills_every_cell_at_any_aspect_ratio() {
+    for (w, h) in [(16384, 1), (16384, 2), (65536, 4), (1, 16384), (64, 32)] {
+        let p = Probe::constant(w, h, Vec3::ONE).unwrap();
+        let m = ImportanceMap::build(&p);
+        let cell = cells::cell_solid_angle(m.depth());
+        let (lo, hi) = m
+            .level(m.depth())
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), &e| {
+                (lo.min(e / cell), hi.max(e / cell))
+            });
+        eprintln!(
+            "{w}×{h}: depth {}, cell energy / solid angle in [{lo:.4}, {hi:.4}]",
+            m.depth()
+        );
+        assert!(lo > 0.8 && hi < 1.2, "{w}×{h}: [{lo}, {hi}]");
+        let want = 4.0 * std::f64::consts::PI;
+        assert!(
+            (m.total() - want).abs() <= 1e-9 * want,
+            "{w}×{h}: {}",
+            m.total()
+        );
+    }
+}
+
 #[test]
 fn rotated_probe_conserves_energy() {
     let p = Probe::load(

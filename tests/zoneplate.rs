@@ -110,6 +110,35 @@ fn command_refuses_a_zero_size() {
         .arg(dir.path())
         .output()
         .unwrap();
-    assert_eq!(output.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&output.stderr).contains("size"));
+    assert_eq!(output.status.code(), Some(2), "a usage error");
+    assert!(String::from_utf8_lossy(&output.stderr).contains("--size"));
+}
+
+/// The largest size at the default supersampling would hold 2^32 reference
+/// values (34 GB, an abort): refused before any work or output, naming both
+/// flags; at supersampling 1 the same size is within the bound.
+#[test]
+fn command_refuses_a_reference_past_its_memory_bound() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("zp");
+    let output = Command::new(env!("CARGO_BIN_EXE_polyomino"))
+        .args(["zoneplate", "--size", "16384", "--seeds", "1", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("--size 16384") && stderr.contains("--supersampling 16"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+    let err = polyomino::analysis::zoneplate::reference(
+        16384,
+        &polyomino::analysis::zoneplate::GaussianFilter::paper(),
+        2,
+        |_, _| 0.0,
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("2^28"), "{err}");
 }

@@ -115,8 +115,40 @@ impl Buckets {
     }
 }
 
+/// The most capacity points (`N · capacity`) [`ccvt`] takes: each holds
+/// about 160 bytes while the sites are assigned (its position and its 9
+/// candidate sites), so this is about 1.3 GB; at the default capacity,
+/// 32,768 sites.
+pub const MAX_CCVT_CAPACITY_POINTS: usize = 1 << 23;
+
+/// Whether [`ccvt`] takes `n` sites under `params`, before any work.
+pub fn check_ccvt(n: usize, params: CcvtParams) -> Result<(), AnalysisError> {
+    if n < 2 {
+        return Err(AnalysisError::TooFewPoints(n));
+    }
+    if params.capacity < 4 {
+        return Err(AnalysisError::InvalidParameter {
+            name: "capacity",
+            value: params.capacity.to_string(),
+            reason: "CCVT needs at least 4 capacity points per site",
+        });
+    }
+    if n.checked_mul(params.capacity)
+        .is_none_or(|m| m > MAX_CCVT_CAPACITY_POINTS)
+    {
+        return Err(AnalysisError::InvalidParameter {
+            name: "n",
+            value: n.to_string(),
+            reason: "N · capacity is more than MAX_CCVT_CAPACITY_POINTS (2^23; \
+                     32768 sites at the default capacity of 256)",
+        });
+    }
+    Ok(())
+}
+
 /// Relaxes `n` white-noise sites drawn from `seed` into a CCVT.
 pub fn ccvt(n: usize, seed: u64, params: CcvtParams) -> Result<CcvtResult, AnalysisError> {
+    check_ccvt(n, params)?;
     if n < 2 {
         return Err(AnalysisError::TooFewPoints(n));
     }

@@ -21,8 +21,9 @@ use rayon::prelude::*;
 pub const MAX_LLOYD_ITERATIONS: usize = 10_000;
 
 /// The most raster pixels (`N · pixels_per_point`) [`lloyd_relax`] takes:
-/// its owner map is 4 bytes per pixel, so this is 4 GiB.
-pub const MAX_LLOYD_RASTER: usize = 1 << 30;
+/// its owner map is 4 bytes per pixel, so this is 1 GiB (2,097,152 points
+/// at the default 128 pixels a point).
+pub const MAX_LLOYD_RASTER: usize = 1 << 28;
 
 /// How to run [`lloyd_relax`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -42,10 +43,12 @@ impl Default for LloydParams {
     }
 }
 
-/// Relaxes `points` in place by `params.iterations` discrete Lloyd steps on
-/// the unit torus.
-pub fn lloyd_relax(points: &mut [Point2], params: LloydParams) -> Result<(), AnalysisError> {
-    validate_points(points)?;
+/// Whether [`lloyd_relax`] takes `n` points under `params`, before any
+/// work (the points themselves are checked when given).
+pub fn check_lloyd(n: usize, params: LloydParams) -> Result<(), AnalysisError> {
+    if n < 2 {
+        return Err(AnalysisError::TooFewPoints(n));
+    }
     if params.pixels_per_point == 0 {
         return Err(AnalysisError::InvalidParameter {
             name: "pixels_per_point",
@@ -60,15 +63,24 @@ pub fn lloyd_relax(points: &mut [Point2], params: LloydParams) -> Result<(), Ana
             reason: "more than MAX_LLOYD_ITERATIONS (10000)",
         });
     }
-    let n = points.len();
-    let pixels = n
-        .checked_mul(params.pixels_per_point)
+    n.checked_mul(params.pixels_per_point)
         .filter(|&p| p <= MAX_LLOYD_RASTER)
+        .map(|_| ())
         .ok_or_else(|| AnalysisError::InvalidParameter {
             name: "pixels_per_point",
             value: params.pixels_per_point.to_string(),
-            reason: "N · pixels_per_point is more than MAX_LLOYD_RASTER (2^30) pixels",
-        })?;
+            reason: "N · pixels_per_point is more than MAX_LLOYD_RASTER (2^28) pixels",
+        })
+}
+
+/// Relaxes `points` in place by `params.iterations` discrete Lloyd steps on
+/// the unit torus.
+pub fn lloyd_relax(points: &mut [Point2], params: LloydParams) -> Result<(), AnalysisError> {
+    validate_points(points)?;
+    check_lloyd(points.len(), params)?;
+    let n = points.len();
+    // Checked above: no overflow, at most MAX_LLOYD_RASTER.
+    let pixels = n * params.pixels_per_point;
     let side = (pixels as f64).sqrt().ceil() as usize;
     let pixel = 1.0 / side as f64;
     for _ in 0..params.iterations {

@@ -21,9 +21,9 @@ pub mod sobol2d;
 pub mod sources;
 pub mod zoneplate;
 
-pub use ccvt::{CcvtParams, ccvt};
+pub use ccvt::{CcvtParams, MAX_CCVT_CAPACITY_POINTS, ccvt, check_ccvt};
 pub use distance::{Spacing, hex_packing_distance, spacing};
-pub use lloyd::{LloydParams, MAX_LLOYD_ITERATIONS, MAX_LLOYD_RASTER, lloyd_relax};
+pub use lloyd::{LloydParams, MAX_LLOYD_ITERATIONS, MAX_LLOYD_RASTER, check_lloyd, lloyd_relax};
 pub use periodogram::{MAX_FREQUENCY, Periodogram};
 pub use radial::RadialSpectrum;
 pub use report::{Metrics, RunReport};
@@ -181,6 +181,7 @@ pub fn analyse_source(
             reason: "exceeds the maximum 4194304 (2^22)",
         });
     }
+    source.check(n)?;
     let f = max_frequency.unwrap_or_else(|| default_max_frequency(n));
     let mut periodogram = Periodogram::new(f)?;
     let mut spacings = Vec::with_capacity(realisations);

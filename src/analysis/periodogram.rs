@@ -132,10 +132,16 @@ impl Periodogram {
     }
 }
 
-/// `e(f, v) = exp(−2πi f v)` for `f` in `frequencies`, split into (re, im), f32.
-fn phase_table(values: impl Iterator<Item = f64>, frequencies: &[i64]) -> (Vec<f32>, Vec<f32>) {
-    let mut re = Vec::new();
-    let mut im = Vec::new();
+/// `e(f, v) = exp(−2πi f v)` for `f` in `frequencies`, split into (re, im),
+/// f32, written over `re` and `im` (cleared first).
+fn phase_table(
+    values: impl Iterator<Item = f64>,
+    frequencies: &[i64],
+    re: &mut Vec<f32>,
+    im: &mut Vec<f32>,
+) {
+    re.clear();
+    im.clear();
     for v in values {
         for &f in frequencies {
             // Reduce the phase mod 1 in f64 first, so sin_cos sees a small argument.
@@ -145,37 +151,52 @@ fn phase_table(values: impl Iterator<Item = f64>, frequencies: &[i64]) -> (Vec<f
             im.push(-s as f32);
         }
     }
-    (re, im)
 }
 
 /// The periodogram of one point set on `[−F, F]²`, row-major, not averaged.
+///
+/// The points are taken in blocks of [`POINTS_PER_BLOCK`]: each block's
+/// phase tables are made, then every task of [`ROWS_PER_TASK`] rows adds
+/// the block's sums (in f32) into its rows' f64 accumulators. Only one
+/// block's tables are held; held for every point, they took `8·N·(3F+2)`
+/// bytes (2 GiB at N = 100,000 and the default F, an abort under a memory
+/// limit), more than the periodogram itself.
 fn single_periodogram(points: &[Point2], max_frequency: usize) -> Vec<f64> {
     let f = max_frequency as i64;
     let side = 2 * max_frequency + 1;
     let n = points.len();
     let fx_values: Vec<i64> = (-f..=f).collect();
     let fy_values: Vec<i64> = (0..=f).collect();
-    // ex: point-major, side entries per point. ey: point-major, F+1 entries per point.
-    let (ex_re, ex_im) = phase_table(points.iter().map(|p| p[0]), &fx_values);
-    let (ey_re, ey_im) = phase_table(points.iter().map(|p| p[1]), &fy_values);
     let rows = max_frequency + 1;
     let inv_n = 1.0 / n as f64;
 
-    let mut upper = vec![0.0f64; rows * side];
-    upper
-        .par_chunks_mut(ROWS_PER_TASK * side)
-        .enumerate()
-        .for_each(|(task, out)| {
-            let first_row = task * ROWS_PER_TASK;
-            let row_count = out.len() / side;
-            let mut acc_re = vec![0.0f64; row_count * side];
-            let mut acc_im = vec![0.0f64; row_count * side];
-            let mut blk_re = vec![0.0f32; row_count * side];
-            let mut blk_im = vec![0.0f32; row_count * side];
-            for block in (0..n).step_by(POINTS_PER_BLOCK) {
-                blk_re.fill(0.0);
-                blk_im.fill(0.0);
-                for j in block..(block + POINTS_PER_BLOCK).min(n) {
+    // Row fy ≥ 0 of the sums, real and imaginary parts side by side.
+    let mut acc = vec![[0.0f64; 2]; rows * side];
+    // ex: point-major, side entries per point. ey: point-major, F+1 entries per point.
+    let (mut ex_re, mut ex_im, mut ey_re, mut ey_im) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for block in points.chunks(POINTS_PER_BLOCK) {
+        phase_table(
+            block.iter().map(|p| p[0]),
+            &fx_values,
+            &mut ex_re,
+            &mut ex_im,
+        );
+        phase_table(
+            block.iter().map(|p| p[1]),
+            &fy_values,
+            &mut ey_re,
+            &mut ey_im,
+        );
+        let (ex_re, ex_im, ey_re, ey_im) = (&ex_re, &ex_im, &ey_re, &ey_im);
+        acc.par_chunks_mut(ROWS_PER_TASK * side)
+            .enumerate()
+            .for_each(|(task, out)| {
+                let first_row = task * ROWS_PER_TASK;
+                let row_count = out.len() / side;
+                let mut blk_re = vec![0.0f32; row_count * side];
+                let mut blk_im = vec![0.0f32; row_count * side];
+                for j in 0..block.len() {
                     let bre = &ex_re[j * side..(j + 1) * side];
                     let bim = &ex_im[j * side..(j + 1) * side];
                     for r in 0..row_count {
@@ -189,15 +210,16 @@ fn single_periodogram(points: &[Point2], max_frequency: usize) -> Vec<f64> {
                         }
                     }
                 }
-                for k in 0..row_count * side {
-                    acc_re[k] += blk_re[k] as f64;
-                    acc_im[k] += blk_im[k] as f64;
+                for (k, a) in out.iter_mut().enumerate() {
+                    a[0] += blk_re[k] as f64;
+                    a[1] += blk_im[k] as f64;
                 }
-            }
-            for k in 0..row_count * side {
-                out[k] = (acc_re[k] * acc_re[k] + acc_im[k] * acc_im[k]) * inv_n;
-            }
-        });
+            });
+    }
+    let upper: Vec<f64> = acc
+        .iter()
+        .map(|[re, im]| (re * re + im * im) * inv_n)
+        .collect();
 
     // Row fy ≥ 0 is upper[fy]; row −fy mirrors it: P(−fx, −fy) = P(fx, fy).
     let mut grid = vec![0.0f64; side * side];

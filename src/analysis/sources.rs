@@ -19,6 +19,15 @@ pub trait PointSetSource: Sync {
 
     /// One realisation of `n` points, fully determined by `seed`.
     fn generate(&self, n: usize, seed: u64) -> Result<Vec<Point2>, AnalysisError>;
+
+    /// Whether this source can make sets of `n` points, without making one
+    /// ([`Self::generate`] refuses the same): for a caller that runs
+    /// several sources and should fail before the first, not at the
+    /// third after minutes of work.
+    fn check(&self, n: usize) -> Result<(), AnalysisError> {
+        let _ = n;
+        Ok(())
+    }
 }
 
 /// The seed of realisation `index` of a run with base seed `base`
@@ -58,7 +67,7 @@ impl PointSetSource for StratifiedJitter {
         "jitter"
     }
 
-    fn generate(&self, n: usize, seed: u64) -> Result<Vec<Point2>, AnalysisError> {
+    fn check(&self, n: usize) -> Result<(), AnalysisError> {
         let k = n.isqrt();
         if k * k != n {
             return Err(AnalysisError::InvalidParameter {
@@ -67,6 +76,12 @@ impl PointSetSource for StratifiedJitter {
                 reason: "stratified jitter needs a square number of points",
             });
         }
+        Ok(())
+    }
+
+    fn generate(&self, n: usize, seed: u64) -> Result<Vec<Point2>, AnalysisError> {
+        self.check(n)?;
+        let k = n.isqrt();
         let mut rng = Pcg64::seed_from_u64(seed);
         let cell = 1.0 / k as f64;
         let mut points = Vec::with_capacity(n);
@@ -92,18 +107,23 @@ impl PointSetSource for OwenSobol {
         "sobol"
     }
 
-    fn generate(&self, n: usize, seed: u64) -> Result<Vec<Point2>, AnalysisError> {
+    fn check(&self, n: usize) -> Result<(), AnalysisError> {
         // sobol_burley::sample reads only the top 16 index bits: past 2^16
         // points it silently stops being a Sobol sequence.
-        let count = u32::try_from(n)
-            .ok()
-            .filter(|&c| c <= 1 << 16)
-            .ok_or_else(|| AnalysisError::InvalidParameter {
+        if n > 1 << 16 {
+            return Err(AnalysisError::InvalidParameter {
                 name: "n",
                 value: n.to_string(),
                 reason: "the Sobol source supports at most 2^16 points \
                          (see analysis::zoneplate::OwenSobol2d for more)",
-            })?;
+            });
+        }
+        Ok(())
+    }
+
+    fn generate(&self, n: usize, seed: u64) -> Result<Vec<Point2>, AnalysisError> {
+        self.check(n)?;
+        let count = n as u32;
         let scramble = (seed ^ (seed >> 32)) as u32;
         Ok((0..count)
             .map(|i| {
@@ -135,7 +155,12 @@ impl PointSetSource for LloydRelaxed {
         "lloyd"
     }
 
+    fn check(&self, n: usize) -> Result<(), AnalysisError> {
+        super::lloyd::check_lloyd(n, self.params)
+    }
+
     fn generate(&self, n: usize, seed: u64) -> Result<Vec<Point2>, AnalysisError> {
+        self.check(n)?;
         let mut points = WhiteNoise.generate(n, seed)?;
         lloyd_relax(&mut points, self.params)?;
         Ok(points)
@@ -153,6 +178,10 @@ pub struct CcvtRelaxed {
 impl PointSetSource for CcvtRelaxed {
     fn name(&self) -> &str {
         "ccvt"
+    }
+
+    fn check(&self, n: usize) -> Result<(), AnalysisError> {
+        super::ccvt::check_ccvt(n, self.params)
     }
 
     fn generate(&self, n: usize, seed: u64) -> Result<Vec<Point2>, AnalysisError> {

@@ -219,6 +219,11 @@ pub fn rms_error_db(a: &GreyImage, b: &GreyImage) -> Result<f64, AnalysisError> 
     Ok(20.0 * rms.log10())
 }
 
+/// The most values the reference's row pass holds (`size² · supersampling`,
+/// 8 bytes each): 2 GiB. At the default supersampling of 16 that is a
+/// 4096-pixel image; at 1, the largest, 16384.
+pub const MAX_REFERENCE_VALUES: usize = 1 << 28;
+
 fn check_size(size: usize) -> Result<(), AnalysisError> {
     if !(1..=1 << 14).contains(&size) {
         return Err(AnalysisError::InvalidParameter {
@@ -308,6 +313,14 @@ where
             name: "supersampling",
             value: supersampling.to_string(),
             reason: "sub-samples per pixel side must be between 1 and 64",
+        });
+    }
+    if size * size * supersampling > MAX_REFERENCE_VALUES {
+        return Err(AnalysisError::InvalidParameter {
+            name: "supersampling",
+            value: supersampling.to_string(),
+            reason: "the reference's row pass holds size² · supersampling values of 8 bytes, \
+                     at most 2^28 (2 GiB): lower --size or --supersampling",
         });
     }
     let k = supersampling;

@@ -30,8 +30,9 @@ pub struct Args {
     /// Seed of the random number generator.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Restrict to the hemisphere around this world-space normal, "x,y,z".
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    /// Restrict to the hemisphere around this world-space normal, "x,y,z"
+    /// (any length; not zero, denormal or infinite).
+    #[arg(long, value_parser = parse_normal, allow_hyphen_values = true)]
     pub normal: Option<Vec3>,
     /// Write the samples as CSV here.
     #[arg(long)]
@@ -39,12 +40,39 @@ pub struct Args {
     /// Draw the samples over the tonemapped probe into this PNG.
     #[arg(long, value_parser = super::png_path)]
     pub png: Option<PathBuf>,
-    /// Rotation of the probe about +Y, degrees.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    /// Rotation of the probe about +Y, degrees (finite).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true, value_parser = parse_rotation)]
     pub rotation: f64,
-    /// Radiance scale.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    /// Radiance scale (finite, ≥ 0).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true, value_parser = parse_scale)]
     pub scale: f32,
+}
+
+/// `--normal`: three numbers that make a hemisphere's normal.
+fn parse_normal(s: &str) -> Result<Vec3, String> {
+    let v = parse_vec3(s)?;
+    Hemisphere::new(v).map_err(|e| e.to_string())?;
+    Ok(v)
+}
+
+/// `--rotation`: a finite angle, as the probe's options require.
+fn parse_rotation(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{v} is not a finite angle"))
+    }
+}
+
+/// `--scale`: finite and ≥ 0, as the probe's options require.
+fn parse_scale(s: &str) -> Result<f32, String> {
+    let v: f32 = s.parse().map_err(|e| format!("{e}"))?;
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{v} is not a finite scale ≥ 0"))
+    }
 }
 
 fn parse_vec3(s: &str) -> Result<Vec3, String> {

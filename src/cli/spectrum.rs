@@ -101,6 +101,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .into_iter()
         .map(|k| k.source(lloyd, CcvtParams::default()))
         .collect::<Result<Vec<_>, _>>()?;
+    for source in &sources {
+        source
+            .check(args.n)
+            .with_context(|| format!("source `{}` at -n {}", source.name(), args.n))?;
+    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating output directory {}", args.out.display()))?;
     // Every output is checked before the analysis, which can take minutes

@@ -15,8 +15,9 @@ use std::path::{Path, PathBuf};
 /// Arguments of `polyomino zoneplate`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Image width and height in pixels (one sample per pixel).
-    #[arg(long, default_value_t = 512)]
+    /// Image width and height in pixels (one sample per pixel; 1 to 16384,
+    /// and size² · supersampling at most 2^28).
+    #[arg(long, default_value_t = 512, value_parser = super::count_in::<1, 16384>)]
     pub size: usize,
     /// Realisations averaged per sampler (1 to 100000).
     #[arg(long, default_value_t = 4, value_parser = super::realisation_count)]
@@ -24,8 +25,8 @@ pub struct Args {
     /// Base seed; realisation i uses a seed derived from (seed, i).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Midpoint sub-samples per pixel side for the reference image.
-    #[arg(long, default_value_t = DEFAULT_SUPERSAMPLING)]
+    /// Midpoint sub-samples per pixel side for the reference image (1 to 64).
+    #[arg(long, default_value_t = DEFAULT_SUPERSAMPLING, value_parser = super::count_in::<1, 64>)]
     pub supersampling: usize,
     /// Gaussian standard deviation in pixels (cut at 3σ). Default 0.5: the
     /// paper's "3-pixel width" read as a ±3σ support 3 px across; 1.274 reads
@@ -48,12 +49,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .iter()
         .map(|s| s.source().map(|src| (*s, src)))
         .collect::<Result<Vec<_>, _>>()?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating output directory {}", args.out.display()))?;
+    // Checked before any work or output: the reference's row pass holds
+    // size² · supersampling values.
+    anyhow::ensure!(
+        args.size * args.size * args.supersampling <= zoneplate::MAX_REFERENCE_VALUES,
+        "--size {} with --supersampling {} would hold {} reference values, more than the \
+         limit of 2^28 (2 GiB): lower either",
+        args.size,
+        args.supersampling,
+        args.size * args.size * args.supersampling
+    );
     let filter = match args.sigma {
         Some(sigma) => GaussianFilter::from_sigma(sigma)?,
         None => GaussianFilter::paper(),
     };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating output directory {}", args.out.display()))?;
     let reference = zoneplate::zone_plate_reference(args.size, &filter, args.supersampling)
         .context("computing the reference image")?;
     save(&reference, &args.out.join("zoneplate-reference.png"))?;

@@ -160,10 +160,14 @@ impl ImportanceMap {
 }
 
 /// Sub-rows per lat-long row: enough that sub-rows are at most
-/// `1/SUBROWS_PER_CELL` of a cell apart.
+/// `1/SUBROWS_PER_CELL` of a cell apart. Not capped: the sub-rows of all
+/// rows number at most `height + SUBROWS_PER_CELL·π / cell_size` (about
+/// 19,000 at depth 10), as for a 2:1 probe at that depth. A cap of 64 per
+/// row (until session 35) left cells that no sub-row crossed without
+/// energy on probes much wider than tall (16384×1, 65536×4).
 fn sub_rows(probe: &Probe, cell_size: f64) -> usize {
     let height = PI / probe.height() as f64;
-    ((SUBROWS_PER_CELL * height / cell_size).ceil() as usize).clamp(1, 64)
+    ((SUBROWS_PER_CELL * height / cell_size).ceil() as usize).max(1)
 }
 
 /// The unit world direction of face-local `(x, y)` on base `face`.

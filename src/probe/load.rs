@@ -117,15 +117,21 @@ fn load_exr(path: &Path, max_pixels: usize) -> Result<RawImage, ProbeError> {
     let part = &parts[part];
     let (width, height) = (part.size.width(), part.size.height());
     let n = width * height;
-    let to_vec =
-        |c: &AnyChannel<FlatSamples>| -> Vec<f32> { c.sample_data.values_as_f32().collect() };
+    // The channels are interleaved straight from the decoder's buffers,
+    // with no copy of each (which made the load's peak 36 bytes a pixel).
+    fn values(c: &AnyChannel<FlatSamples>) -> impl Iterator<Item = f32> + '_ {
+        c.sample_data.values_as_f32()
+    }
     let rgb: Vec<[f32; 3]> = match colour {
         Colour::Rgb(r, g, b) => {
-            let (r, g, b) = (to_vec(r), to_vec(g), to_vec(b));
-            if r.len() != n || g.len() != n || b.len() != n {
+            if [r, g, b].iter().any(|c| c.sample_data.len() != n) {
                 return Err(truncated(path, n));
             }
-            (0..n).map(|i| [r[i], g[i], b[i]]).collect()
+            values(r)
+                .zip(values(g))
+                .zip(values(b))
+                .map(|((r, g), b)| [r, g, b])
+                .collect()
         }
         Colour::Grey(y) => {
             // OpenEXR's luminance/chroma images keep Y beside RY and BY
@@ -154,11 +160,10 @@ fn load_exr(path: &Path, max_pixels: usize) -> Result<RawImage, ProbeError> {
                     chroma.join(" and ")
                 )));
             }
-            let y = to_vec(y);
-            if y.len() != n {
+            if y.sample_data.len() != n {
                 return Err(truncated(path, n));
             }
-            y.into_iter().map(|l| [l, l, l]).collect()
+            values(y).map(|l| [l, l, l]).collect()
         }
     };
     let display = image.attributes.display_window;
@@ -171,6 +176,8 @@ fn load_exr(path: &Path, max_pixels: usize) -> Result<RawImage, ProbeError> {
         });
     }
     let data_origin = part.attributes.layer_position;
+    // The decoded channels are not needed past here.
+    drop(image);
     let (rgb, uncovered) = place_in_display(
         rgb,
         (width, height),
@@ -325,20 +332,30 @@ fn colour_channels<'a, C>(
             0 => continue,
             1 => return Ok(found.remove(0)),
             _ => {
-                let names: Vec<&str> = found.iter().map(|(layer, _)| *layer).collect();
                 return Err(NoColour::Ambiguous(format!(
                     "OpenEXR with several layers that could be the colour ({}); \
                      give a file whose colour is unprefixed R, G, B or in one layer",
-                    names.join(", ")
+                    name_list(found.iter().map(|(layer, _)| *layer))
                 )));
             }
         }
     }
-    let names: Vec<&str> = channels.iter().map(|(full, _)| full.as_str()).collect();
     Err(NoColour::Missing(format!(
         "OpenEXR without full-resolution R, G, B or Y channels (found: {})",
-        names.join(", ")
+        name_list(channels.iter().map(|(full, _)| full.as_str()))
     )))
+}
+
+/// The first 10 names, then how many more: a file may hold thousands of
+/// channels, and an error is one line.
+fn name_list<'a>(names: impl ExactSizeIterator<Item = &'a str>) -> String {
+    const SHOWN: usize = 10;
+    let count = names.len();
+    let mut text = names.take(SHOWN).collect::<Vec<_>>().join(", ");
+    if count > SHOWN {
+        text.push_str(&format!(" and {} more", count - SHOWN));
+    }
+    text
 }
 
 /// Why [`colour_channels`] found no colour: none is there, or two layers
@@ -355,18 +372,71 @@ fn truncated(path: &Path, expected: usize) -> ProbeError {
     }
 }
 
+/// The first line of a Radiance file (its signature), without the newline,
+/// up to 64 bytes.
+fn first_line(path: &Path) -> std::io::Result<Vec<u8>> {
+    let mut head = [0u8; 64];
+    let got = read_up_to(&mut std::fs::File::open(path)?, &mut head)?;
+    let line = &head[..got];
+    Ok(line[..line.iter().position(|&b| b == b'\n').unwrap_or(line.len())].to_vec())
+}
+
 fn load_hdr(path: &Path, max_pixels: usize) -> Result<RawImage, ProbeError> {
-    let hdr_err = |source| ProbeError::Hdr {
+    let io_err = |source| ProbeError::Io {
         path: path.to_path_buf(),
         source,
     };
-    let open = || {
-        image::ImageReader::open(path)
-            .and_then(|r| r.with_guessed_format())
-            .map_err(|source| ProbeError::Io {
+    match first_line(path).map_err(io_err)?.as_slice() {
+        b"#?RADIANCE" => {
+            let open = || {
+                image::ImageReader::open(path)
+                    .and_then(|r| r.with_guessed_format())
+                    .map_err(io_err)
+            };
+            decode_hdr(path, max_pixels, open)
+        }
+        // The other signature Radiance files are written with (stb_image
+        // and others read it); the image crate knows only `#?RADIANCE`, so
+        // the file is read into memory and given that one.
+        b"#?RGBE" => {
+            let mut bytes = std::fs::read(path).map_err(io_err)?;
+            bytes.splice(..b"#?RGBE".len(), b"#?RADIANCE".iter().copied());
+            let open = || {
+                image::ImageReader::new(std::io::Cursor::new(bytes.as_slice()))
+                    .with_guessed_format()
+                    .map_err(io_err)
+            };
+            decode_hdr(path, max_pixels, open)
+        }
+        other => Err(ProbeError::UnsupportedFormat {
+            path: path.to_path_buf(),
+            reason: format!(
+                "a `#?` file with the signature `{}`, not Radiance's `#?RADIANCE` or `#?RGBE`",
+                String::from_utf8_lossy(other)
+            ),
+        }),
+    }
+}
+
+/// Decodes a Radiance file through `open`, called once for the header and
+/// once for the pixels.
+fn decode_hdr<R: std::io::BufRead + std::io::Seek>(
+    path: &Path,
+    max_pixels: usize,
+    open: impl Fn() -> Result<image::ImageReader<R>, ProbeError>,
+) -> Result<RawImage, ProbeError> {
+    let hdr_err = |source: image::ImageError| match &source {
+        // "failed to fill whole buffer" says nothing to a user.
+        image::ImageError::IoError(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
+            ProbeError::UnsupportedFormat {
                 path: path.to_path_buf(),
-                source,
-            })
+                reason: "truncated: the file ends before its last pixel".into(),
+            }
+        }
+        _ => ProbeError::Hdr {
+            path: path.to_path_buf(),
+            source,
+        },
     };
     // The header first, so that a size past our limit is named as such.
     let (width, height) = open()?.into_dimensions().map_err(hdr_err)?;
@@ -394,7 +464,12 @@ fn load_hdr(path: &Path, max_pixels: usize) -> Result<RawImage, ProbeError> {
             height,
         });
     }
-    let rgb = decoded.pixels().map(|p| p.0).collect();
+    // The decoder's buffer becomes the pixels, without a copy when its
+    // capacity is a whole number of pixels (it is, as decoded).
+    let rgb = match bytemuck::allocation::try_cast_vec::<f32, [f32; 3]>(decoded.into_raw()) {
+        Ok(rgb) => rgb,
+        Err((_, raw)) => raw.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect(),
+    };
     Ok(RawImage {
         width,
         height,
@@ -405,7 +480,18 @@ fn load_hdr(path: &Path, max_pixels: usize) -> Result<RawImage, ProbeError> {
 
 #[cfg(test)]
 mod tests {
-    use super::place_in_display;
+    use super::{name_list, place_in_display};
+
+    #[test]
+    fn name_lists_stop_after_ten() {
+        let names: Vec<String> = (0..20_000).map(|i| format!("c{i}")).collect();
+        let text = name_list(names.iter().map(String::as_str));
+        assert_eq!(
+            text,
+            "c0, c1, c2, c3, c4, c5, c6, c7, c8, c9 and 19990 more"
+        );
+        assert_eq!(name_list(["R", "A"].into_iter()), "R, A");
+    }
 
     /// Data wholly outside the display window leaves it black, every pixel
     /// counted; data covering it exactly is passed through.
