@@ -392,4 +392,19 @@ fn oversized_rasters_and_odd_levels_are_errors_not_panics() {
     ));
     let _ = odd.threshold_digits();
     assert!(PatchRaster::new(&[p], 13).is_err());
+    // Past its own limit, or with pieces too few to tile the patch, a patch
+    // raster is refused before its cells are allocated (level 12 of an
+    // empty slice allocated 6.7 GB).
+    assert!(matches!(
+        PatchRaster::new(&[], 11),
+        Err(TilingError::RasterTooLarge { level: 11 })
+    ));
+    assert!(matches!(
+        PatchRaster::new(&[], 10),
+        Err(TilingError::WrongPieceCount {
+            level: 10,
+            expected: 20_971_520,
+            found: 0
+        })
+    ));
 }

@@ -12,7 +12,9 @@ pub mod pentomino;
 pub mod rules;
 pub mod symmetry;
 
-pub use patch::{PATCH_SIDE, PIECES_PER_PATCH, PatchLayout, PatchRaster, SeedPatch};
+pub use patch::{
+    MAX_PATCH_RASTER_LEVEL, PATCH_SIDE, PIECES_PER_PATCH, PatchLayout, PatchRaster, SeedPatch,
+};
 pub use pentomino::{MAX_LEVEL, P_CELLS, Pentomino, UNITS_PER_LEVEL0_CELL};
 pub use rules::{Rule, RuleChild, rules};
 pub use symmetry::Symmetry;
@@ -94,11 +96,22 @@ pub enum TilingError {
     },
     /// A raster too large to hold in memory.
     #[error(
-        "rasterising at level {level} needs too much memory (at most 12 levels below the piece)"
+        "rasterising at level {level} needs too much memory (at most 12 levels below a piece, level 10 for a whole patch)"
     )]
     RasterTooLarge {
         /// The requested level.
         level: u8,
+    },
+    /// A patch raster was given a number of pieces that cannot tile the
+    /// patch at its level (`20 · 4^level`).
+    #[error("{found} pieces cannot tile the patch at level {level}: it takes {expected}")]
+    WrongPieceCount {
+        /// The level.
+        level: u8,
+        /// `20 · 4^level`.
+        expected: usize,
+        /// The pieces given.
+        found: usize,
     },
     /// The generator could not find enough distinct patches.
     #[error("seed patch generator found only {found} distinct patches of {wanted}")]

@@ -197,6 +197,11 @@ fn decode_patch(bytes: &[u8], index: usize) -> Result<PatchLayout, TilingError> 
     Ok(PatchLayout { pieces })
 }
 
+/// The deepest level a [`PatchRaster`] takes: `(10 · 2^10)²` cells of 4
+/// bytes, 420 MB (level 12, which the pieces' own rasters reach, would be
+/// 6.7 GB).
+pub const MAX_PATCH_RASTER_LEVEL: u8 = 10;
+
 /// The pieces of one level rasterised on the patch's cell grid at that
 /// level: which piece owns each cell.
 #[derive(Clone, Debug)]
@@ -209,11 +214,21 @@ pub struct PatchRaster {
 }
 
 impl PatchRaster {
-    /// Rasterises `pieces` (all of `level`) and checks they tile the patch
-    /// exactly: every cell covered once, none outside.
+    /// Rasterises `pieces` (all of `level`, at most
+    /// [`MAX_PATCH_RASTER_LEVEL`]) and checks they tile the patch exactly:
+    /// every cell covered once, none outside. A count of pieces that cannot
+    /// tile it is refused before the raster is allocated.
     pub fn new(pieces: &[Pentomino], level: u8) -> Result<PatchRaster, TilingError> {
-        if level > super::pentomino::MAX_RASTER_DEPTH {
+        if level > MAX_PATCH_RASTER_LEVEL {
             return Err(TilingError::RasterTooLarge { level });
+        }
+        let expected = PIECES_PER_PATCH << (2 * u32::from(level));
+        if pieces.len() != expected {
+            return Err(TilingError::WrongPieceCount {
+                level,
+                expected,
+                found: pieces.len(),
+            });
         }
         let side = (PATCH_SIDE as usize) << level;
         let mut owner = vec![u32::MAX; side * side];
