@@ -3,34 +3,10 @@
 //! (31 MB here, 2 GiB at N = 100,000 and the default F, which aborted under
 //! a memory limit). A counting allocator measures the peak one set adds.
 
+mod counting_alloc;
+
+use counting_alloc::{Counting, peak_added};
 use polyomino::analysis::Periodogram;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-/// The system allocator, counting the bytes live and their peak.
-struct Counting;
-
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: every call is passed on to `System` unchanged; only counted.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        // SAFETY: the caller's contract is `System`'s.
-        let p = unsafe { System.alloc(layout) };
-        if !p.is_null() {
-            let live = LIVE.fetch_add(layout.size(), Ordering::SeqCst) + layout.size();
-            PEAK.fetch_max(live, Ordering::SeqCst);
-        }
-        p
-    }
-
-    unsafe fn dealloc(&self, p: *mut u8, layout: Layout) {
-        // SAFETY: as above.
-        unsafe { System.dealloc(p, layout) };
-        LIVE.fetch_sub(layout.size(), Ordering::SeqCst);
-    }
-}
 
 #[global_allocator]
 static ALLOCATOR: Counting = Counting;
@@ -45,10 +21,7 @@ fn a_periodogram_holds_one_block_of_phases() {
         })
         .collect();
     let mut periodogram = Periodogram::new(f).unwrap();
-    let before = LIVE.load(Ordering::SeqCst);
-    PEAK.store(before, Ordering::SeqCst);
-    periodogram.add(&points).unwrap();
-    let added = PEAK.load(Ordering::SeqCst) - before;
+    let (added, ()) = peak_added(|| periodogram.add(&points).unwrap());
     let all_phases = 8 * n * (3 * f + 2);
     let grid = 8 * (2 * f + 1) * (2 * f + 1);
     eprintln!("one set: peak added {added} bytes; every point's phases would be {all_phases}");

@@ -5,39 +5,15 @@
 //! process instead of returning an error. A counting allocator measures the
 //! peak a call adds.
 
+mod counting_alloc;
+
+use counting_alloc::{Counting, peak_added};
 use polyomino::probe::{Probe, ProbeOptions};
 use polyomino::sampler::jitter::JitterSampler;
 use polyomino::sampler::sobol::SobolSampler;
 use polyomino::sampler::{EnvSample, EnvSampler, Hemisphere};
 use rand::SeedableRng;
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-/// The system allocator, counting the bytes live and their peak.
-struct Counting;
-
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: every call is passed on to `System` unchanged; only counted.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        // SAFETY: the caller's contract is `System`'s.
-        let p = unsafe { System.alloc(layout) };
-        if !p.is_null() {
-            let live = LIVE.fetch_add(layout.size(), Ordering::SeqCst) + layout.size();
-            PEAK.fetch_max(live, Ordering::SeqCst);
-        }
-        p
-    }
-
-    unsafe fn dealloc(&self, p: *mut u8, layout: Layout) {
-        // SAFETY: as above.
-        unsafe { System.dealloc(p, layout) };
-        LIVE.fetch_sub(layout.size(), Ordering::SeqCst);
-    }
-}
 
 #[global_allocator]
 static ALLOCATOR: Counting = Counting;
@@ -67,10 +43,7 @@ fn a_hemisphere_call_holds_no_more_than_its_samples() {
         let mut out = Vec::with_capacity(2 * n);
         // Warm up whatever a sampler builds on its first call.
         sampler.sample(n, up, &mut rng, &mut out).unwrap();
-        let before = LIVE.load(Ordering::SeqCst);
-        PEAK.store(before, Ordering::SeqCst);
-        sampler.sample(n, up, &mut rng, &mut out).unwrap();
-        let added = PEAK.load(Ordering::SeqCst) - before;
+        let (added, ()) = peak_added(|| sampler.sample(n, up, &mut rng, &mut out).unwrap());
         // 64·n points of 16 bytes held at once would be 8 MiB; the output,
         // reserved beforehand, is all a call may need.
         let held_points = 64 * n * 16;

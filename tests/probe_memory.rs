@@ -6,34 +6,10 @@
 //! the peak a load adds, for an uncompressed f32 EXR and a Radiance file of
 //! 2048×1024 pixels.
 
+mod counting_alloc;
+
+use counting_alloc::{Counting, peak_added};
 use polyomino::probe::{Probe, ProbeOptions};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-/// The system allocator, counting the bytes live and their peak.
-struct Counting;
-
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: every call is passed on to `System` unchanged; only counted.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        // SAFETY: the caller's contract is `System`'s.
-        let p = unsafe { System.alloc(layout) };
-        if !p.is_null() {
-            let live = LIVE.fetch_add(layout.size(), Ordering::SeqCst) + layout.size();
-            PEAK.fetch_max(live, Ordering::SeqCst);
-        }
-        p
-    }
-
-    unsafe fn dealloc(&self, p: *mut u8, layout: Layout) {
-        // SAFETY: as above.
-        unsafe { System.dealloc(p, layout) };
-        LIVE.fetch_sub(layout.size(), Ordering::SeqCst);
-    }
-}
 
 #[global_allocator]
 static ALLOCATOR: Counting = Counting;
@@ -48,10 +24,7 @@ fn pixel(x: usize, y: usize) -> [f32; 3] {
 
 /// Loads `path` and returns the peak bytes the load added per pixel.
 fn peak_per_pixel(path: &std::path::Path) -> f64 {
-    let before = LIVE.load(Ordering::SeqCst);
-    PEAK.store(before, Ordering::SeqCst);
-    let probe = Probe::load(path, ProbeOptions::new()).unwrap();
-    let added = PEAK.load(Ordering::SeqCst) - before;
+    let (added, probe) = peak_added(|| Probe::load(path, ProbeOptions::new()).unwrap());
     assert_eq!((probe.width(), probe.height()), (W, H));
     let p = probe.pixel(5, 3);
     let want = pixel(5, 3);

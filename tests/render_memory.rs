@@ -5,38 +5,13 @@
 //! 16384² film (3.2 GB) aborted under a memory limit below about 6.4 GB.
 //! A counting allocator measures the peak a render adds.
 
+mod counting_alloc;
 mod render_common;
 
+use counting_alloc::{Counting, peak_added};
 use polyomino::render::environment::build_sampler;
 use polyomino::render::{RenderSettings, render};
 use render_common::scene_from;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-/// The system allocator, counting the bytes live and their peak.
-struct Counting;
-
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: every call is passed on to `System` unchanged; only counted.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        // SAFETY: the caller's contract is `System`'s.
-        let p = unsafe { System.alloc(layout) };
-        if !p.is_null() {
-            let live = LIVE.fetch_add(layout.size(), Ordering::SeqCst) + layout.size();
-            PEAK.fetch_max(live, Ordering::SeqCst);
-        }
-        p
-    }
-
-    unsafe fn dealloc(&self, p: *mut u8, layout: Layout) {
-        // SAFETY: as above.
-        unsafe { System.dealloc(p, layout) };
-        LIVE.fetch_sub(layout.size(), Ordering::SeqCst);
-    }
-}
 
 #[global_allocator]
 static ALLOCATOR: Counting = Counting;
@@ -72,10 +47,8 @@ albedo = [0.5, 0.5, 0.5]
     let progress = indicatif::ProgressBar::hidden();
     // Whatever the sampler builds once is built before the count starts.
     env.prepare(settings.env_hemisphere);
-    let before = LIVE.load(Ordering::SeqCst);
-    PEAK.store(before, Ordering::SeqCst);
-    let (image, stats) = render(&scene, env.as_ref(), &settings, &progress).unwrap();
-    let added = PEAK.load(Ordering::SeqCst) - before;
+    let (added, (image, stats)) =
+        peak_added(|| render(&scene, env.as_ref(), &settings, &progress).unwrap());
     let image_bytes = image.pixels.len() * std::mem::size_of_val(&image.pixels[0]);
     eprintln!(
         "1024² render: peak added {added} bytes, the image is {image_bytes} ({:.3}×)",

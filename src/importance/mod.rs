@@ -243,4 +243,41 @@ mod tests {
         assert!(m.density(world_dir) > 0.0);
         assert_eq!(m.density(dir), 0.0);
     }
+
+    /// A cell that meets a lit pixel with positive area gets energy, so the
+    /// pdf is never 0 where the radiance is not: a single hot pixel of a
+    /// 64×32 probe at (10, 5) had 0.23 % of its solid angle in two cells of
+    /// no energy (no midpoint sub-row crossed their thin overlap), and the
+    /// polyomino and independent estimates of it read 0.9977.
+    #[test]
+    fn every_cell_under_a_lit_pixel_has_energy() {
+        for (w, h, i, j) in [
+            (64usize, 32usize, 10usize, 5usize),
+            (64, 32, 7, 1),
+            (128, 64, 15, 62),
+            (256, 128, 93, 0),
+        ] {
+            let mut px = vec![[0.0f32; 3]; w * h];
+            px[j * w + i] = [1.0; 3];
+            let probe = Probe::from_pixels(w, h, px, ProbeOptions::new()).unwrap();
+            let map = ImportanceMap::build(&probe);
+            let sub = 400;
+            let mut missed = 0;
+            for b in 0..sub {
+                let v = ((j as f64 + (b as f64 + 0.5) / sub as f64) / h as f64) as f32;
+                for a in 0..sub {
+                    let u = ((i as f64 + (a as f64 + 0.5) / sub as f64) / w as f64) as f32;
+                    let d = probe.uv_to_direction(u, v);
+                    assert_eq!(probe.pixel_of(d), (i, j));
+                    missed += usize::from(map.density(d) == 0.0);
+                }
+            }
+            assert_eq!(
+                missed,
+                0,
+                "{w}×{h} pixel ({i}, {j}): {missed} of {} points in cells of no energy",
+                sub * sub
+            );
+        }
+    }
 }

@@ -53,22 +53,107 @@ struct SubRow {
     weight: f64,
 }
 
-/// The sub-rows of every pixel row, `sub_v` per row, row-major.
-fn sub_rows_table(width: usize, height: usize, sub_v: usize) -> Vec<SubRow> {
+/// The weight of a guard ring, as a share of the band of one sub-row at its
+/// latitude.
+const GUARD_SHARE: f64 = 0.01;
+
+/// The sub-rows of every pixel row, row-major, and where each row's
+/// sub-rows start (`starts[j]..starts[j + 1]`): `sub_v` midpoint rings,
+/// then guard rings at the row's two edges and at every HEALPix ring
+/// latitude of `depth` inside the row, each weighted [`GUARD_SHARE`] of a
+/// sub-row's band there; the midpoint rings are scaled down so that the
+/// row's total stays its solid angle.
+///
+/// Why the guards: a midpoint ring gives energy only to the cells it
+/// crosses, so a cell whose overlap with a pixel is thinner in latitude
+/// than the gap between two midpoints got none of that pixel's energy. When
+/// the cell's other pixels are black its pdf was 0 where the radiance is
+/// not, a bias of every HEALPix sampler: −0.23 % for a lone hot pixel of a
+/// 64×32 probe, up to −7.8 % for one in a 1024×512 probe's polar row
+/// (found by a review in session 35). Every cell corner lies on a ring
+/// latitude, so between two consecutive guards a cell only widens or only
+/// narrows, and an overlap of positive area reaches a guard where the cell
+/// is wider: every cell that meets a pixel is crossed. The guards' weight is
+/// small (a larger one moves the cells of a uniform probe off their mean),
+/// so such a sliver cell's energy is below its true share, often 20×: its
+/// rare samples carry large weights. The estimate is unbiased, but where a
+/// lit pixel meets black ones, as in a synthetic sun on a black sky, its
+/// error is heavy-tailed (most calls miss the sliver: on that 64×32 probe,
+/// 20 calls of 10⁵ samples still read 0.9976 ± 0.0002).
+fn sub_rows_table(
+    width: usize,
+    height: usize,
+    sub_v: usize,
+    depth: u8,
+) -> (Vec<SubRow>, Vec<usize>) {
     let dtheta = PI / (height * sub_v) as f64;
     let per_p = 4.0 / width as f64;
-    (0..height * sub_v)
-        .map(|k| {
+    let n = (1u64 << depth) as f64;
+    // Vertex latitudes θ of rings 1..4N−1.
+    let ring_theta: Vec<f64> = (1..4 * (1u64 << depth))
+        .map(|i| {
+            let i = i as f64;
+            let z = if i <= n {
+                1.0 - i * i / (3.0 * n * n)
+            } else if i < 3.0 * n {
+                4.0 / 3.0 - 2.0 * i / (3.0 * n)
+            } else {
+                let k = 4.0 * n - i;
+                -(1.0 - k * k / (3.0 * n * n))
+            };
+            z.clamp(-1.0, 1.0).acos()
+        })
+        .collect();
+    let mut out = Vec::new();
+    let mut starts = vec![0];
+    for j in 0..height {
+        let (t0, t1) = (
+            PI * j as f64 / height as f64,
+            PI * (j + 1) as f64 / height as f64,
+        );
+        // `ring_theta` ascends (z descends with the ring number).
+        let inside =
+            ring_theta.partition_point(|&t| t <= t0)..ring_theta.partition_point(|&t| t < t1);
+        let mut guards = vec![t0, t1];
+        guards.extend_from_slice(&ring_theta[inside]);
+        // Each guard stands for a share of one sub-row's band at its
+        // latitude (0 at a pole, where none is needed); the midpoints keep
+        // the rest of the row's solid angle, so the row's total is exact.
+        let g: Vec<(f64, f64, f64)> = guards
+            .iter()
+            .map(|&t| {
+                let (sin_theta, z) = t.sin_cos();
+                let sin_theta = sin_theta.max(0.0);
+                (
+                    z,
+                    sin_theta,
+                    GUARD_SHARE * FRAC_PI_2 * sin_theta * dtheta * per_p,
+                )
+            })
+            .collect();
+        let row = FRAC_PI_2 * (t0.cos() - t1.cos()) * per_p;
+        let scale = 1.0 - g.iter().map(|x| x.2).sum::<f64>() / row;
+        for s in 0..sub_v {
+            let k = j * sub_v + s;
             let ta = dtheta * k as f64;
             let tb = dtheta * (k + 1) as f64;
             let (sin_theta, z) = (0.5 * (ta + tb)).sin_cos();
-            SubRow {
+            out.push(SubRow {
                 z,
                 sin_theta,
-                weight: FRAC_PI_2 * (ta.cos() - tb.cos()) * per_p,
-            }
-        })
-        .collect()
+                weight: scale * FRAC_PI_2 * (ta.cos() - tb.cos()) * per_p,
+            });
+        }
+        for (z, sin_theta, weight) in g {
+            out.push(SubRow {
+                z,
+                sin_theta,
+                weight,
+            });
+        }
+        starts.push(out.len());
+    }
+    (out, starts)
 }
 
 /// Where a ring lies inside one base face: a `tt` interval and how to find
@@ -360,7 +445,7 @@ fn splat_face(
     probe: &Probe,
     depth: u8,
     sub_rows: &[SubRow],
-    sub_v: usize,
+    starts: &[usize],
 ) {
     let (w, h) = (probe.width(), probe.height());
     let lum = probe.luminances();
@@ -369,9 +454,9 @@ fn splat_face(
     // HEALPix longitude along a row: φ_h = π − φ_world and φ_world = 2πu − 2π·turns,
     // so tt = φ_h/(π/2) = 2 + 4·turns − 4u (unwrapped).
     let mut row_c = RowCumulative::new(2.0 + 4.0 * probe.rotation_turns(), w);
-    let mut rings: Vec<Option<FaceRing>> = Vec::with_capacity(sub_v);
+    let mut rings: Vec<Option<FaceRing>> = Vec::new();
     for j in 0..h {
-        let subs = &sub_rows[j * sub_v..(j + 1) * sub_v];
+        let subs = &sub_rows[starts[j]..starts[j + 1]];
         rings.clear();
         rings.extend(
             subs.iter()
@@ -411,7 +496,7 @@ pub(super) fn levels(probe: &Probe, depth: u8, sub_v: usize) -> Vec<Vec<f64>> {
             blocks.push(block);
         }
     }
-    let sub_rows = sub_rows_table(probe.width(), probe.height(), sub_v);
+    let (sub_rows, starts) = sub_rows_table(probe.width(), probe.height(), sub_v, depth);
     faces
         .into_par_iter()
         .enumerate()
@@ -422,7 +507,7 @@ pub(super) fn levels(probe: &Probe, depth: u8, sub_v: usize) -> Vec<Vec<f64>> {
                 probe,
                 depth,
                 &sub_rows,
-                sub_v,
+                &starts,
             );
             for d in (0..depth as usize).rev() {
                 let (coarse, fine) = blocks.split_at_mut(d + 1);
