@@ -109,6 +109,20 @@ fn an_rgbe_signature_reads_like_radiance() {
         std::fs::read(d.join("s.csv")).unwrap()
     };
     assert_eq!(csv("a.hdr"), csv("b.hdr"));
+    // A signature line with a carriage return or more after it is read as
+    // before (the image crate reads the signature and skips its line).
+    let crlf: Vec<u8> = b"#?RADIANCE\r".iter().chain(body).copied().collect();
+    write(d, "crlf.hdr", &crlf);
+    assert_eq!(csv("a.hdr"), csv("crlf.hdr"));
+    // A `#?RGBE` header past the pixel limit is refused as such, before
+    // the file is read.
+    write(
+        d,
+        "huge.hdr",
+        b"#?RGBE\nFORMAT=32-bit_rle_rgbe\n\n-Y 100000 +X 200000\n\x80",
+    );
+    let out = polyomino(d, &["sample", "huge.hdr", "-n", "4"]);
+    assert_bad_input(&out, &["huge.hdr", "200000×100000", "limit"]);
     let other: Vec<u8> = b"#?PFM".iter().chain(body).copied().collect();
     write(d, "c.hdr", &other);
     let out = polyomino(d, &["sample", "c.hdr", "-n", "4"]);

@@ -403,3 +403,35 @@ fn replot_redraws_the_plots_from_the_csv_alone() {
         stderr(&missing)
     );
 }
+
+/// A render whose radiance overflows f32 (a sky of 3e38, four samples a
+/// pixel) has no finite error: the run stops with exit 1 naming the render,
+/// rather than writing a `results.csv` row that `--replot` would refuse.
+#[test]
+fn a_render_with_an_overflowing_error_stops_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("bright.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\neye = [0, 1, 4]\ntarget = [0, 0, 0]\n[film]\nwidth = 8\nheight = 8\n\
+         [environment]\nconstant = [3e38, 3e38, 3e38]\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = compare(&[
+        scene.to_str().unwrap(),
+        "--samplers",
+        "jitter",
+        "--spp",
+        "4",
+        "--reference-spp",
+        "2",
+        "--seeds",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("jitter render at 4 spp"), "{}", stderr(&o));
+    assert!(!out.join("results.csv").exists());
+}

@@ -61,7 +61,8 @@ fn a_constant_sky_fills_every_cell_at_any_aspect_ratio() {
             "{w}×{h}: depth {}, cell energy / solid angle in [{lo:.4}, {hi:.4}]",
             m.depth()
         );
-        assert!(lo > 0.8 && hi < 1.2, "{w}×{h}: [{lo}, {hi}]");
+        // Within the 1.2 % of the latitude midpoint rule on any shape.
+        assert!(lo > 0.985 && hi < 1.015, "{w}×{h}: [{lo}, {hi}]");
         let want = 4.0 * std::f64::consts::PI;
         assert!(
             (m.total() - want).abs() <= 1e-9 * want,

@@ -141,4 +141,9 @@ fn command_refuses_a_reference_past_its_memory_bound() {
     )
     .unwrap_err();
     assert!(err.to_string().contains("2^28"), "{err}");
+    // At supersampling 1 the largest size is exactly at the bound.
+    assert_eq!(
+        16384 * 16384,
+        polyomino::analysis::zoneplate::MAX_REFERENCE_VALUES
+    );
 }

@@ -5,12 +5,16 @@
 //! **Resampling.** Each lat-long pixel `(i, j)` carries the energy
 //! `L_ij · Ω_j` (luminance times its exact solid angle). Each pixel row is
 //! split into `s` sub-rows of equal height in `θ` (at most a sixth of a cell
-//! apart, [`SUBROWS_PER_CELL`]), each carrying its exact solid angle. Along a
+//! apart, [`SUBROWS_PER_CELL`]), plus thin *guard rings* at the row's edges
+//! and at the HEALPix ring latitudes inside it (each 1 % of a sub-row; the
+//! sub-rows are scaled so that the row's rings carry its exact solid
+//! angle), so that every cell meeting the pixel gets some of its energy
+//! (see `splat.rs`). Along a
 //! sub-row (a ring of constant `z`), both the pixel edges and the HEALPix
 //! cell edges have closed forms, so the ring is cut into pieces that each lie
 //! in one cell, and each piece adds `∫ L dω` over it (exact, however many
 //! pixels it spans) to its cell. The overlap is thus exact in longitude and a
-//! midpoint rule in latitude. The pieces' solid angles sum to the pixel's, so
+//! midpoint rule in latitude, with the guards for the cells it would miss. The pieces' solid angles sum to the pixel's, so
 //! energy is conserved (up to f64 rounding), a single hot pixel's energy lands
 //! in the cells it overlaps, and a cell's value divided by its solid angle is
 //! the area-weighted mean luminance of the pixels it overlaps. The splat
@@ -162,7 +166,8 @@ impl ImportanceMap {
 /// Sub-rows per lat-long row: enough that sub-rows are at most
 /// `1/SUBROWS_PER_CELL` of a cell apart. Not capped: the sub-rows of all
 /// rows number at most `height + SUBROWS_PER_CELL·π / cell_size` (about
-/// 19,000 at depth 10), as for a 2:1 probe at that depth. A cap of 64 per
+/// 19,000 at depth 10), as for a 2:1 probe at that depth, and the guard
+/// rings `2·height + 4·2^depth − 1` more. A cap of 64 per
 /// row (until session 35) left cells that no sub-row crossed without
 /// energy on probes much wider than tall (16384×1, 65536×4).
 fn sub_rows(probe: &Probe, cell_size: f64) -> usize {

@@ -372,49 +372,110 @@ fn truncated(path: &Path, expected: usize) -> ProbeError {
     }
 }
 
-/// The first line of a Radiance file (its signature), without the newline,
-/// up to 64 bytes.
+/// The first line of a Radiance file (its signature), without the newline
+/// and trailing white space (a `\r`), up to 64 bytes.
 fn first_line(path: &Path) -> std::io::Result<Vec<u8>> {
     let mut head = [0u8; 64];
     let got = read_up_to(&mut std::fs::File::open(path)?, &mut head)?;
     let line = &head[..got];
-    Ok(line[..line.iter().position(|&b| b == b'\n').unwrap_or(line.len())].to_vec())
+    let line = &line[..line.iter().position(|&b| b == b'\n').unwrap_or(line.len())];
+    Ok(line.trim_ascii_end().to_vec())
 }
+
+const RADIANCE: &[u8] = b"#?RADIANCE";
+const RGBE: &[u8] = b"#?RGBE";
 
 fn load_hdr(path: &Path, max_pixels: usize) -> Result<RawImage, ProbeError> {
     let io_err = |source| ProbeError::Io {
         path: path.to_path_buf(),
         source,
     };
-    match first_line(path).map_err(io_err)?.as_slice() {
-        b"#?RADIANCE" => {
-            let open = || {
-                image::ImageReader::open(path)
-                    .and_then(|r| r.with_guessed_format())
-                    .map_err(io_err)
-            };
-            decode_hdr(path, max_pixels, open)
-        }
+    // The image crate reads the signature's 10 bytes and skips the rest of
+    // the line, so a line that begins with one (a `\r`, a comment after it)
+    // is read as before.
+    let line = first_line(path).map_err(io_err)?;
+    if line.starts_with(RADIANCE) {
+        let open = || {
+            image::ImageReader::open(path)
+                .and_then(|r| r.with_guessed_format())
+                .map_err(io_err)
+        };
+        decode_hdr(path, max_pixels, open)
+    } else if line.starts_with(RGBE) {
         // The other signature Radiance files are written with (stb_image
         // and others read it); the image crate knows only `#?RADIANCE`, so
-        // the file is read into memory and given that one.
-        b"#?RGBE" => {
-            let mut bytes = std::fs::read(path).map_err(io_err)?;
-            bytes.splice(..b"#?RGBE".len(), b"#?RADIANCE".iter().copied());
-            let open = || {
-                image::ImageReader::new(std::io::Cursor::new(bytes.as_slice()))
-                    .with_guessed_format()
-                    .map_err(io_err)
-            };
-            decode_hdr(path, max_pixels, open)
-        }
-        other => Err(ProbeError::UnsupportedFormat {
+        // the file is read through a view that begins with that one.
+        let open = || {
+            let file = std::fs::File::open(path).map_err(io_err)?;
+            let view = Resigned::new(file).map_err(io_err)?;
+            image::ImageReader::new(std::io::BufReader::new(view))
+                .with_guessed_format()
+                .map_err(io_err)
+        };
+        decode_hdr(path, max_pixels, open)
+    } else {
+        Err(ProbeError::UnsupportedFormat {
             path: path.to_path_buf(),
             reason: format!(
                 "a `#?` file with the signature `{}`, not Radiance's `#?RADIANCE` or `#?RGBE`",
-                String::from_utf8_lossy(other)
+                String::from_utf8_lossy(&line)
             ),
-        }),
+        })
+    }
+}
+
+/// A `#?RGBE` file seen as a `#?RADIANCE` one: the new signature, then the
+/// file from the byte after its old one, read and seeked in place (nothing
+/// is loaded ahead, so the header is checked before the pixels are read).
+struct Resigned {
+    file: std::fs::File,
+    /// Position in the view.
+    pos: u64,
+}
+
+impl Resigned {
+    fn new(mut file: std::fs::File) -> std::io::Result<Self> {
+        use std::io::Seek as _;
+        file.seek(std::io::SeekFrom::Start(RGBE.len() as u64))?;
+        Ok(Self { file, pos: 0 })
+    }
+}
+
+impl std::io::Read for Resigned {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let head = RADIANCE.len() as u64;
+        if self.pos < head {
+            let from = &RADIANCE[self.pos as usize..];
+            let n = from.len().min(buf.len());
+            buf[..n].copy_from_slice(&from[..n]);
+            self.pos += n as u64;
+            return Ok(n);
+        }
+        let n = self.file.read(buf)?;
+        self.pos += n as u64;
+        Ok(n)
+    }
+}
+
+impl std::io::Seek for Resigned {
+    fn seek(&mut self, to: std::io::SeekFrom) -> std::io::Result<u64> {
+        let head = RADIANCE.len() as u64;
+        let shift = |view: u64| view.saturating_sub(head) + RGBE.len() as u64;
+        let target = match to {
+            std::io::SeekFrom::Start(v) => v,
+            std::io::SeekFrom::Current(d) => self.pos.checked_add_signed(d).ok_or_else(|| {
+                std::io::Error::new(std::io::ErrorKind::InvalidInput, "seek before the start")
+            })?,
+            std::io::SeekFrom::End(d) => {
+                let end = self.file.seek(std::io::SeekFrom::End(0))? - RGBE.len() as u64 + head;
+                end.checked_add_signed(d).ok_or_else(|| {
+                    std::io::Error::new(std::io::ErrorKind::InvalidInput, "seek before the start")
+                })?
+            }
+        };
+        self.file.seek(std::io::SeekFrom::Start(shift(target)))?;
+        self.pos = target;
+        Ok(target)
     }
 }
 
@@ -430,7 +491,7 @@ fn decode_hdr<R: std::io::BufRead + std::io::Seek>(
         image::ImageError::IoError(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
             ProbeError::UnsupportedFormat {
                 path: path.to_path_buf(),
-                reason: "truncated: the file ends before its last pixel".into(),
+                reason: "truncated: the file ends early".into(),
             }
         }
         _ => ProbeError::Hdr {

@@ -394,6 +394,16 @@ pub fn render(
             reason: "must be at least 1 unless only BSDF sampling is used",
         });
     }
+    let (w, h) = (scene.width, scene.height);
+    // The image is allocated first and each tile is copied into its band
+    // of rows as it finishes, so the render holds the image once (plus the
+    // tiles in flight), and a film too large for memory is an error here,
+    // before any work, not an abort at the end.
+    let mut image = Image::try_new(w, h).map_err(|bytes| RenderError::OutOfMemory {
+        width: w,
+        height: h,
+        bytes,
+    })?;
     // The sampler's tables are built here, on all threads, rather than by
     // the first tiles one at a time.
     env.prepare(settings.env_hemisphere);
@@ -407,16 +417,6 @@ pub fn render(
             settings.max_depth.max(1)
         },
     };
-    let (w, h) = (scene.width, scene.height);
-    // The image is allocated first and each tile is copied into its band
-    // of rows as it finishes, so the render holds the image once (plus the
-    // tiles in flight), and a film too large for memory is an error here,
-    // before any work, not an abort at the end.
-    let mut image = Image::try_new(w, h).map_err(|bytes| RenderError::OutOfMemory {
-        width: w,
-        height: h,
-        bytes,
-    })?;
     let bands: Vec<Mutex<&mut [Vec3]>> = image
         .pixels
         .chunks_mut((TILE as usize * w as usize).max(1))

@@ -48,6 +48,19 @@ pub enum CompareError {
     Render(#[from] crate::render::RenderError),
     #[error(transparent)]
     Environment(#[from] crate::render::environment::EnvironmentError),
+    /// A render's error against the reference is not finite (its pixels
+    /// overflowed f32): no figure can be drawn from it, and `--replot`
+    /// would refuse the row.
+    #[error(
+        "the {sampler} render at {spp} spp, seed {seed}, has an error that is not finite \
+         (RMSE {rmse}): its radiance overflowed"
+    )]
+    NonFiniteError {
+        sampler: String,
+        spp: u32,
+        seed: u64,
+        rmse: f64,
+    },
     #[error("invalid {name} = {value}: {reason}")]
     InvalidParameter {
         name: &'static str,

@@ -101,6 +101,14 @@ pub fn sweep(
                 let (image, stats) = render(scene, sampler.as_ref(), &settings, &hidden)?;
                 let seconds = start.elapsed().as_secs_f64();
                 let error = image_error(&image, &reference.image, reference.noise)?;
+                if !(error.rmse.is_finite() && error.relmse.is_finite()) {
+                    return Err(CompareError::NonFiniteError {
+                        sampler: name.clone(),
+                        spp,
+                        seed,
+                        rmse: error.rmse,
+                    });
+                }
                 let run = Run {
                     sampler: name.clone(),
                     spp,
