@@ -85,10 +85,18 @@ fn main() {
             image::Rgb([r, g, b])
         })
         .collect();
-    let file = std::fs::File::create(dir.join("seed.hdr")).expect("creating the HDR seed");
-    image::codecs::hdr::HdrEncoder::new(std::io::BufWriter::new(file))
+    let mut hdr = Vec::new();
+    image::codecs::hdr::HdrEncoder::new(&mut hdr)
         .encode(&rgb, 4, 2)
-        .expect("writing the HDR seed");
+        .expect("encoding the HDR seed");
+    std::fs::write(dir.join("seed.hdr"), &hdr).expect("writing the HDR seed");
+    // The same under the other signature Radiance files are written with.
+    let rgbe: Vec<u8> = b"#?RGBE"
+        .iter()
+        .chain(&hdr[b"#?RADIANCE".len()..])
+        .copied()
+        .collect();
+    std::fs::write(dir.join("seed-rgbe.hdr"), rgbe).expect("writing the #?RGBE seed");
 }
 
 /// A float layer of the seed pattern, `size` pixels at `position` in the
