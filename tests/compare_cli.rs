@@ -432,6 +432,10 @@ fn a_render_with_an_overflowing_error_stops_the_run() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(stderr(&o).contains("jitter render at 4 spp"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("jitter render at 4 spp"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!out.join("results.csv").exists());
 }
