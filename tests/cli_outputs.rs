@@ -17,6 +17,16 @@ fn constant_scene(dir: &Path) {
     write(dir, "s.toml", text.as_bytes());
 }
 
+/// Renders [`constant_scene`] at 1 spp to `o.exr` and the PNG `png`.
+fn render_constant_scene(dir: &Path, png: &str) -> std::process::Output {
+    polyomino(
+        dir,
+        &[
+            "render", "s.toml", "--spp", "1", "--out", "o.exr", "--png", png,
+        ],
+    )
+}
+
 /// A PNG that does not fit the disk: the image crate's file writer dropped
 /// the error of its last buffered bytes, so a truncated PNG replaced the
 /// good one and the run exited 0. Simulated with a file-size limit of
@@ -61,19 +71,7 @@ fn a_full_device_is_an_error_naming_it() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     constant_scene(d);
-    let out = polyomino(
-        d,
-        &[
-            "render",
-            "s.toml",
-            "--spp",
-            "1",
-            "--out",
-            "o.exr",
-            "--png",
-            "/dev/full",
-        ],
-    );
+    let out = render_constant_scene(d, "/dev/full");
     assert_bad_input(&out, &["/dev/full", "No space left on device"]);
     let kind = std::fs::metadata("/dev/full").unwrap().file_type();
     assert!(kind.is_char_device(), "/dev/full is no longer a device");
@@ -186,19 +184,7 @@ fn one_file_named_twice_is_refused_and_stdout_images_stay_whole() {
         ],
     );
     assert_bad_input(&out, &["one file"]);
-    let out = polyomino(
-        d,
-        &[
-            "render",
-            "s.toml",
-            "--spp",
-            "1",
-            "--out",
-            "o.exr",
-            "--png",
-            "/dev/stdout",
-        ],
-    );
+    let out = render_constant_scene(d, "/dev/stdout");
     assert_eq!(out.status.code(), Some(0), "{}", stderr_of(&out));
     assert!(out.stdout.starts_with(b"\x89PNG") && out.stdout.ends_with(b"IEND\xaeB`\x82"));
     assert!(

@@ -11,32 +11,17 @@ mod render_common;
 use counting_alloc::{Counting, peak_added};
 use polyomino::render::environment::build_sampler;
 use polyomino::render::{RenderSettings, render};
-use render_common::scene_from;
+use render_common::{FURNACE, scene_from};
 
 #[global_allocator]
 static ALLOCATOR: Counting = Counting;
 
-/// A 1024² film of sky and one sphere, 1 spp: the peak a render adds is the
+/// The white-furnace scene on a 1024² film, 1 spp: the peak a render adds is the
 /// image (12 bytes a pixel) and a little more, not twice the image.
 #[test]
 fn a_render_holds_its_image_once() {
-    let scene = scene_from(
-        r#"
-[camera]
-eye = [0, 0, 4]
-target = [0, 0, 0]
-fov = 34
-[film]
-width = 1024
-height = 1024
-[environment]
-constant = [1, 1, 1]
-[[sphere]]
-center = [0, 0, 0]
-radius = 1
-albedo = [0.5, 0.5, 0.5]
-"#,
-    );
+    let scene =
+        scene_from(&FURNACE.replace("width = 24\nheight = 24", "width = 1024\nheight = 1024"));
     let env = build_sampler(&scene.environment, "cosine").unwrap();
     let settings = RenderSettings {
         spp: 1,

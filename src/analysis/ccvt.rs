@@ -149,16 +149,6 @@ pub fn check_ccvt(n: usize, params: CcvtParams) -> Result<(), AnalysisError> {
 /// Relaxes `n` white-noise sites drawn from `seed` into a CCVT.
 pub fn ccvt(n: usize, seed: u64, params: CcvtParams) -> Result<CcvtResult, AnalysisError> {
     check_ccvt(n, params)?;
-    if n < 2 {
-        return Err(AnalysisError::TooFewPoints(n));
-    }
-    if params.capacity < 4 {
-        return Err(AnalysisError::InvalidParameter {
-            name: "capacity",
-            value: params.capacity.to_string(),
-            reason: "CCVT needs at least 4 capacity points per site",
-        });
-    }
     let mut rng = Pcg64::seed_from_u64(seed);
     let mut sites: Vec<Point2> = (0..n).map(|_| [rng.random(), rng.random()]).collect();
     let side = ((n * params.capacity) as f64).sqrt().ceil() as usize;
