@@ -1,8 +1,9 @@
 //! Tests of the importance build's splat (one task per base face, cumulative
 //! row integrals): tight energy conservation with a sun in the row, a hot
 //! pixel inside one cell landing wholly in that cell, agreement with a
-//! brute-force area average over each cell, and bit-identical maps for any
-//! thread count on a rotated probe.
+//! brute-force area average over each cell, each cell's exact share of a
+//! lone lit pixel, and bit-identical maps for any thread count on a rotated
+//! probe.
 
 use polyomino::importance::{ImportanceMap, cells, face_xy_to_world};
 use polyomino::probe::{Probe, ProbeOptions, uv_to_direction};
@@ -115,10 +116,10 @@ fn cells_hold_the_area_average_of_the_probe() {
     // A lat-long checkerboard of 64×64-texel blocks: any misplaced piece
     // (wrong face, mirrored cell, shifted longitude) moves energy between
     // dark and bright blocks. Each cell's mean is compared with a 64×64 grid
-    // average over the cell's equal-area face coordinates. The latitude
-    // midpoint rule changes a cell's effective area by up to a few percent
-    // (the 1.5 % bound on a constant probe); dividing by the constant probe's
-    // map at the same depth removes that, leaving the placement error.
+    // average over the cell's equal-area face coordinates. (Until session
+    // 36 the latitude midpoint rule changed a cell's effective area by up to
+    // 1.2 %, and the test divided by the constant probe's map to remove
+    // that; the overlaps are exact now, so the cell's solid angle is used.)
     let (w, h) = (1024usize, 512usize);
     let mut px = Vec::with_capacity(w * h);
     for j in 0..h {
@@ -137,14 +138,7 @@ fn cells_hold_the_area_average_of_the_probe() {
         .unwrap();
         let depth = 2u8;
         let m = ImportanceMap::build_at_depth(&p, depth);
-        let flat = Probe::from_pixels(
-            w,
-            h,
-            vec![[1.0; 3]; w * h],
-            ProbeOptions::new().rotation_degrees(rotation),
-        )
-        .unwrap();
-        let area = ImportanceMap::build_at_depth(&flat, depth);
+        let area = cells::cell_solid_angle(depth);
         let nside = (1u64 << depth) as f64;
         let grid = 64;
         let mut worst: f64 = 0.0;
@@ -159,7 +153,7 @@ fn cells_hold_the_area_average_of_the_probe() {
                 }
             }
             let brute = sum / (grid * grid) as f64;
-            let ours = m.energy(depth, index) / area.energy(depth, index);
+            let ours = m.energy(depth, index) / area;
             worst = worst.max((ours - brute).abs() / brute);
         }
         eprintln!("rotation {rotation}: worst relative deviation from the area average {worst:.4}");
@@ -193,4 +187,91 @@ fn rotated_build_is_identical_for_any_thread_count() {
             );
         }
     }
+}
+
+/// The overlap of one lat-long pixel with every HEALPix cell, by brute
+/// force: a `g`×`g` grid of points equally spaced in the pixel's equal-area
+/// coordinates (`u`, `cos θ`), each standing for `1/g²` of its solid angle,
+/// hashed to its cell. A cell edge through the pixel misplaces at most about
+/// one grid row of points, so each cell's share errs by `~1/g`.
+fn brute_overlaps(p: &Probe, map: &ImportanceMap, i: usize, j: usize, g: usize) -> Vec<(u64, f64)> {
+    let (w, h) = (p.width() as f64, p.height() as f64);
+    let (z_top, z_bottom) = (
+        (std::f64::consts::PI * j as f64 / h).cos(),
+        (std::f64::consts::PI * (j + 1) as f64 / h).cos(),
+    );
+    let mut counts = std::collections::HashMap::new();
+    for b in 0..g {
+        let z = z_top - (b as f64 + 0.5) / g as f64 * (z_top - z_bottom);
+        let v = z.clamp(-1.0, 1.0).acos() / std::f64::consts::PI;
+        for a in 0..g {
+            let u = (i as f64 + (a as f64 + 0.5) / g as f64) / w;
+            let cell = map
+                .cell_of(p.uv_to_direction(u as f32, v as f32))
+                .expect("a direction");
+            *counts.entry(cell).or_insert(0u64) += 1;
+        }
+    }
+    let mut out: Vec<(u64, f64)> = counts
+        .into_iter()
+        .map(|(c, n)| (c, n as f64 / (g * g) as f64))
+        .collect();
+    out.sort_by_key(|x| x.0);
+    out
+}
+
+/// A lone lit pixel gives every cell the exact share of its solid angle that
+/// the cell overlaps: checked against [`brute_overlaps`] for pixels at a
+/// pole, in the polar caps, across the cap's edge (`|z| = 2/3`) and on the
+/// equator, unrotated and rotated. Until session 36 the splat took the
+/// overlap exactly in longitude only (a midpoint rule in latitude, plus thin
+/// guard rings for the cells the midpoints missed), and a cell's share of a
+/// pixel could be off by several per cent of the pixel.
+#[test]
+fn a_lone_pixel_gives_each_cell_its_exact_overlap() {
+    let (w, h) = (64usize, 32usize);
+    let g = 1000;
+    let mut worst: f64 = 0.0;
+    for rotation in [0.0, 31.7] {
+        // Rows 0 and 31 touch the poles; 3 and 28 lie in the caps; 6 and
+        // 25 straddle |z| = 2/3 (θ = 48.2°, rows 6.86 and 24.1); 15 and 16
+        // meet at the equator.
+        for (i, j) in [
+            (5, 0),
+            (40, 31),
+            (17, 3),
+            (60, 28),
+            (9, 6),
+            (33, 24),
+            (1, 15),
+            (63, 16),
+        ] {
+            let mut px = vec![[0.0f32; 3]; w * h];
+            px[j * w + i] = [1.0; 3];
+            let p = Probe::from_pixels(w, h, px, ProbeOptions::new().rotation_degrees(rotation))
+                .unwrap();
+            let map = ImportanceMap::build(&p);
+            let depth = map.depth();
+            let pixel = p.integral_luminance();
+            let brute = brute_overlaps(&p, &map, i, j, g);
+            let ours: Vec<(u64, f64)> = map
+                .level(depth)
+                .iter()
+                .enumerate()
+                .filter(|(_, e)| **e > 0.0)
+                .map(|(c, e)| (c as u64, e / pixel))
+                .collect();
+            let share =
+                |list: &[(u64, f64)], c: u64| list.iter().find(|x| x.0 == c).map_or(0.0, |x| x.1);
+            for &(c, _) in brute.iter().chain(&ours) {
+                let (a, b) = (share(&ours, c), share(&brute, c));
+                worst = worst.max((a - b).abs());
+                assert!(
+                    (a - b).abs() <= 2.0 / g as f64,
+                    "rotation {rotation}, pixel ({i}, {j}), cell {c}: share {a:.5} against {b:.5} by brute force"
+                );
+            }
+        }
+    }
+    eprintln!("worst difference from the brute-force share: {worst:.2e} of the pixel");
 }

@@ -39,7 +39,7 @@ fn energy_is_conserved_on_shipped_probes() {
     }
 }
 
-/// A constant sky gives every finest cell about its solid angle's share,
+/// A constant sky gives every finest cell its solid angle's share,
 /// whatever the probe's aspect ratio. Very wide, short probes (a pixel row
 /// many cells tall) had their latitude sub-rows capped at 64 per row, about
 /// one cell height apart, so cells that no sub-row crossed got no energy:
@@ -58,11 +58,12 @@ fn a_constant_sky_fills_every_cell_at_any_aspect_ratio() {
                 (lo.min(e / cell), hi.max(e / cell))
             });
         eprintln!(
-            "{w}×{h}: depth {}, cell energy / solid angle in [{lo:.4}, {hi:.4}]",
+            "{w}×{h}: depth {}, cell energy / solid angle in [{lo:.12}, {hi:.12}]",
             m.depth()
         );
-        // Within the 1.2 % of the latitude midpoint rule on any shape.
-        assert!(lo > 0.985 && hi < 1.015, "{w}×{h}: [{lo}, {hi}]");
+        // Exact overlaps on any shape (the latitude midpoint rule used
+        // until session 36 was within 1.2 %).
+        assert!(lo > 1.0 - 1e-9 && hi < 1.0 + 1e-9, "{w}×{h}: [{lo}, {hi}]");
         let want = 4.0 * std::f64::consts::PI;
         assert!(
             (m.total() - want).abs() <= 1e-9 * want,

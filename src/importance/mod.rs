@@ -3,22 +3,22 @@
 //! the expected sample count of any region costs a few lookups.
 //!
 //! **Resampling.** Each lat-long pixel `(i, j)` carries the energy
-//! `L_ij · Ω_j` (luminance times its exact solid angle). Each pixel row is
-//! split into `s` sub-rows of equal height in `θ` (at most a sixth of a cell
-//! apart, [`SUBROWS_PER_CELL`]), plus thin *guard rings* at the row's edges
-//! and at the HEALPix ring latitudes inside it (each 1 % of a sub-row; the
-//! sub-rows are scaled so that the row's rings carry its exact solid
-//! angle), so that every cell meeting the pixel gets some of its energy
-//! (see `splat.rs`). Along a
-//! sub-row (a ring of constant `z`), both the pixel edges and the HEALPix
-//! cell edges have closed forms, so the ring is cut into pieces that each lie
-//! in one cell, and each piece adds `∫ L dω` over it (exact, however many
-//! pixels it spans) to its cell. The overlap is thus exact in longitude and a
-//! midpoint rule in latitude, with the guards for the cells it would miss. The pieces' solid angles sum to the pixel's, so
-//! energy is conserved (up to f64 rounding), a single hot pixel's energy lands
-//! in the cells it overlaps, and a cell's value divided by its solid angle is
-//! the area-weighted mean luminance of the pixels it overlaps. The splat
-//! itself (one parallel task per base face) is in `splat.rs`.
+//! `L_ij · Ω_j` (luminance times its exact solid angle), and each cell gets,
+//! of every pixel it meets, the share of that energy it overlaps: the
+//! integral of the luminance over the overlap, exact in longitude and in
+//! latitude. Each pixel row is cut at the HEALPix ring latitudes inside it
+//! into bands in which no two cell edges cross, so each band is cut into
+//! pieces that lie in one cell each, bounded by cell edges of closed form,
+//! and each piece adds `∫ L dω` over it to its cell (`splat.rs`, one
+//! parallel task per base face). Energy is conserved (up to f64 rounding),
+//! a single hot pixel's energy lands in the cells it overlaps, each in
+//! proportion to its overlap, and a cell's value divided by its solid angle
+//! is the area-weighted mean luminance of the pixels it overlaps. Until
+//! session 36 the latitude was a midpoint rule (6 sub-rows per cell
+//! height), with thin guard rings for the cells the midpoints missed: a
+//! uniform probe's cells were within 1.2 % of it, and a cell's share of a
+//! lone lit pixel could be a fraction of its overlap, which left the
+//! estimate unbiased but heavy-tailed where lit pixels meet black ones.
 //!
 //! **Depth rule.** The finest depth `D` is the smallest depth whose cells are
 //! no larger than one lat-long pixel at the equator, `Ω_cell ≤ 2π²/(w h)`,
@@ -29,10 +29,10 @@
 //! **Frame.** Cells live in the HEALPix frame given by
 //! [`crate::probe::world_to_healpix`]; the probe's rotation is applied.
 //!
-//! **Accuracy.** On a constant probe every finest cell's mean is within
-//! 1.2 % of the constant at depths 7–9 (tested to 1.5 %; the error is the
-//! latitude midpoint rule: 4.1 % with 3 sub-rows per cell height, 1.2 % with
-//! the 6 used, 0.3 % with 12 at about twice the build time).
+//! **Accuracy.** On a constant probe every finest cell's energy is its solid
+//! angle to 2e-13 (tested at depths 3–8 on six shapes); a lone lit pixel's
+//! share in each cell agrees with a brute-force overlap to the brute
+//! force's own resolution (`tests/importance_build.rs`).
 //!
 //! **Determinism.** Each base face's block is summed by one task in row
 //! order, and the pyramid is summed child by child, so the map is
@@ -57,10 +57,6 @@ pub const MAX_IMPORTANCE_DEPTH: u8 = 10;
 /// the energy above a horizon, and so a hemisphere-restricted call's pdf
 /// normaliser, is too coarse (the hemisphere pdf integrated to 0.87–1.02).
 pub const MIN_IMPORTANCE_DEPTH: u8 = 4;
-
-/// Sub-rows per cell height (the resampling is exact along rows; see the
-/// module doc's accuracy for the choice).
-pub const SUBROWS_PER_CELL: f64 = 6.0;
 
 /// The finest depth for a `width`×`height` lat-long probe (see the module doc).
 pub fn depth_for_resolution(width: usize, height: usize) -> u8 {
@@ -106,8 +102,7 @@ impl ImportanceMap {
     /// [`MAX_IMPORTANCE_DEPTH`] + 2, so that indices fit in `u32`).
     pub fn build_at_depth(probe: &Probe, depth: u8) -> Self {
         let depth = depth.min(MAX_IMPORTANCE_DEPTH + 2);
-        let sub_v = sub_rows(probe, cells::cell_solid_angle(depth).sqrt());
-        let levels = splat::levels(probe, depth, sub_v);
+        let levels = splat::levels(probe, depth);
         Self { depth, levels }
     }
 
@@ -163,18 +158,6 @@ impl ImportanceMap {
     }
 }
 
-/// Sub-rows per lat-long row: enough that sub-rows are at most
-/// `1/SUBROWS_PER_CELL` of a cell apart. Not capped: the sub-rows of all
-/// rows number at most `height + SUBROWS_PER_CELL·π / cell_size` (about
-/// 19,000 at depth 10), as for a 2:1 probe at that depth, and the guard
-/// rings `2·height + 4·2^depth − 1` more. A cap of 64 per
-/// row (until session 35) left cells that no sub-row crossed without
-/// energy on probes much wider than tall (16384×1, 65536×4).
-fn sub_rows(probe: &Probe, cell_size: f64) -> usize {
-    let height = PI / probe.height() as f64;
-    ((SUBROWS_PER_CELL * height / cell_size).ceil() as usize).max(1)
-}
-
 /// The unit world direction of face-local `(x, y)` on base `face`.
 ///
 /// # Panics
@@ -226,13 +209,29 @@ mod tests {
 
     #[test]
     fn constant_probe_gives_equal_cells() {
-        let p = Probe::constant(256, 128, Vec3::ONE).unwrap();
-        let m = ImportanceMap::build_at_depth(&p, 3);
-        let omega = cells::cell_solid_angle(3);
-        for &e in m.level(3) {
-            assert!((e / omega - 1.0).abs() < 0.05, "{}", e / omega);
+        // Exact overlaps: every cell's energy is its solid angle, to
+        // rounding, on any shape and at any depth (the latitude midpoint
+        // rule used until session 36 was within 1.2 %).
+        for (w, h, depth) in [
+            (256, 128, 3u8),
+            (256, 128, 7),
+            (1024, 512, 8),
+            (7, 3, 5),
+            (1, 1, 4),
+            (300, 7, 6),
+        ] {
+            let p = Probe::constant(w, h, Vec3::ONE).unwrap();
+            let m = ImportanceMap::build_at_depth(&p, depth);
+            let omega = cells::cell_solid_angle(depth);
+            let worst = m
+                .level(depth)
+                .iter()
+                .map(|&e| (e / omega - 1.0).abs())
+                .fold(0.0f64, f64::max);
+            eprintln!("{w}×{h} at depth {depth}: worst {worst:e}");
+            assert!(worst < 1e-9, "{w}×{h} at depth {depth}: {worst:e}");
+            assert!((m.total() - 4.0 * PI).abs() < 1e-9);
         }
-        assert!((m.total() - 4.0 * PI).abs() < 1e-9);
     }
 
     #[test]
