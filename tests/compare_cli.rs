@@ -378,6 +378,25 @@ fn replot_redraws_the_plots_from_the_csv_alone() {
     let text = stdout(&replot);
     assert!(text.contains("RMSE / other sampler's RMSE"), "{text}");
     assert!(!text.contains("reference:"), "{text}");
+    // With 2 seeds every equal-spp ratio has a standard error: the ratio
+    // table's rows (after its header) read `spp  r ± e ...`.
+    let table: Vec<&str> = text
+        .lines()
+        .skip_while(|l| !l.contains("RMSE / other sampler's RMSE"))
+        .skip(2)
+        .take(2)
+        .collect();
+    assert_eq!(table.len(), 2, "{text}");
+    for line in table {
+        let first = line
+            .split_whitespace()
+            .nth(1)
+            .zip(line.split_whitespace().nth(3));
+        let (ratio, error) = first.unwrap_or_else(|| panic!("{line}"));
+        let (ratio, error): (f64, f64) = (ratio.parse().unwrap(), error.parse().unwrap());
+        assert!(ratio > 0.0 && error.is_finite() && error >= 0.0, "{line}");
+        assert!(line.contains(" ± "), "{line}");
+    }
     assert_eq!(
         std::fs::metadata(out.join("reference.exr"))
             .unwrap()

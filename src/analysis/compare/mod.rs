@@ -21,7 +21,7 @@ pub use error::{
 };
 pub use reference::{REFERENCE_SEED, Reference, ReferenceParams, ReferenceStatus};
 pub use runner::{Run, SweepConfig, sweep};
-pub use summary::{SummaryRow, rmse_at_time, summarise};
+pub use summary::{Ratio, SummaryRow, rmse_and_error_at_time, rmse_at_time, summarise};
 
 use std::path::PathBuf;
 

@@ -66,14 +66,66 @@ pub fn summarise(runs: &[Run]) -> Vec<SummaryRow> {
     rows
 }
 
+impl SummaryRow {
+    /// The standard error of [`Self::rmse_mean`] relative to it:
+    /// `σ / (√seeds · mean)`; NaN for one seed, whose spread is unknown.
+    pub fn rmse_relative_error(&self) -> f64 {
+        if self.seeds < 2 {
+            return f64::NAN;
+        }
+        self.rmse_sigma / ((self.seeds as f64).sqrt() * self.rmse_mean)
+    }
+}
+
+/// A ratio of two mean RMSEs and its standard error.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ratio {
+    pub value: f64,
+    /// NaN where either mean's is unknown (one seed).
+    pub standard_error: f64,
+}
+
+impl Ratio {
+    /// `a / b` for two means with relative standard errors `ra` and `rb`,
+    /// propagated to first order as if the two were independent:
+    /// `(a/b)·√(ra² + rb²)`. Two samplers' renders of one seed share their
+    /// camera and BSDF random streams, so their errors may correlate
+    /// positively; then this overstates the ratio's uncertainty.
+    pub fn of(a: f64, ra: f64, b: f64, rb: f64) -> Self {
+        let value = a / b;
+        Self {
+            value,
+            standard_error: value * ra.hypot(rb),
+        }
+    }
+}
+
 /// The mean RMSE of `sampler` at mean render time `seconds`, interpolated
 /// linearly in log-log between the two of its (seconds, RMSE) points that
 /// bracket it; `None` outside the measured time range (no extrapolation).
 pub fn rmse_at_time(rows: &[SummaryRow], sampler: &str, seconds: f64) -> Option<f64> {
-    let mut points: Vec<(f64, f64)> = rows
+    rmse_and_error_at_time(rows, sampler, seconds).map(|(rmse, _)| rmse)
+}
+
+/// [`rmse_at_time`] with the relative standard error of the interpolated
+/// value: the bracketing points' relative errors interpolated with the same
+/// weights (the points are independent renders, so this is at most the
+/// larger of the two; an upper bound of the interpolant's own error).
+pub fn rmse_and_error_at_time(
+    rows: &[SummaryRow],
+    sampler: &str,
+    seconds: f64,
+) -> Option<(f64, f64)> {
+    let mut points: Vec<(f64, f64, f64)> = rows
         .iter()
         .filter(|r| r.sampler == sampler && r.seconds_mean > 0.0 && r.rmse_mean > 0.0)
-        .map(|r| (r.seconds_mean.ln(), r.rmse_mean.ln()))
+        .map(|r| {
+            (
+                r.seconds_mean.ln(),
+                r.rmse_mean.ln(),
+                r.rmse_relative_error(),
+            )
+        })
         .collect();
     if seconds.is_nan() || seconds <= 0.0 || points.is_empty() {
         return None;
@@ -81,11 +133,14 @@ pub fn rmse_at_time(rows: &[SummaryRow], sampler: &str, seconds: f64) -> Option<
     points.sort_by(|a, b| a.0.total_cmp(&b.0));
     let t = seconds.ln();
     if let Some(p) = points.iter().find(|p| p.0 == t) {
-        return Some(p.1.exp());
+        return Some((p.1.exp(), p.2));
     }
     points.windows(2).find_map(|w| {
-        let ((t0, e0), (t1, e1)) = (w[0], w[1]);
-        (t0 < t && t < t1).then(|| (e0 + (t - t0) / (t1 - t0) * (e1 - e0)).exp())
+        let ((t0, e0, r0), (t1, e1, r1)) = (w[0], w[1]);
+        (t0 < t && t < t1).then(|| {
+            let f = (t - t0) / (t1 - t0);
+            ((e0 + f * (e1 - e0)).exp(), r0 + f * (r1 - r0))
+        })
     })
 }
 
@@ -103,6 +158,44 @@ mod tests {
             seconds,
             rays: 10,
         }
+    }
+
+    #[test]
+    fn ratios_carry_the_standard_error_of_both_means() {
+        // RMSEs 1, 2 and 3 over three seeds: mean 2, σ 1, so the mean's
+        // relative standard error is 1/(√3·2).
+        let runs: Vec<Run> = [1.0, 2.0, 3.0]
+            .iter()
+            .enumerate()
+            .map(|(k, &e)| run("a", 4, k as u64, e, 1.0))
+            .chain((0..3).map(|k| run("b", 4, k, 4.0, 1.0)))
+            .collect();
+        let rows = summarise(&runs);
+        let ra = rows[0].rmse_relative_error();
+        assert!((ra - 1.0 / (2.0 * 3f64.sqrt())).abs() < 1e-12, "{ra}");
+        assert_eq!(rows[1].rmse_relative_error(), 0.0);
+        let ratio = Ratio::of(rows[0].rmse_mean, ra, rows[1].rmse_mean, 0.0);
+        assert_eq!(ratio.value, 0.5);
+        assert!((ratio.standard_error - 0.5 * ra).abs() < 1e-12);
+        let both = Ratio::of(1.0, 0.03, 2.0, 0.04);
+        assert!((both.standard_error - 0.5 * 0.05).abs() < 1e-12);
+        // One seed: no spread, so no error.
+        let single = summarise(&[run("c", 4, 0, 1.0, 1.0)]);
+        assert!(single[0].rmse_relative_error().is_nan());
+    }
+
+    #[test]
+    fn the_interpolated_error_lies_between_the_bracketing_points() {
+        let runs: Vec<Run> = [(1.0, 0.9, 1.1), (4.0, 0.45, 0.65)]
+            .iter()
+            .flat_map(|&(t, lo, hi)| [run("a", t as u32, 0, lo, t), run("a", t as u32, 1, hi, t)])
+            .collect();
+        let rows = summarise(&runs);
+        let (r0, r1) = (rows[0].rmse_relative_error(), rows[1].rmse_relative_error());
+        let (rmse, rel) = rmse_and_error_at_time(&rows, "a", 2.0).unwrap();
+        assert!((rmse - rmse_at_time(&rows, "a", 2.0).unwrap()).abs() < 1e-15);
+        assert!((rel - 0.5 * (r0 + r1)).abs() < 1e-12, "{rel} {r0} {r1}");
+        assert!(rmse_and_error_at_time(&rows, "a", 8.0).is_none());
     }
 
     #[test]

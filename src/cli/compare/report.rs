@@ -173,7 +173,9 @@ pub(super) fn print_summary(rows: &[SummaryRow]) {
 
 /// The RMSE ratios of the first sampler to each other one, at equal spp and
 /// at equal time (the other's RMSE read off its error-against-time curve at
-/// the first's render time; `-` outside the time range it was measured over).
+/// the first's render time; `-` outside the time range it was measured over),
+/// each with its standard error over the seeds ([`compare::Ratio`]; none
+/// with one seed).
 pub(super) fn print_ratios(rows: &[SummaryRow], samplers: &[String]) {
     let Some((first, others)) = samplers.split_first() else {
         return;
@@ -181,11 +183,14 @@ pub(super) fn print_ratios(rows: &[SummaryRow], samplers: &[String]) {
     if others.is_empty() {
         return;
     }
-    println!("{first} RMSE / other sampler's RMSE (below 1: {first} is better):");
+    println!(
+        "{first} RMSE / other sampler's RMSE (below 1: {first} is better), \
+         ± the standard error over the seeds:"
+    );
     let mut header = format!("{:>6}", "spp");
     for o in others {
         header.push_str(&format!(
-            " {:>16} {:>16}",
+            " {:>18} {:>18}",
             format!("{o} =spp"),
             format!("{o} =time")
         ));
@@ -193,20 +198,31 @@ pub(super) fn print_ratios(rows: &[SummaryRow], samplers: &[String]) {
     println!("{header}");
     for r in rows.iter().filter(|r| &r.sampler == first) {
         let mut line = format!("{:>6}", r.spp);
+        let ra = r.rmse_relative_error();
         for o in others {
             let equal_spp = rows
                 .iter()
                 .find(|x| &x.sampler == o && x.spp == r.spp)
-                .map(|x| r.rmse_mean / x.rmse_mean);
-            let equal_time =
-                compare::rmse_at_time(rows, o, r.seconds_mean).map(|e| r.rmse_mean / e);
-            let cell = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.3}"));
+                .map(|x| compare::Ratio::of(r.rmse_mean, ra, x.rmse_mean, x.rmse_relative_error()));
+            let equal_time = compare::rmse_and_error_at_time(rows, o, r.seconds_mean)
+                .map(|(e, re)| compare::Ratio::of(r.rmse_mean, ra, e, re));
             line.push_str(&format!(
-                " {:>16} {:>16}",
-                cell(equal_spp),
-                cell(equal_time)
+                " {:>18} {:>18}",
+                ratio_cell(equal_spp),
+                ratio_cell(equal_time)
             ));
         }
         println!("{line}");
+    }
+}
+
+/// `0.906 ± 0.036`, or the ratio alone where its error is unknown, or `-`.
+fn ratio_cell(ratio: Option<compare::Ratio>) -> String {
+    match ratio {
+        None => "-".to_owned(),
+        Some(r) if r.standard_error.is_finite() => {
+            format!("{:.3} ± {:.3}", r.value, r.standard_error)
+        }
+        Some(r) => format!("{:.3}", r.value),
     }
 }
