@@ -9,7 +9,7 @@
 //! latitude. Each pixel row is cut at the HEALPix ring latitudes inside it
 //! into bands in which no two cell edges cross, so each band is cut into
 //! pieces that lie in one cell each, bounded by cell edges of closed form,
-//! and each piece adds `∫ L dω` over it to its cell (`splat.rs`, one
+//! and each piece adds `∫ L dω` over it to its cell (`splat/`, one
 //! parallel task per base face). Energy is conserved (up to f64 rounding),
 //! a single hot pixel's energy lands in the cells it overlaps, each in
 //! proportion to its overlap, and a cell's value divided by its solid angle
