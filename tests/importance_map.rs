@@ -70,6 +70,13 @@ fn a_constant_sky_fills_every_cell_at_any_aspect_ratio() {
             "{w}×{h}: {}",
             m.total()
         );
+        // The probe's own integral agrees to rounding on every shape.
+        let integral = p.integral_luminance();
+        assert!(
+            (m.total() - integral).abs() <= 1e-12 * integral,
+            "{w}×{h}: map {} against the probe's integral {integral}",
+            m.total()
+        );
     }
 }
 
@@ -158,9 +165,9 @@ fn density_is_mean_luminance_of_the_finest_cell() {
     for d in [Vec3::Y, Vec3::X, Vec3::new(0.3, -0.8, 0.2).normalize()] {
         assert!((m.density(d) - 2.0).abs() < 0.1, "{}", m.density(d));
     }
-    // Every finest cell of a constant probe has (nearly) the constant as its
-    // mean: within 1.5 % (the latitude midpoint rule, 6 sub-rows per cell
-    // height; 3 gave 4.1 %), at depths 7, 8 and 9.
+    // Every finest cell of a constant probe has the constant as its mean, to
+    // rounding, at depths 7, 8 and 9 (until session 36 the latitude midpoint
+    // rule, 6 sub-rows per cell height, was within 1.2 %).
     for (w, h) in [(512usize, 256usize), (1024, 512), (2048, 1024)] {
         let p = Probe::constant(w, h, Vec3::new(2.0, 2.0, 2.0)).unwrap();
         let m = ImportanceMap::build(&p);
@@ -174,7 +181,7 @@ fn density_is_mean_luminance_of_the_finest_cell() {
             "{w}x{h}, depth {}: worst relative deviation {worst}",
             m.depth()
         );
-        assert!(worst < 0.015, "{w}x{h}: worst relative deviation {worst}");
+        assert!(worst < 1e-9, "{w}x{h}: worst relative deviation {worst}");
     }
 }
 

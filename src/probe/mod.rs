@@ -163,9 +163,14 @@ impl Probe {
         let dphi = std::f64::consts::TAU / width as f64;
         let row_solid_angle = (0..height)
             .map(|j| {
-                let t0 = std::f64::consts::PI * j as f64 / height as f64;
-                let t1 = std::f64::consts::PI * (j + 1) as f64 / height as f64;
-                dphi * (t0.cos() - t1.cos())
+                // cos t0 − cos t1 without its cancellation in the rows at
+                // the poles (2e-9 relative on a 1×16384 probe's first row),
+                // from the mirror row in the northern half (sin near π
+                // loses its relative precision).
+                let k = j.min(height - 1 - j);
+                let t0 = std::f64::consts::PI * k as f64 / height as f64;
+                let t1 = std::f64::consts::PI * (k + 1) as f64 / height as f64;
+                dphi * 2.0 * (0.5 * (t0 + t1)).sin() * (0.5 * (t1 - t0)).sin()
             })
             .collect();
         Ok(Self {
@@ -531,6 +536,25 @@ mod tests {
         let total: f64 = (0..32).map(|j| p.pixel_solid_angle(j) * 64.0).sum();
         assert!((total - 4.0 * std::f64::consts::PI).abs() < 1e-12);
         assert!((p.integral_luminance() - 8.0 * std::f64::consts::PI).abs() < 1e-9);
+    }
+
+    /// A polar row's solid angle to rounding: `cos θ_0 − cos θ_1` cancelled
+    /// there (2e-9 relative in a 1×16384 probe's first row, found by a
+    /// review in session 36).
+    #[test]
+    fn polar_rows_solid_angles_do_not_cancel() {
+        for h in [16384usize, 4096, 7] {
+            let p = Probe::constant(1, h, Vec3::ONE).unwrap();
+            let half = std::f64::consts::PI / (2.0 * h as f64);
+            let exact = std::f64::consts::TAU * 2.0 * half.sin() * half.sin();
+            for row in [0, h - 1] {
+                let got = p.pixel_solid_angle(row);
+                assert!(
+                    (got / exact - 1.0).abs() < 1e-14,
+                    "1×{h}, row {row}: {got:e} against {exact:e}"
+                );
+            }
+        }
     }
 
     #[test]

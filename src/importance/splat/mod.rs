@@ -16,7 +16,8 @@
 //! over the texels the edge sweeps across the band, times the band's height.
 //! Neither the bands nor the texels an edge sweeps are sampled: a cell gets
 //! its exact share of every pixel it meets, up to rounding (a constant
-//! probe's cells equal their solid angles to 2e-13, tested).
+//! probe's cells equal their solid angles to 2e-13 at depths up to 8 and
+//! 9e-13 at 10, tested to 1e-9).
 //!
 //! **Work split.** The 12 base faces are disjoint blocks of the nested index,
 //! so each face is one parallel task that owns its block: it walks the pixel

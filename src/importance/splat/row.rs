@@ -65,8 +65,10 @@ impl RowCumulative {
     /// `C(x) = ∫ L dx` from the first loaded texel's left edge. Monotone in
     /// floating point: `prefix[m] + lum[m]·f` with `f = x − ⌊x⌋ ∈ [0, 1)`
     /// (exact) never exceeds `prefix[m + 1] = prefix[m] + lum[m]`. `load`
-    /// pads a texel on each side, so the clamp never acts on the `x` the
-    /// splat asks for; it makes the conversion below sound.
+    /// pads a texel before the span and the rest of the last texel's after
+    /// it (`x_max` is that texel's left edge, and its `lum` is not read past
+    /// it), so the clamp never acts on the `x` the splat asks for (a review
+    /// counted none over many shapes); it makes the conversion below sound.
     #[inline(always)]
     pub(super) fn at(&self, x: f64) -> f64 {
         // `max` maps NaN to 0, so `x` is finite and in [0, x_max].
@@ -97,25 +99,35 @@ impl RowCumulative {
     /// it stays between them however thin the span (dividing by `b − a`
     /// instead erred by `ε·x / (b − a)` on thin bands).
     fn mean(&self, a: f64, b: f64) -> f64 {
+        let (mut sum, mut length) = (0.0, 0.0);
+        self.for_each_segment(a, b, |m, p, q| {
+            sum += (q - p) * (self.prefix[m] + self.lum[m] * (0.5 * (p + q) - m as f64));
+            length += q - p;
+        });
+        if length > 0.0 {
+            sum / length
+        } else {
+            self.at(a)
+        }
+    }
+
+    /// Calls `f(m, p, q)` for each texel `m` that `[a, b]` (`a ≤ b`, both
+    /// clamped to the loaded texels) meets with positive length, `[p, q]`
+    /// being its part, in order.
+    #[inline(always)]
+    fn for_each_segment(&self, a: f64, b: f64, mut f: impl FnMut(usize, f64, f64)) {
         let (mut m, mut p) = self.texel(a);
         let (last, b) = self.texel(b);
-        let (mut sum, mut length) = (0.0, 0.0);
         loop {
             let q = if m < last { (m + 1) as f64 } else { b };
             if q > p {
-                sum += (q - p) * (self.prefix[m] + self.lum[m] * (0.5 * (p + q) - m as f64));
-                length += q - p;
+                f(m, p, q);
             }
             if m >= last {
                 break;
             }
             p = q;
             m += 1;
-        }
-        if length > 0.0 {
-            sum / length
-        } else {
-            self.at(a)
         }
     }
 
@@ -142,35 +154,25 @@ impl RowCumulative {
         } else {
             (origin - yb, origin - ya)
         };
-        let (mut m, mut p) = self.texel(xa);
-        let (last, xb) = self.texel(xb);
         let (mut sum, mut weight) = (0.0, 0.0);
-        loop {
-            let q = if m < last { (m + 1) as f64 } else { xb };
-            if q > p {
-                let l = self.lum[m];
-                let c = |x: f64| self.prefix[m] + l * (x - m as f64);
-                // The segment's end nearer the origin is `ys`.
-                let (ys, ye, c0, c1) = if ascending {
-                    (p - origin, q - origin, c(p), l)
-                } else {
-                    (origin - q, origin - p, c(q), -l)
-                };
-                if ys > 0.0 {
-                    let d = ye - ys;
-                    let ye2 = ye * ye;
-                    let w0 = d * (ys + ye) / (2.0 * ys * ys * ye2);
-                    let w1 = d * d / (2.0 * ys * ye2);
-                    sum += c0 * w0 + c1 * w1;
-                    weight += w0;
-                }
+        self.for_each_segment(xa, xb, |m, p, q| {
+            let l = self.lum[m];
+            let c = |x: f64| self.prefix[m] + l * (x - m as f64);
+            // The segment's end nearer the origin is `ys`.
+            let (ys, ye, c0, c1) = if ascending {
+                (p - origin, q - origin, c(p), l)
+            } else {
+                (origin - q, origin - p, c(q), -l)
+            };
+            if ys > 0.0 {
+                let d = ye - ys;
+                let ye2 = ye * ye;
+                let w0 = d * (ys + ye) / (2.0 * ys * ys * ye2);
+                let w1 = d * d / (2.0 * ys * ye2);
+                sum += c0 * w0 + c1 * w1;
+                weight += w0;
             }
-            if m >= last {
-                break;
-            }
-            p = q;
-            m += 1;
-        }
+        });
         if weight > 0.0 {
             sum / weight
         } else {
