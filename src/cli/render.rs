@@ -40,8 +40,9 @@ pub struct Args {
     /// Exposure of the PNG in stops (default: the scene's `film.exposure`).
     #[arg(long, allow_hyphen_values = true, value_parser = parse_finite)]
     pub exposure: Option<f32>,
-    /// One bounce: the environment's direct light (plus emission seen
-    /// directly), no indirect light (clean sampler comparisons).
+    /// One bounce: direct light only, from the environment and from
+    /// emitters (seen directly or reflected once), no indirect light (clean
+    /// sampler comparisons).
     #[arg(long)]
     pub direct_only: bool,
     /// Environment samples per path vertex, 1 to 1024 (default: the scene's
