@@ -38,6 +38,7 @@
 //!
 //! **Cost** (`cargo bench --bench importance`): see README's performance
 //! section.
+
 mod bands;
 mod row;
 
