@@ -159,16 +159,9 @@ impl FaceRing {
         }
     }
 
-    #[cfg(test)]
-    pub(super) fn interval(&self) -> (f64, f64) {
-        match *self {
-            FaceRing::Equatorial { lo, hi, .. } => (lo, hi),
-            FaceRing::Polar { lo, .. } => (lo, lo + 1.0),
-        }
-    }
-
-    /// The interval at another `z` of the same band, where the face's
-    /// edges are the same lines (a polar face's are meridians).
+    /// The interval at `z_other` in the same band (at the ring's own `z`,
+    /// the ring's interval), where the face's edges are the same lines (a
+    /// polar face's are meridians).
     pub(super) fn interval_at(&self, z_other: f64) -> (f64, f64) {
         match *self {
             FaceRing::Equatorial {

@@ -166,45 +166,28 @@ fn splat_band(
             // moves an ulp-wide sliver to the neighbouring cell.)
             let ix_of = |km: i64| (km - 1 - jm0).clamp(0, nmax);
             let iy_of = |kp: i64| (nmax - (kp - 1 - jp0)).clamp(0, nmax);
-            let p_edge = |kp_f: f64, km: i64, kp: i64| {
-                let at = kp_f * dx;
-                (at - c_p, at - cp_top, at - cp_bottom, ix_of(km), iy_of(kp))
-            };
-            let m_edge = |km_f: f64, km: i64, kp: i64| {
-                let at = km_f * dx;
-                (at - c_m, at - cm_top, at - cm_bottom, ix_of(km), iy_of(kp))
-            };
-            if kp_f * dx - c_p <= km_f * dx - c_m {
-                loop {
-                    let (e, a, b, ix, iy) = p_edge(kp_f, km, kp);
-                    if piece(e, a, b, ix, iy) {
-                        break;
-                    }
+            let p_first = kp_f * dx - c_p <= km_f * dx - c_m;
+            // The next edge of one family (`p`: the kp family, else km),
+            // then that family's counter moved on; true once `hi` is reached.
+            let mut step = |p: bool| {
+                let (at, c, c_top, c_bottom) = if p {
+                    (kp_f * dx, c_p, cp_top, cp_bottom)
+                } else {
+                    (km_f * dx, c_m, cm_top, cm_bottom)
+                };
+                if piece(at - c, at - c_top, at - c_bottom, ix_of(km), iy_of(kp)) {
+                    return true;
+                }
+                if p {
                     kp += 1;
                     kp_f += 1.0;
-                    let (e, a, b, ix, iy) = m_edge(km_f, km, kp);
-                    if piece(e, a, b, ix, iy) {
-                        break;
-                    }
+                } else {
                     km += 1;
                     km_f += 1.0;
                 }
-            } else {
-                loop {
-                    let (e, a, b, ix, iy) = m_edge(km_f, km, kp);
-                    if piece(e, a, b, ix, iy) {
-                        break;
-                    }
-                    km += 1;
-                    km_f += 1.0;
-                    let (e, a, b, ix, iy) = p_edge(kp_f, km, kp);
-                    if piece(e, a, b, ix, iy) {
-                        break;
-                    }
-                    kp += 1;
-                    kp_f += 1.0;
-                }
-            }
+                false
+            };
+            while !step(p_first) && !step(!p_first) {}
         }
         FaceRing::Polar { lo, tmp, north } => {
             // Ascending edges at tp = ka/tmp, descending at tp = 1 − kb/tmp,

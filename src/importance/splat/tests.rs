@@ -33,7 +33,7 @@ fn face_intervals_tile_every_ring() {
             let (s, z) = theta.sin_cos();
             let mut parts: Vec<(f64, f64)> = (0..12)
                 .filter_map(|f| FaceRing::new(f, z, s, nside))
-                .map(|r| r.interval())
+                .map(|r| r.interval_at(z))
                 .map(|(a, b)| {
                     if a < -0.25 {
                         (a + 4.0, b + 4.0)
@@ -67,7 +67,7 @@ fn pieces_land_in_the_cell_the_hash_gives() {
                 let Some(ring) = FaceRing::new(face, z, s, nside) else {
                     continue;
                 };
-                let (lo, hi) = ring.interval();
+                let (lo, hi) = ring.interval_at(z);
                 for f in [0.013, 0.29, 0.5, 0.77, 0.991] {
                     let tt = lo + f * (hi - lo);
                     // Splat a unit of energy at tt through a one-texel row.
