@@ -47,6 +47,40 @@ fn catmull_rom(t: f64) -> [f64; 4] {
     ]
 }
 
+/// Quadratic Lagrange weights of the nodes at 0, 1, 2 for a point at `t`.
+fn quadratic(t: f64) -> [f64; 3] {
+    [
+        0.5 * (t - 1.0) * (t - 2.0),
+        t * (2.0 - t),
+        0.5 * t * (t - 1.0),
+    ]
+}
+
+/// The weights of rows `r0 − 1 ..= r0 + 2` for a point `t` past row `r0`,
+/// and whether they weight the rows' squares: Catmull–Rom, but for the two
+/// intervals that touch a pole, a quadratic through the pole and the next
+/// two rows on the same side, of the squares.
+///
+/// The energy above is often not smooth across a pole. On a sky lit above
+/// the horizon and black below, the energy above a normal tilted by α from
+/// straight down is about 2α (α/π of the whole), whichever way it tilts: a
+/// cone, its tip rounded over about half a map cell, which the spline
+/// reaching across the pole missed by up to 40 % within 2° of −Y (session
+/// 36's review). Along one column from the pole it is smooth, and its
+/// square is nearly quadratic even at the tip (`f² ≈ f₀² + 4α²`), while the
+/// square of any smooth positive function is as smooth.
+fn row_weights(r0: usize, t: f64) -> ([f64; 4], bool) {
+    if r0 == 0 {
+        let [w0, w1, w2] = quadratic(t);
+        ([0.0, w0, w1, w2], true)
+    } else if r0 == ROWS - 2 {
+        let [w0, w1, w2] = quadratic(1.0 - t);
+        ([w2, w1, w0, 0.0], true)
+    } else {
+        (catmull_rom(t), false)
+    }
+}
+
 impl NormalGrid {
     /// Tabulates the energy above each grid normal's horizon by `descent`.
     ///
@@ -129,10 +163,18 @@ impl NormalGrid {
     /// The tabulated energy above the horizon of the unit normal `n`
     /// (HEALPix frame), never negative: a spline may undershoot near 0.
     pub fn above(&self, n: DVec3) -> f64 {
+        self.above_with(n, row_weights)
+    }
+
+    /// [`Self::above`] with the rows weighted by `row_weights(r0, t)`:
+    /// each row is interpolated along φ by Catmull–Rom, then the rows (or
+    /// their squares) are weighted, so that the result is continuous where
+    /// a polar interval meets the next.
+    fn above_with(&self, n: DVec3, row_weights: impl Fn(usize, f64) -> ([f64; 4], bool)) -> f64 {
         let (r, c) = Self::coordinates(n);
         let r0 = (r as usize).min(ROWS - 2);
         let c0 = c.floor();
-        let wr = catmull_rom(r - r0 as f64);
+        let (wr, squares) = row_weights(r0, r - r0 as f64);
         let wc = catmull_rom((c - c0).clamp(0.0, 1.0));
         let (r0, c0) = (r0 as isize, c0 as isize);
         let mut sum = 0.0;
@@ -143,9 +185,13 @@ impl NormalGrid {
                 .enumerate()
                 .map(|(j, wc)| wc * self.node(row, c0 - 1 + j as isize))
                 .sum();
-            sum += wr * line;
+            sum += if squares { wr * line * line } else { wr * line };
         }
-        sum.max(0.0)
+        if squares {
+            sum.max(0.0).sqrt()
+        } else {
+            sum.max(0.0)
+        }
     }
 
     /// The tabulated energy, bilinear in (θ, φ) (for comparison).
@@ -263,6 +309,65 @@ mod tests {
         let grid = NormalGrid::build(&descent, false);
         assert!((0..COLS).all(|c| grid.energy[(ROWS - 1) * COLS + c] == 0.0));
         assert_eq!(grid.above(DVec3::NEG_Z), 0.0);
+    }
+
+    /// A map lit evenly above the equator and black below, seen by normals
+    /// within 3° of either pole: the energy above is a cone about the south
+    /// pole (about α/π of the whole at a tilt α), which the spline across
+    /// the pole rounded off (by 30 % here, 40 % in session 36's review of
+    /// the sampler); against the map's cells, each evenly lit, by 16 cells
+    /// two levels finer.
+    #[test]
+    fn the_energy_above_keeps_its_cone_at_a_pole() {
+        let depth = 7u8;
+        let omega = healpix::cell_solid_angle(depth);
+        let upper: Vec<f64> = (0..healpix::n_cells(depth))
+            .map(|i| centre_weight(healpix::center(depth, i).unwrap().z) * omega)
+            .collect();
+        let levels = pyramid(upper.clone());
+        let grid = NormalGrid::build(&HorizonDescent::new(&levels), true);
+        let fine = depth + 2;
+        let cells: Vec<(DVec3, f64)> = (0..healpix::n_cells(fine))
+            .map(|f| {
+                (
+                    healpix::center(fine, f).unwrap(),
+                    upper[(f / 16) as usize] / 16.0,
+                )
+            })
+            .filter(|c| c.1 > 0.0)
+            .collect();
+        // The worst within 0.5° (a cell and a bit: the tip), the worst
+        // beyond, and the worst of the spline across the pole.
+        let (mut tip, mut worst, mut worst_across) = (0.0f64, 0.0f64, 0.0f64);
+        for degrees in [0.3, 0.7, 1.2, 2.0, 2.6, 3.0] {
+            let alpha = f64::to_radians(degrees);
+            for k in 0..8 {
+                let phi = 0.3 + k as f64 * std::f64::consts::FRAC_PI_4;
+                let tilt = DVec3::new(alpha.sin() * phi.cos(), alpha.sin() * phi.sin(), 0.0);
+                for n in [tilt - alpha.cos() * DVec3::Z, tilt + alpha.cos() * DVec3::Z] {
+                    let truth: f64 = cells
+                        .iter()
+                        .map(|&(c, e)| centre_weight(n.dot(c)) * e)
+                        .sum();
+                    let error = (grid.above(n) / truth - 1.0).abs();
+                    let across =
+                        (grid.above_with(n, |_, t| (catmull_rom(t), false)) / truth - 1.0).abs();
+                    if degrees < 0.5 {
+                        tip = tip.max(error);
+                    } else {
+                        worst = worst.max(error);
+                    }
+                    worst_across = worst_across.max(across);
+                }
+            }
+        }
+        println!(
+            "worst {worst:.2e} past 0.5°, {tip:.2e} at the tip; \
+             with the spline across the pole {worst_across:.2e}"
+        );
+        assert!(worst < 0.04, "{worst}");
+        assert!(tip < 0.15, "{tip}");
+        assert!(worst_across > 0.25, "{worst_across}");
     }
 
     #[test]

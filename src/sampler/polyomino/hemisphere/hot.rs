@@ -10,69 +10,17 @@
 //! bounding caps so that a horizon that misses a cluster of them costs one
 //! dot product for all of it.
 //!
-//! A hot cell the horizon crosses counts by the fraction of its energy
-//! above, modelled from the moments of its energy at the sampler's finer
-//! depth: the energy's centroid, and its spread about it, as a ramp as wide
-//! as a uniform square of that spread (a sun in one fine cell is a near
-//! step at the sun; an evenly lit cell, the share of its area above).
+//! A hot cell the horizon crosses counts exactly what is above of it at
+//! the sampler's density, which is constant over each cell of the sampler's
+//! finer depth: the sum of its lit finer cells' energies times their shares
+//! of area above ([`CellShape`]). A sun in one pixel lights a few of them;
+//! until session 37 a ramp over the energy's spread stood in, which ended
+//! short of the cells' corners and read a sun the horizon cut as nothing
+//! (session 36's review; `tests/hemisphere_cut_sun.rs`).
 
+use super::cell_share::CellShape;
 use glam::DVec3;
 use std::ops::Range;
-
-/// The leaves of every leafy node, packed 4 at a time in f32 (the padding
-/// has no energy), so that a node's leaves are summed 4 lanes at once: a
-/// floor's horizon runs through the studio's lamps, and summing its leaves
-/// one by one in f64 was most of a render's cost for the hot spots. f32 is
-/// enough: it moves a dot product by about 1e-7, against ramps at least
-/// 1e-3 wide.
-#[derive(Clone, Debug, Default)]
-struct Lanes {
-    x: Vec<f32>,
-    y: Vec<f32>,
-    z: Vec<f32>,
-    energy: Vec<f32>,
-    /// 1 / half-width.
-    inverse_width: Vec<f32>,
-}
-
-impl Lanes {
-    fn push(&mut self, leaf: &Leaf) {
-        self.x.push(leaf.centre.x as f32);
-        self.y.push(leaf.centre.y as f32);
-        self.z.push(leaf.centre.z as f32);
-        self.energy.push(leaf.energy as f32);
-        self.inverse_width.push((1.0 / leaf.half_width) as f32);
-    }
-
-    fn pad(&mut self) {
-        while !self.x.len().is_multiple_of(4) {
-            self.push(&Leaf {
-                centre: DVec3::Z,
-                energy: 0.0,
-                half_width: 1.0,
-            });
-        }
-    }
-
-    /// The energy above the horizon of `n` of the leaves `range` (a
-    /// multiple of 4 long).
-    fn above(&self, n: [f32; 3], range: Range<usize>) -> f64 {
-        let mut acc = [0.0f32; 4];
-        let x = self.x[range.clone()].chunks_exact(4);
-        let y = self.y[range.clone()].chunks_exact(4);
-        let z = self.z[range.clone()].chunks_exact(4);
-        let e = self.energy[range.clone()].chunks_exact(4);
-        let k = self.inverse_width[range].chunks_exact(4);
-        for ((((x, y), z), e), k) in x.zip(y).zip(z).zip(e).zip(k) {
-            for j in 0..4 {
-                let dot = n[0] * x[j] + n[1] * y[j] + n[2] * z[j];
-                let w = (0.5 + 0.5 * dot * k[j]).clamp(0.0, 1.0);
-                acc[j] += w * e[j];
-            }
-        }
-        f64::from((acc[0] + acc[1]) + (acc[2] + acc[3]))
-    }
-}
 
 /// A cell is hot when its energy exceeds this many times the mean cell's.
 pub const HOT_RATIO: f64 = 16.0;
@@ -81,8 +29,7 @@ pub const HOT_RATIO: f64 = 16.0;
 /// a map that is mostly black around a wide bright region.
 pub const MAX_HOT_CELLS: usize = 4096;
 
-/// A node of the tree: a cap that holds the ramps of all the leaves below
-/// it (their centroids, widened by their half-widths).
+/// A node of the tree: a cap that holds every cell of the leaves below it.
 #[derive(Clone, Copy, Debug)]
 struct Node {
     centre: DVec3,
@@ -91,58 +38,67 @@ struct Node {
     /// horizon clears it.
     sin_radius: f64,
     energy: f64,
-    /// Children: `nodes[children]`, or the packed leaves `lanes[children]`
-    /// when `leafy`.
+    /// Children: `nodes[children]`, or `leaves[children]` when `leafy`.
     children: (u32, u32),
     leafy: bool,
 }
 
-/// One hot cell: its energy, the energy's centroid and its half-width.
+/// One hot cell: its energy, the lit finer cells that hold it, and a cap
+/// about their energy's centroid that holds them all.
 #[derive(Clone, Copy, Debug)]
 struct Leaf {
     centre: DVec3,
+    /// The cap's angular radius.
+    reach: f64,
+    /// sin of `reach`, or 2 past a right angle.
+    sin_reach: f64,
     energy: f64,
-    /// Half the width of the ramp (in sin of elevation) over which the cell
-    /// goes from wholly below the horizon to wholly above; positive.
-    half_width: f64,
+    /// Its finer cells: `cells[cells]`.
+    cells: (u32, u32),
+}
+
+/// A lit finer cell of a hot cell: its fan and its energy.
+#[derive(Clone, Debug)]
+struct LitCell {
+    shape: CellShape,
+    energy: f64,
+}
+
+/// sin of an angle, or 2 (no horizon clears the cap) past a right angle.
+fn sin_or_two(angle: f64) -> f64 {
+    if angle < std::f64::consts::FRAC_PI_2 {
+        angle.sin()
+    } else {
+        2.0
+    }
+}
+
+/// The angle between two unit vectors, accurate when it is small.
+fn angle(a: DVec3, b: DVec3) -> f64 {
+    a.cross(b).length().atan2(a.dot(b))
 }
 
 impl Leaf {
-    #[cfg(test)]
-    /// The share of the cell's energy above a horizon its centroid is at
-    /// `dot` (sin of elevation) above.
-    fn weight(&self, dot: f64) -> f64 {
-        (0.5 + 0.5 * dot / self.half_width).clamp(0.0, 1.0)
-    }
-
-    /// The leaf of a cell whose energy is `cells` (centre, energy) at a
-    /// depth whose cells have half-width `half_width`, with `centre` as the
+    /// The leaf of a hot cell of energy `energy` whose finer cells are
+    /// `lit` (their energies scaled to sum to it), with `centre` as the
     /// centroid of a cell without energy.
-    fn from_moments(cells: &[(DVec3, f64)], half_width: f64, centre: DVec3) -> Self {
-        let energy: f64 = cells.iter().map(|c| c.1).sum();
-        let centroid = cells
+    fn new(lit: &[LitCell], energy: f64, cells: (u32, u32), centre: DVec3) -> Self {
+        let centroid = lit
             .iter()
-            .map(|&(c, e)| e * c)
+            .map(|c| c.energy * c.shape.centre())
             .sum::<DVec3>()
             .try_normalize()
             .unwrap_or(centre);
-        // Per tangent axis: half the spread of the fine cells' centres about
-        // the centroid (chord² ≈ angle²), plus each cell's own, (2h)²/12.
-        let spread = if energy > 0.0 {
-            cells
-                .iter()
-                .map(|&(c, e)| e * (c - centroid).length_squared())
-                .sum::<f64>()
-                / energy
-        } else {
-            0.0
-        };
-        let per_axis = 0.5 * spread + half_width * half_width / 3.0;
-        // A uniform square of side w has per_axis = w²/12: half-width √(3 ·).
+        let reach = lit
+            .iter()
+            .map(|c| angle(centroid, c.shape.centre()) + c.shape.sin_reach().min(1.0).asin())
+            .fold(0.0, f64::max);
         Self {
             centre: centroid,
+            reach,
+            sin_reach: sin_or_two(reach),
             energy,
-            half_width: (3.0 * per_axis).sqrt().max(1e-12),
+            cells,
         }
     }
 }
@@ -154,33 +110,29 @@ pub struct HotSpots {
     roots: (u32, u32),
     nodes: Vec<Node>,
     leaves: Vec<Leaf>,
-    lanes: Lanes,
+    cells: Vec<LitCell>,
 }
 
 /// A small cap (about the leaves' mean direction) that holds every leaf's
-/// ramp: a horizon that misses it leaves every leaf wholly on one side.
+/// cap: a horizon that misses it leaves every leaf wholly on one side.
 fn cap(leaves: &[Leaf]) -> (DVec3, f64) {
     let sum: DVec3 = leaves.iter().map(|l| l.centre).sum();
     let centre = sum.try_normalize().unwrap_or(leaves[0].centre);
     let radius = leaves
         .iter()
-        .map(|l| l.centre.dot(centre).clamp(-1.0, 1.0).acos() + l.half_width.min(1.0).asin())
+        .map(|l| angle(l.centre, centre) + l.reach)
         .fold(0.0, f64::max)
         + 1e-9;
-    let sin_radius = if radius < std::f64::consts::FRAC_PI_2 {
-        radius.sin()
-    } else {
-        2.0
-    };
-    (centre, sin_radius)
+    (centre, sin_or_two(radius))
 }
 
 impl HotSpots {
     /// Takes the hot cells out of `coarse`, the cell energies of depth
     /// `coarse_depth` (nested order), and returns them with what is left of
-    /// `coarse`. The hot cells' moments are read from `fine`, the same map
-    /// at depth `fine_depth` ≥ `coarse_depth`; if it is not that (wrong
-    /// length), each hot cell is taken as evenly lit.
+    /// `coarse`. The hot cells' lit finer cells are read from `fine`, the
+    /// same map at depth `fine_depth` ≥ `coarse_depth` (the sampler's);
+    /// if it is not that (wrong length), each hot cell is taken as evenly
+    /// lit.
     pub fn split(
         coarse: &[f64],
         coarse_depth: u8,
@@ -206,25 +158,36 @@ impl HotSpots {
             } else {
                 (coarse, coarse_depth, 0)
             };
-        let half_width = 0.5 * healpix::cell_solid_angle(fine_depth).sqrt();
         // In nested order, so that each node's leaves are contiguous.
-        let mut cells = Vec::with_capacity(1 << refine);
+        let mut lit: Vec<LitCell> = vec![];
         let leaves = hot
             .iter()
             .map(|&i| {
                 cold[i] = 0.0;
-                cells.clear();
-                cells.extend(((i << refine)..((i + 1) << refine)).map(|f| {
-                    (
-                        healpix::center(fine_depth, f as u64).unwrap_or(DVec3::Z),
-                        fine[f],
-                    )
-                }));
+                let first = lit.len();
+                let finer = (i << refine)..((i + 1) << refine);
+                let sum: f64 = fine[finer.clone()].iter().sum();
+                if sum > 0.0 {
+                    // Scaled to the coarse map's own energy, so that the
+                    // parts sum to it.
+                    let scale = coarse[i] / sum;
+                    lit.extend(finer.filter(|&f| fine[f] > 0.0).filter_map(|f| {
+                        let shape = CellShape::new(fine_depth, f as u64)?;
+                        Some(LitCell {
+                            shape,
+                            energy: fine[f] * scale,
+                        })
+                    }));
+                } else if let Some(shape) = CellShape::new(coarse_depth, i as u64) {
+                    // No finer energy (round-off): evenly lit.
+                    lit.push(LitCell {
+                        shape,
+                        energy: coarse[i],
+                    });
+                }
                 let centre = healpix::center(coarse_depth, i as u64).unwrap_or(DVec3::Z);
-                let mut leaf = Leaf::from_moments(&cells, half_width, centre);
-                // The coarse map's own energy, so that the parts sum to it.
-                leaf.energy = coarse[i];
-                leaf
+                let span = (first as u32, lit.len() as u32);
+                Leaf::new(&lit[first..], coarse[i], span, centre)
             })
             .collect();
         // Group by ancestors two levels apart, from the top, the last two
@@ -243,18 +206,7 @@ impl HotSpots {
         };
         let index: Vec<u64> = hot.iter().map(|&i| i as u64).collect();
         spots.roots = spots.push_groups(&index, 0..hot.len(), &depths, coarse_depth);
-        // Pack each leafy node's leaves, and point it at them.
-        for k in 0..spots.nodes.len() {
-            let node = spots.nodes[k];
-            if node.leafy {
-                let first = spots.lanes.x.len() as u32;
-                for leaf in &spots.leaves[node.children.0 as usize..node.children.1 as usize] {
-                    spots.lanes.push(leaf);
-                }
-                spots.lanes.pad();
-                spots.nodes[k].children = (first, spots.lanes.x.len() as u32);
-            }
-        }
+        spots.cells = lit;
         (spots, cold)
     }
 
@@ -328,10 +280,10 @@ impl HotSpots {
 
     /// The hot cells' energy above the horizon of the unit normal `n`.
     pub fn above(&self, n: DVec3) -> f64 {
-        self.sum_above(n, n.as_vec3().to_array(), self.roots)
+        self.sum_above(n, self.roots)
     }
 
-    fn sum_above(&self, n: DVec3, n32: [f32; 3], (first, end): (u32, u32)) -> f64 {
+    fn sum_above(&self, n: DVec3, (first, end): (u32, u32)) -> f64 {
         let mut sum = 0.0;
         for node in &self.nodes[first as usize..end as usize] {
             let dot = n.dot(node.centre);
@@ -340,12 +292,41 @@ impl HotSpots {
             } else if dot < -node.sin_radius {
             } else if node.leafy {
                 let (a, b) = node.children;
-                sum += self.lanes.above(n32, a as usize..b as usize);
+                sum += self.leaves[a as usize..b as usize]
+                    .iter()
+                    .map(|leaf| self.leaf_above(leaf, n))
+                    .sum::<f64>();
             } else {
-                sum += self.sum_above(n, n32, node.children);
+                sum += self.sum_above(n, node.children);
             }
         }
         sum
+    }
+
+    /// One hot cell's energy above the horizon of `n`.
+    fn leaf_above(&self, leaf: &Leaf, n: DVec3) -> f64 {
+        let dot = n.dot(leaf.centre);
+        if dot > leaf.sin_reach {
+            leaf.energy
+        } else if dot < -leaf.sin_reach {
+            0.0
+        } else {
+            let (a, b) = leaf.cells;
+            self.cells[a as usize..b as usize]
+                .iter()
+                .map(|c| c.energy * c.shape.share_above(n))
+                .sum()
+        }
+    }
+
+    /// The hot cells' energy above the horizon of `n`, cell by cell,
+    /// without the tree: the tree's oracle.
+    #[cfg(test)]
+    fn above_by_cells(&self, n: DVec3) -> f64 {
+        self.cells
+            .iter()
+            .map(|c| c.energy * c.shape.share_above(n))
+            .sum()
     }
 }
 
@@ -400,106 +381,122 @@ mod tests {
         let total: f64 = coarse.iter().sum();
         let parts = cold.iter().sum::<f64>() + hot.above_all();
         assert!((parts - total).abs() < 1e-12 * total, "{parts} vs {total}");
-        // One leaf per hot cell: the sun's is a near step at the sun (its
-        // spread is its fine cell's own); an evenly lit cell's is as wide as
-        // the cell.
-        assert_eq!(hot.leaves.len(), 17);
-        let fine_half = 0.5 * healpix::cell_solid_angle(FINE).sqrt();
-        let coarse_half = 0.5 * healpix::cell_solid_angle(COARSE).sqrt();
+        // Each leaf holds its 16 finer cells, with the coarse cell's energy.
+        assert_eq!(hot.cells.len(), 17 * 16);
+        for leaf in &hot.leaves {
+            let (a, b) = leaf.cells;
+            let sum: f64 = hot.cells[a as usize..b as usize]
+                .iter()
+                .map(|c| c.energy)
+                .sum();
+            assert!((sum - leaf.energy).abs() < 1e-12 * leaf.energy);
+        }
+        // The sun's leaf: its cap about the sun's fine cell, as wide as the
+        // dim cells around it reach (the whole coarse cell), not just the sun.
         let sun = hot.leaves.iter().find(|l| l.energy > 1e4).unwrap();
         let sun_centre = healpix::center(FINE, 12_345).unwrap();
-        assert!(sun.centre.angle_between(sun_centre) < 0.01 * fine_half);
-        assert!(
-            sun.half_width < 1.05 * fine_half,
-            "{} vs {fine_half}",
-            sun.half_width
-        );
-        let softbox = hot.leaves.iter().find(|l| l.energy == 320.0).unwrap();
-        let ratio = softbox.half_width / coarse_half;
-        assert!((0.85..1.15).contains(&ratio), "{ratio}");
+        let fine_side = healpix::cell_solid_angle(FINE).sqrt();
+        assert!(sun.centre.angle_between(sun_centre) < 0.01 * fine_side);
+        let coarse_side = healpix::cell_solid_angle(COARSE).sqrt();
+        assert!(sun.reach > 0.5 * coarse_side && sun.reach < 2.0 * coarse_side);
     }
 
     #[test]
-    fn energy_above_equals_the_sum_over_the_leaves() {
+    fn the_tree_sums_what_the_cells_hold() {
         let (coarse, fine) = map();
         let (hot, _) = HotSpots::split(&coarse, COARSE, &fine, FINE);
-        let brute = |n: DVec3| -> f64 {
-            hot.leaves
-                .iter()
-                .map(|l| l.weight(n.dot(l.centre)) * l.energy)
-                .sum()
-        };
         let all = hot.above_all();
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
         let sun = hot.leaves.iter().find(|l| l.energy > 1e4).unwrap();
-        // Random normals, and normals whose horizon passes through the sun's
-        // centroid (it counts half) or just beside it.
+        // Random normals, and normals whose horizon passes through the sun
+        // or just beside it.
         let mut normals: Vec<DVec3> = (0..2000).map(|_| random_normal(&mut rng)).collect();
-        let mut through_sun = vec![];
         for _ in 0..200 {
             let t = sun.centre.cross(random_normal(&mut rng)).normalize();
-            through_sun.push(t);
             normals.extend([
                 t,
                 (t + 1e-6 * sun.centre).normalize(),
                 (t - 1e-6 * sun.centre).normalize(),
             ]);
         }
-        // The leaves are summed in f32: 1e-5 of the whole hot energy.
         for n in normals {
-            let (got, want) = (hot.above(n), brute(n));
-            assert!((got - want).abs() <= 1e-5 * all, "{n}: {got} vs {want}");
+            let (got, want) = (hot.above(n), hot.above_by_cells(n));
+            assert!((got - want).abs() <= 1e-12 * all, "{n}: {got} vs {want}");
         }
-        for t in through_sun {
-            let others: f64 = hot
-                .leaves
-                .iter()
-                .filter(|l| l.energy <= 1e4)
-                .map(|l| l.weight(t.dot(l.centre)) * l.energy)
-                .sum();
-            let half = hot.above(t) - others;
-            assert!(
-                (half - 0.5 * sun.energy).abs() < 1e-3 * sun.energy,
-                "{half}"
-            );
+        // A horizon through the sun's cell counts about half of it.
+        let sun_cell = (sun.cells.0..sun.cells.1)
+            .map(|k| &hot.cells[k as usize])
+            .find(|c| c.energy > 1e3)
+            .unwrap();
+        for _ in 0..200 {
+            let t = sun_cell
+                .shape
+                .centre()
+                .cross(random_normal(&mut rng))
+                .normalize();
+            let share = sun_cell.shape.share_above(t);
+            assert!((share - 0.5).abs() < 0.02, "{share}");
         }
     }
 
+    /// The energy above of a hot cell by `m`² points evenly over its face
+    /// square, each with its finer cell's density.
+    fn brute_above(fine: &[f64], cell: usize, n: DVec3, m: usize) -> f64 {
+        let fc = healpix::face_cell(COARSE, cell as u64).unwrap();
+        let side = f64::from(1u32 << COARSE);
+        let mut sum = 0.0;
+        for i in 0..m {
+            for j in 0..m {
+                let x = (f64::from(fc.ix) + (i as f64 + 0.5) / m as f64) / side;
+                let y = (f64::from(fc.iy) + (j as f64 + 0.5) / m as f64) / side;
+                let p = healpix::FacePoint::new(fc.face, x, y);
+                let v = healpix::face_to_vec(p).unwrap();
+                if n.dot(v) > 0.0 {
+                    let f = healpix::face_point_to_index(FINE, p).unwrap() as usize;
+                    sum += fine[f] * 16.0;
+                }
+            }
+        }
+        sum / (m * m) as f64
+    }
+
     #[test]
-    fn an_evenly_lit_cell_counts_about_its_share_of_area_above() {
-        // Horizons through one evenly lit hot cell: the ramp against the
-        // share of the cell above, from 256 cells two levels finer counted
-        // by their centres.
+    fn a_hot_cell_counts_its_energy_above_exactly() {
+        // Horizons through the sun's coarse cell and an evenly lit one: the
+        // leaves' sums against 512² points of the cell.
         let (coarse, fine) = map();
         let (hot, _) = HotSpots::split(&coarse, COARSE, &fine, FINE);
-        let cell = 40_000 / 16 + 2;
-        let centre = healpix::center(COARSE, cell as u64).unwrap();
-        let leaf = hot
-            .leaves
-            .iter()
-            .min_by(|a, b| {
-                a.centre
-                    .angle_between(centre)
-                    .total_cmp(&b.centre.angle_between(centre))
-            })
-            .unwrap();
-        assert_eq!(leaf.energy, 1600.0);
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(9);
-        let mut worst = 0.0f64;
-        for _ in 0..2000 {
-            // A horizon through a random point of the cell's neighbourhood.
-            let through = (centre + 0.03 * random_normal(&mut rng)).normalize();
-            let n = through.cross(random_normal(&mut rng)).normalize();
-            let exact: f64 = (cell * 256..cell * 256 + 256)
-                .map(|f| {
-                    let c = healpix::center(FINE + 2, f as u64).unwrap();
-                    super::super::descent::centre_weight(n.dot(c)) * fine[f / 16] / 16.0
+        for cell in [12_345 / 16, 40_000 / 16 + 2] {
+            let centre = healpix::center(COARSE, cell as u64).unwrap();
+            // The leaf nearest the cell (its centroid is inside it).
+            let leaf = hot
+                .leaves
+                .iter()
+                .min_by(|a, b| {
+                    let (da, db) = (
+                        a.centre.angle_between(centre),
+                        b.centre.angle_between(centre),
+                    );
+                    da.total_cmp(&db)
                 })
-                .sum();
-            let modelled = leaf.weight(n.dot(leaf.centre)) * leaf.energy;
-            worst = worst.max((modelled - exact).abs() / leaf.energy);
+                .unwrap();
+            assert_eq!(leaf.energy, coarse[cell]);
+            let mut worst = 0.0f64;
+            for k in 0..100 {
+                // Through a random point of the cell, or through the sun.
+                let through = if k % 4 == 0 {
+                    leaf.centre
+                } else {
+                    (centre + 0.02 * random_normal(&mut rng)).normalize()
+                };
+                let n = through.cross(random_normal(&mut rng)).normalize();
+                let brute = brute_above(&fine, cell, n, 512);
+                worst = worst.max((hot.leaf_above(leaf, n) - brute).abs() / leaf.energy);
+            }
+            println!("cell {cell}: worst {worst:.2e} of its energy");
+            assert!(worst < 5e-3, "cell {cell}: {worst}");
         }
-        assert!(worst < 0.15, "{worst}");
     }
 
     #[test]

@@ -10,6 +10,7 @@
 //! is needed for the expected count to be n and for the pdf to be a
 //! density, which MIS in another renderer may rely on.
 
+pub mod cell_share;
 pub mod descent;
 pub mod grid;
 pub mod hot;
@@ -160,28 +161,47 @@ mod tests {
         let energy = HemisphereEnergy::new(&coarse, 6, &fine, 8);
         energy.prepare(true);
         // The truth: each depth-8 cell evenly lit (as the sampler's density
-        // is), by 16 cells of depth 10 counted by their centres.
-        let levels = pyramid(fine.iter().flat_map(|&e| [e / 16.0; 16]).collect());
+        // is), by 16 cells of depth 10 counted by their centres, but for the
+        // sun's cell, which is a third of the map: by 300² points of it.
+        let sun = healpix::hash(8, DVec3::new(0.3, 0.9, 0.05).normalize()).unwrap();
+        let mut without_sun = fine.clone();
+        let sun_energy = std::mem::take(&mut without_sun[sun as usize]);
+        let levels = pyramid(without_sun.iter().flat_map(|&e| [e / 16.0; 16]).collect());
         let exact = HorizonDescent::new(&levels);
+        let sun_cell = healpix::face_cell(8, sun).unwrap();
+        let sun_points: Vec<DVec3> = (0..300 * 300)
+            .map(|k| {
+                let x = (f64::from(sun_cell.ix) + ((k % 300) as f64 + 0.5) / 300.0) / 256.0;
+                let y = (f64::from(sun_cell.iy) + ((k / 300) as f64 + 0.5) / 300.0) / 256.0;
+                healpix::face_to_vec(healpix::FacePoint::new(sun_cell.face, x, y)).unwrap()
+            })
+            .collect();
+        let sun_above = |n: DVec3| {
+            let above = sun_points.iter().filter(|p| n.dot(**p) > 0.0).count();
+            sun_energy * above as f64 / sun_points.len() as f64
+        };
         // The grid alone, over the whole map, as before the hot spots.
         let grid_alone = NormalGrid::build(&HorizonDescent::new(&pyramid(coarse)), true);
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
         let (mut worst, mut worst_grid_alone) = (0.0f64, 0.0f64);
-        for _ in 0..1000 {
+        let sun_centre = healpix::center(8, sun).unwrap();
+        for k in 0..1200 {
             let z: f64 = rng.random_range(-1.0..1.0);
             let p: f64 = rng.random_range(0.0..std::f64::consts::TAU);
             let r = (1.0 - z * z).sqrt();
-            let n = DVec3::new(r * p.cos(), r * p.sin(), z);
-            let truth = exact.above(n);
+            let mut n = DVec3::new(r * p.cos(), r * p.sin(), z);
+            if k >= 1000 {
+                // Horizons through the sun.
+                n = sun_centre.cross(n).normalize();
+            }
+            let truth = exact.above(n) + sun_above(n);
             worst = worst.max((energy.above(n) / truth - 1.0).abs());
             worst_grid_alone = worst_grid_alone.max((grid_alone.above(n) / truth - 1.0).abs());
         }
         println!("worst relative error {worst:.2e}, grid alone {worst_grid_alone:.2e}");
-        // The sun's share above is modelled by a linear ramp across its
-        // cell (see `hot`), which is where the worst case is.
-        assert!(worst < 1e-2, "{worst}");
+        assert!(worst < 3e-3, "{worst}");
         assert!(worst_grid_alone > 0.05, "{worst_grid_alone}");
-        let total: f64 = levels[0].iter().sum();
+        let total: f64 = levels[0].iter().sum::<f64>() + sun_energy;
         assert!((energy.total() - total).abs() < 1e-12 * total);
     }
 
