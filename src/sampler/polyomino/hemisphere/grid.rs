@@ -129,6 +129,15 @@ impl NormalGrid {
         Self { energy }
     }
 
+    /// Replaces the pole nodes' energies (rows 0 and the last, every
+    /// column) by `[above +z, above −z]`.
+    pub fn set_poles(&mut self, poles: [f64; 2]) {
+        for col in 0..COLS {
+            self.energy[col] = poles[0];
+            self.energy[(ROWS - 1) * COLS + col] = poles[1];
+        }
+    }
+
     /// The node at `row` (extended past the poles: row −1 is row 1 seen
     /// across the pole, half a turn round) and `col` (any integer).
     fn node(&self, row: isize, col: isize) -> f64 {

@@ -56,7 +56,75 @@ pub struct HemisphereEnergy {
     hot: HotSpots,
     /// The cold part's pyramid, kept for the grid's lazy build.
     cold: Vec<Vec<f64>>,
+    /// The cold part's energy above the horizons of ±z at the sampler's
+    /// depth, for the grid's pole nodes (see [`equator_split`]).
+    poles: [f64; 2],
     grid: OnceLock<NormalGrid>,
+}
+
+/// The energy of `cold` (cells of depth `depth`, nested) above the
+/// horizons of +z and of −z, at the sampler's density, which is even over
+/// each cell of `fine` (the same map at depth `fine_depth`; `cold`'s own
+/// cells if it is not that). Every HEALPix cell but those of the equator's
+/// ring lies wholly on one side of it, and those are halved by it (their
+/// east and west vertices are on it, and they are symmetric about it), so
+/// only the coarse ring's finer cells are read. The grid's descent at
+/// `depth` reads a coarse ring cell as half above or half below as a whole,
+/// which on a sky lit above the horizon and black below is 4 times the
+/// energy below the equator at 2 levels finer: the normaliser of a normal
+/// at −Y was twice too large (session 37).
+pub fn equator_split(cold: &[f64], depth: u8, fine: &[f64], fine_depth: u8) -> [f64; 2] {
+    let refine = 2 * u32::from(fine_depth.saturating_sub(depth));
+    let (fine, fine_depth, refine) =
+        if fine_depth >= depth && fine.len() == cold.len() << refine && refine < 40 {
+            (fine, fine_depth, refine)
+        } else {
+            (cold, depth, 0)
+        };
+    let side = |d: u8| 1u32 << d;
+    // Which side of the equator a cell's centre is on: +1, 0 (the ring) or
+    // −1, by its face's row and, in the equatorial faces, its diagonal.
+    let hemisphere = |d: u8, index: u64| -> i32 {
+        let cell = match healpix::face_cell(d, index) {
+            Ok(cell) => cell,
+            Err(_) => return 0,
+        };
+        match cell.face >> 2 {
+            0 => 1,
+            2 => -1,
+            _ => (i64::from(cell.ix) + i64::from(cell.iy) + 1 - i64::from(side(d))).signum() as i32,
+        }
+    };
+    let (mut north, mut total) = (0.0, 0.0);
+    for (i, &e) in cold.iter().enumerate() {
+        if e <= 0.0 {
+            continue;
+        }
+        total += e;
+        match hemisphere(depth, i as u64) {
+            1 => north += e,
+            -1 => {}
+            _ => {
+                // The ring: its finer cells, scaled to the coarse energy.
+                let children = &fine[i << refine..(i + 1) << refine];
+                let sum: f64 = children.iter().sum();
+                if sum > 0.0 {
+                    let above: f64 = children
+                        .iter()
+                        .enumerate()
+                        .map(|(k, &f)| {
+                            let index = ((i << refine) + k) as u64;
+                            0.5 * f64::from(hemisphere(fine_depth, index) + 1) * f
+                        })
+                        .sum();
+                    north += e * above / sum;
+                } else {
+                    north += 0.5 * e;
+                }
+            }
+        }
+    }
+    [north, total - north]
 }
 
 /// A nested pyramid whose finest level is `finest`: each parent is the sum
@@ -77,10 +145,12 @@ impl HemisphereEnergy {
     /// depth, both in nested order (see [`HotSpots::split`]).
     pub fn new(coarse: &[f64], coarse_depth: u8, fine: &[f64], fine_depth: u8) -> Self {
         let (hot, cold) = HotSpots::split(coarse, coarse_depth, fine, fine_depth);
+        let poles = equator_split(&cold, coarse_depth, fine, fine_depth);
         Self {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             hot,
             cold: pyramid(cold),
+            poles,
             grid: OnceLock::new(),
         }
     }
@@ -98,7 +168,9 @@ impl HemisphereEnergy {
     }
 
     fn build_grid(&self, parallel: bool) -> NormalGrid {
-        NormalGrid::build(&HorizonDescent::new(&self.cold), parallel)
+        let mut grid = NormalGrid::build(&HorizonDescent::new(&self.cold), parallel);
+        grid.set_poles(self.poles);
+        grid
     }
 
     /// The energy above the horizon of `normal` (HEALPix frame, need not be
@@ -203,6 +275,54 @@ mod tests {
         assert!(worst_grid_alone > 0.05, "{worst_grid_alone}");
         let total: f64 = levels[0].iter().sum::<f64>() + sun_energy;
         assert!((energy.total() - total).abs() < 1e-12 * total);
+    }
+
+    /// A sky lit evenly above the horizon and black below, at depth 8 with
+    /// the grid at depth 6: the pole nodes are the finer map's own energy
+    /// above (they read 4 times the energy below at −z, the grid's depth's,
+    /// before session 37), and normals within 3° of −z against the truth.
+    #[test]
+    fn normals_by_a_pole_see_the_finer_maps_horizon() {
+        let (coarse_depth, depth) = (6u8, 8u8);
+        let omega = healpix::cell_solid_angle(depth);
+        // Lit where the centre is above; the equator's ring half lit.
+        let fine: Vec<f64> = (0..healpix::n_cells(depth))
+            .map(|i| descent::centre_weight(healpix::center(depth, i).unwrap().z) * omega)
+            .collect();
+        let coarse: Vec<f64> = fine.chunks(16).map(|c| c.iter().sum()).collect();
+        let energy = HemisphereEnergy::new(&coarse, coarse_depth, &fine, depth);
+        assert_eq!(energy.hot_cells(), 0);
+        // The truth: each depth-8 cell evenly lit, by 16 cells of depth 10.
+        let levels = pyramid(fine.iter().flat_map(|&e| [e / 16.0; 16]).collect());
+        let exact = HorizonDescent::new(&levels);
+        for n in [DVec3::Z, DVec3::NEG_Z] {
+            let (got, truth) = (energy.above(n), exact.above(n));
+            assert!(
+                (got - truth).abs() < 1e-12 * exact.total(),
+                "{n}: {got} vs {truth}"
+            );
+        }
+        let (mut tip, mut worst) = (0.0f64, 0.0f64);
+        for degrees in [0.1, 0.3, 0.7, 1.2, 2.0, 3.0] {
+            let alpha = f64::to_radians(degrees);
+            for k in 0..6 {
+                let phi = 0.4 + k as f64;
+                let n = DVec3::new(
+                    alpha.sin() * phi.cos(),
+                    alpha.sin() * phi.sin(),
+                    -alpha.cos(),
+                );
+                let error = (energy.above(n) / exact.above(n) - 1.0).abs();
+                if degrees < 1.0 {
+                    tip = tip.max(error);
+                } else {
+                    worst = worst.max(error);
+                }
+            }
+        }
+        println!("by −z: worst {tip:.3} within 1°, {worst:.3} from 1° to 3°");
+        assert!(tip < 0.06, "{tip}");
+        assert!(worst < 0.02, "{worst}");
     }
 
     #[test]
