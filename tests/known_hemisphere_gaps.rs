@@ -1,7 +1,9 @@
 //! Known problems, not yet fixed, written as the tests that will pass once
 //! they are (README, Status, "Known and not fixed"; found by a review in
 //! session 36). They are ignored so that CI stays meaningful; run them with
-//! `cargo test --release --test known_hemisphere_gaps -- --ignored`.
+//! `cargo test --release --test known_hemisphere_gaps -- --ignored`. The
+//! polyomino sampler's two, fixed in session 37, are now in
+//! `tests/hemisphere_cut_sun.rs`.
 //!
 //! The probe: 1024×512, black but for one pixel of 1e5 at (300, 160). For
 //! the normals below, the horizon passes through that pixel.
@@ -33,34 +35,6 @@ fn mean_count(sampler: &str, normal: Vec3, n: usize, calls: u64) -> f64 {
         total += out.len();
     }
     total as f64 / calls as f64
-}
-
-/// Part of the sun is above this horizon (7.8e-3 of its 3.13 by a
-/// whole-sphere estimate), but the hot spots' sum reads 0, so the call
-/// returns nothing and estimates 0.
-#[test]
-#[ignore = "known: the hot spots' ramp ends before the sun's cells leave the hemisphere"]
-fn polyomino_samples_a_sun_the_horizon_cuts() {
-    let count = mean_count(
-        "polyomino",
-        Vec3::new(-0.5726648, 0.5950004, 0.56394106),
-        16,
-        50,
-    );
-    assert!(count > 8.0, "{count} samples per call of 16");
-}
-
-/// Here the hot spots' sum is far too small: about 4,300 × n samples a call.
-#[test]
-#[ignore = "known: the hot spots' ramp ends before the sun's cells leave the hemisphere"]
-fn polyomino_keeps_its_count_near_n_when_the_horizon_cuts_a_sun() {
-    let count = mean_count(
-        "polyomino",
-        Vec3::new(-0.57253283, 0.595092, 0.5639785),
-        16,
-        20,
-    );
-    assert!(count < 32.0, "{count} samples per call of 16");
 }
 
 /// A quarter of the sun is above this horizon, but the warp's one midpoint
