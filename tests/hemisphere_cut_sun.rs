@@ -3,7 +3,10 @@
 //! unbiased. Session 36's review found the polyomino sampler returning no
 //! samples at one such normal and 4,337 × n at another (its hot spots' ramp
 //! ended before the sun's cells left the hemisphere); these tests failed
-//! then (0 and 69,394 samples for n = 16).
+//! then (0 and 69,394 samples for n = 16). The jitter and Sobol warps'
+//! `P(H)`, one midpoint latitude a row, put such a sun wholly above or
+//! below (0 samples with a quarter of it above); their test failed until
+//! the rows the horizon's ends cross a bright pixel in were made exact.
 
 use glam::{DVec3, Vec3};
 use polyomino::probe::{Probe, ProbeOptions};
@@ -118,4 +121,37 @@ fn polyomino_keeps_n_and_its_estimate_when_the_horizon_cuts_a_sun() {
         );
     }
     println!("worst count/n off by {worst_count:.4}");
+}
+
+/// The warps draw `n / P(H)` points on the sphere (at most
+/// `MAX_OVERSAMPLING` = 64 n) and keep those above, so the expected count
+/// is n wherever a 64th or more of the sun is above.
+#[test]
+fn jitter_and_sobol_keep_n_and_their_estimate_when_the_horizon_cuts_a_sun() {
+    let points = sun_points(400);
+    let sun = light_above(DVec3::Y, &points) + light_above(-DVec3::Y, &points);
+    let mut normals = cutting_normals();
+    // session 36's reproducer: a quarter of the sun above, P(H) was 0.
+    normals.push(Vec3::new(-0.36341152, 0.7495047, -0.5533307));
+    for sampler in ["jitter", "sobol"] {
+        for &normal in &normals {
+            let truth = light_above(normal.as_dvec3(), &points);
+            let (count, mean, se) = run(sampler, normal, 16, 200);
+            println!(
+                "{sampler} {normal}: share above {:.4}, count/n {count:.4}, \
+                 estimate {mean:.5} ± {se:.5}, truth {truth:.5}",
+                truth / sun
+            );
+            if truth > sun / 48.0 {
+                assert!(
+                    (count - 1.0).abs() < 0.05,
+                    "{sampler} {normal}: count/n {count}"
+                );
+            }
+            assert!(
+                (mean - truth).abs() < 4.0 * se + 2e-3 * truth + 1e-9,
+                "{sampler} {normal}: {mean} ± {se} vs {truth}"
+            );
+        }
+    }
 }

@@ -16,18 +16,27 @@
 //! the exactly uniform sphere (`z = 1 − 2ξ₂`, `φ = 2πξ₁`, pdf `1/4π`).
 //!
 //! **Hemisphere.** `P(H) = ∫_H pdf dω` is computed per call (and held for a
-//! `pdf` in the same hemisphere that follows on the thread) row by row: for
-//! each row, the part of the row above the horizon at the row's central
-//! latitude is one `u`-interval (closed form), whose probability is read off
-//! the row's conditional CDF exactly; only the variation of that interval
-//! within a row's height is approximated (midpoint rule in `v`, error
-//! O(1/h²)). The (at most two) rows holding the horizon's highest or lowest
-//! latitude, where the interval appears and the rule's integrand has a kink,
-//! are split there and each piece takes its own midpoint: for a vertical
-//! normal this is exact, even for a row whose centre lies on the horizon (a
-//! one-row probe, the middle row of an odd height), which the plain rule
-//! would count as wholly above or wholly below. Samplers draw points on the
-//! whole sphere and keep those above the horizon (see [`HemisphereDraw`]).
+//! `pdf` in the same hemisphere that follows on the thread) row by row: at
+//! a polar angle, the part of a row above the horizon is one `u`-interval
+//! (closed form), whose probability is read off the row's conditional CDF
+//! exactly; its variation over the row's height is integrated by the
+//! midpoint rule in `v`, one midpoint a row on probes of `ADAPTIVE_ROWS`
+//! (256) rows or more, on coarser ones a step per half column that the
+//! interval's ends move by across the row. The (at most two) rows holding
+//! the horizon's highest or lowest latitude, where the interval appears and
+//! the integrand has a square-root kink, are split there, each piece with
+//! its own midpoints: for a vertical normal this is exact, even for a row
+//! whose centre lies on the horizon (a one-row probe, the middle row of an
+//! odd height), which the plain rule would count as wholly above or wholly
+//! below. The rule can misjudge a pixel that the horizon enters during a
+//! row by as much as the pixel's probability: it put a lone bright pixel
+//! the horizon cut wholly above or wholly below (`P(H)` 0 with a quarter of
+//! a sun above). So the rows in which the interval's ends cross a large
+//! step in probability or enter a bright pixel are made exact, counting the
+//! pixels they enter by the share of their area above the horizon (module
+//! `hot`; to about 1e-5 of a sun the horizon cuts, tested). Samplers draw
+//! points on the whole sphere and keep those above the horizon (see
+//! [`HemisphereDraw`]).
 
 use crate::probe::Probe;
 use crate::sampler::Hemisphere;
@@ -38,9 +47,11 @@ use std::sync::Arc;
 
 mod horizon;
 use horizon::{
-    ADAPTIVE_ROWS, Horizon, MAX_ROW_STEPS, Part, SPLIT_ROW_STEPS, one_step_midpoint, row_edges,
+    ADAPTIVE_ROWS, Horizon, MAX_ROW_STEPS, Part, RowRule, one_step_midpoint, row_edges,
     turn_distance,
 };
+mod hot;
+use hot::{HotPixels, Thresholds};
 
 /// A piecewise-constant 1D distribution on `[0, 1)` with `n` equal bins.
 #[derive(Clone, Debug)]
@@ -124,6 +135,9 @@ enum Kind {
         /// here rather than per row of every hemisphere call (the `sin_cos`
         /// was about half of a call's time), with the same arithmetic.
         row_midpoints: Vec<(f64, f64)>,
+        /// The rows that `P(H)` makes exact where the horizon crosses them
+        /// (boxed: seven tables, which would make `Kind` large).
+        hot: Box<HotPixels>,
     },
 }
 
@@ -154,6 +168,13 @@ impl std::fmt::Debug for LatLongWarp {
 impl LatLongWarp {
     /// Builds the marginal and conditional CDFs of `L·sin θ`.
     pub fn new(probe: Arc<Probe>) -> Self {
+        let pixels = probe.width() * probe.height();
+        Self::with_thresholds(probe, Thresholds::for_pixels(pixels))
+    }
+
+    /// [`LatLongWarp::new`], with the thresholds at which `P(H)` makes a
+    /// row exact (see [`hot`]).
+    fn with_thresholds(probe: Arc<Probe>, thresholds: Thresholds) -> Self {
         let (w, h) = (probe.width(), probe.height());
         let lum = probe.luminances();
         let mut weights = vec![0.0f32; w * h];
@@ -194,6 +215,7 @@ impl LatLongWarp {
                 marginal: Distribution1D::new(&row_sums, total),
                 conditional,
                 norm: (w * h) as f64 / total,
+                hot: Box::new(HotPixels::new(&weights, w, h, total, thresholds)),
                 weights,
                 row_midpoints: (0..h)
                     .map(|j| {
@@ -286,6 +308,7 @@ impl LatLongWarp {
                 marginal,
                 conditional,
                 row_midpoints,
+                hot,
                 ..
             } => {
                 // The normal in the probe's unrotated frame.
@@ -305,6 +328,32 @@ impl LatLongWarp {
                 let lo = (FRAC_PI_2 - theta_n).abs();
                 let cuts = [lo, PI - lo];
                 let (w, h) = (self.probe.width() as f64, self.probe.height());
+                // The row's samples are uniform in v, hence in θ. A row
+                // holding a cut is split there, so that each piece lies on
+                // one side of it (for a vertical normal, wholly above or
+                // below: exact even for a one-row probe, whose centre is on
+                // the horizon). Elsewhere the midpoint rule, with (adaptive)
+                // a step per half column that the part's ends, at the row's
+                // edges, move by across the row (the fraction has a kink at
+                // each column edge they cross).
+                let rule_of = |j: usize, (t0, t1): (f64, f64), edges: Option<(Part, Part)>| {
+                    if cuts.iter().any(|&c| c > t0 && c < t1) {
+                        return RowRule::Split(cuts);
+                    }
+                    let steps = match edges {
+                        Some((Part::Between(a0, b0), Part::Between(a1, b1))) => {
+                            let moved = turn_distance(a0, a1).max(turn_distance(b0, b1));
+                            ((2.0 * w * moved).ceil() as usize).clamp(1, MAX_ROW_STEPS)
+                        }
+                        _ => 1,
+                    };
+                    if steps == 1 {
+                        let (sin, cos) = row_midpoints[j];
+                        RowRule::Midpoint { sin, cos }
+                    } else {
+                        RowRule::Steps(steps)
+                    }
+                };
                 let mut total = 0.0;
                 let mut top = if adaptive {
                     horizon.part(0.0)
@@ -327,42 +376,37 @@ impl LatLongWarp {
                     if pj <= 0.0 {
                         continue;
                     }
-                    // The row's samples are uniform in v, hence in θ. A row
-                    // holding a cut is split there, so that each piece lies
-                    // on one side of it (for a vertical normal, wholly above
-                    // or below: exact even for a one-row probe, whose centre
-                    // is on the horizon). Elsewhere the midpoint rule, with
-                    // a step per half column that the part's ends move by
-                    // across the row (the fraction has a kink at each
-                    // column edge they cross).
-                    let frac = if cuts.iter().any(|&c| c > t0 && c < t1) {
-                        let mut start = t0;
-                        let mut sum = 0.0;
-                        for end in cuts.into_iter().filter(|&c| c > t0 && c < t1).chain([t1]) {
-                            if end > start {
-                                sum += horizon.integral_above(row, start, end, SPLIT_ROW_STEPS);
-                                start = end;
-                            }
+                    let frac = match rule_of(j, (t0, t1), edges) {
+                        // The common case by hand: LLVM called the closure
+                        // instead of inlining it, 12 % more instructions.
+                        RowRule::Midpoint { sin, cos } => {
+                            (t1 - t0) * row.probability_of(horizon.part_at(sin, cos))
                         }
-                        sum
-                    } else {
-                        let steps = match edges {
-                            Some((Part::Between(a0, b0), Part::Between(a1, b1))) => {
-                                let moved = turn_distance(a0, a1).max(turn_distance(b0, b1));
-                                ((2.0 * w * moved).ceil() as usize).clamp(1, MAX_ROW_STEPS)
-                            }
-                            _ => 1,
-                        };
-                        if steps == 1 {
-                            // `integral_above` with one step, its sin_cos
-                            // tabulated.
-                            let (sin, cos) = row_midpoints[j];
-                            (t1 - t0) * horizon.fraction_above_at(row, sin, cos)
-                        } else {
-                            horizon.integral_above(row, t0, t1, steps)
-                        }
+                        rule => horizon.row_integral(rule, t0, t1, |part| row.probability_of(part)),
                     };
                     total += pj * frac / (t1 - t0);
+                }
+                // The rows in which the horizon's ends cross a step in
+                // probability or enter a bright pixel, made exact (see
+                // `hot`): a second pass, over those rows only, so that the
+                // first stays as it was.
+                if !hot.is_empty() {
+                    let sin_cos_phi0 = horizon.phi0.sin_cos();
+                    hot.for_each_made_exact(&horizon, sin_cos_phi0, |j, sines| {
+                        let pj = marginal.bin_probability(j);
+                        if pj <= 0.0 {
+                            return;
+                        }
+                        let (t0, t1) = row_edges(j, h);
+                        let edges = adaptive.then(|| (horizon.part(t0), horizon.part(t1)));
+                        let rule = rule_of(j, (t0, t1), edges);
+                        let row = (&conditional[j], pj);
+                        if let Some(correction) =
+                            hot.exact_correction(row, &horizon, sines, (t0, t1), rule)
+                        {
+                            total += pj * correction / (t1 - t0);
+                        }
+                    });
                 }
                 total.clamp(0.0, 1.0)
             }

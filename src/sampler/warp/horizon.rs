@@ -37,10 +37,13 @@ pub(super) const SPLIT_ROW_STEPS: usize = 16;
 pub(super) const MAX_ROW_STEPS: usize = 32;
 
 /// Probes with fewer rows than this take the adaptive midpoints of
-/// [`super::LatLongWarp::hemisphere_probability`]. On a finer probe they move
-/// P(H) by less than 1e-4 on the shipped probes (tested), and cost 5× per
-/// hemisphere call (jitter, n = 16 in a hemisphere: 127 µs against 25.6 µs
-/// before they were added, in a slower phase of the machine).
+/// [`super::LatLongWarp::hemisphere_probability`]. On a finer probe they cost
+/// 5× per hemisphere call (jitter, n = 16 in a hemisphere: 127 µs against
+/// 25.6 µs before they were added, in a slower phase of the machine), and
+/// move P(H) on the shipped probes by less than 1e-4 over the 64 normals of
+/// the test, by up to 1.4e-3 over 1024 others (the studio). A lone bright
+/// pixel the horizon cuts, which the one midpoint misjudged by up to all of
+/// its probability, is counted exactly either way (see `hot`).
 pub(super) const ADAPTIVE_ROWS: usize = 256;
 
 /// The part of a latitude circle above a horizon.
@@ -77,19 +80,51 @@ pub(super) fn turn_distance(a: f64, b: f64) -> f64 {
     d.min(1.0 - d)
 }
 
+/// The quadrature in `θ` that one row of the hemisphere probability takes.
+#[derive(Clone, Copy)]
+pub(super) enum RowRule {
+    /// One midpoint, whose `(sin θ, cos θ)` are given (tabulated).
+    Midpoint { sin: f64, cos: f64 },
+    /// This many equal midpoint steps over the row.
+    Steps(usize),
+    /// Split at those of the horizon's extreme polar angles that lie inside
+    /// the row, [`SPLIT_ROW_STEPS`] midpoints per piece.
+    Split([f64; 2]),
+}
+
 impl Horizon {
-    /// `∫ fraction_above dθ` over `[start, end]`, by the midpoint rule with
-    /// `steps` equal steps.
-    pub(super) fn integral_above(
+    /// `∫ f(part above at θ) dθ` over the row `[t0, t1]` by `rule`.
+    #[inline]
+    pub(super) fn row_integral(
         &self,
-        row: &Distribution1D,
-        start: f64,
-        end: f64,
-        steps: usize,
+        rule: RowRule,
+        t0: f64,
+        t1: f64,
+        f: impl Fn(Part) -> f64,
     ) -> f64 {
+        match rule {
+            RowRule::Midpoint { sin, cos } => (t1 - t0) * f(self.part_at(sin, cos)),
+            RowRule::Steps(steps) => self.integral_of(t0, t1, steps, &f),
+            RowRule::Split(cuts) => {
+                let mut start = t0;
+                let mut sum = 0.0;
+                for end in cuts.into_iter().filter(|&c| c > t0 && c < t1).chain([t1]) {
+                    if end > start {
+                        sum += self.integral_of(start, end, SPLIT_ROW_STEPS, &f);
+                        start = end;
+                    }
+                }
+                sum
+            }
+        }
+    }
+
+    /// `∫ f(part above at θ) dθ` over `[start, end]`, by the midpoint rule
+    /// with `steps` equal steps.
+    fn integral_of(&self, start: f64, end: f64, steps: usize, f: &impl Fn(Part) -> f64) -> f64 {
         let step = (end - start) / steps as f64;
         (0..steps)
-            .map(|k| step * self.fraction_above(row, start + (k as f64 + 0.5) * step))
+            .map(|k| step * f(self.part(start + (k as f64 + 0.5) * step)))
             .sum()
     }
 
@@ -121,22 +156,16 @@ impl Horizon {
             Part::Between(ua, ub)
         }
     }
+}
 
-    /// The probability, under the row's conditional distribution `row`, of
-    /// the part of the latitude circle at polar angle `theta` above the
-    /// horizon.
-    pub(super) fn fraction_above(&self, row: &Distribution1D, theta: f64) -> f64 {
-        let (sin, cos) = theta.sin_cos();
-        self.fraction_above_at(row, sin, cos)
-    }
-
-    /// [`Horizon::fraction_above`] given the polar angle's sine and cosine.
+impl Distribution1D {
+    /// The probability of a part of the latitude circle.
     #[inline]
-    pub(super) fn fraction_above_at(&self, row: &Distribution1D, sin: f64, cos: f64) -> f64 {
-        match self.part_at(sin, cos) {
+    pub(super) fn probability_of(&self, part: Part) -> f64 {
+        match part {
             Part::All => 1.0,
             Part::Nothing => 0.0,
-            Part::Between(ua, ub) => row.interval(ua, ub),
+            Part::Between(ua, ub) => self.interval(ua, ub),
         }
     }
 }
