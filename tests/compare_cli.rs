@@ -423,11 +423,13 @@ fn replot_redraws_the_plots_from_the_csv_alone() {
     );
 }
 
-/// A render whose radiance overflows f32 (a sky of 3e38, four samples a
-/// pixel) has no finite error: the run stops with exit 1 naming the render,
-/// rather than writing a `results.csv` row that `--replot` would refuse.
+/// A sky of 3e38, near f32's largest value, four samples a pixel: every
+/// pixel of the render and of the reference is exactly that radiance, so
+/// the error is 0. Until session 38 the film summed in f32 (the render's
+/// pixels infinite) and so did the reference's mean of its halves, and the
+/// run stopped with exit 1 on a non-finite error.
 #[test]
-fn a_render_with_an_overflowing_error_stops_the_run() {
+fn a_sky_near_f32s_largest_value_compares_with_no_error() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("bright.toml");
     std::fs::write(
@@ -450,11 +452,15 @@ fn a_render_with_an_overflowing_error_stops_the_run() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("jitter render at 4 spp"),
-        "{}",
-        stderr(&o)
-    );
-    assert!(!out.join("results.csv").exists());
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let row = csv.lines().nth(1).expect("one result row");
+    println!("{}\n{row}", csv.lines().next().unwrap());
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let fields: Vec<&str> = row.split(',').collect();
+    let rmse = header
+        .iter()
+        .position(|&h| h == "rmse")
+        .expect("an rmse column");
+    assert_eq!(fields[rmse].parse::<f64>().unwrap(), 0.0, "{row}");
 }

@@ -174,6 +174,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             format!(", {} non-finite samples dropped", stats.nonfinite_samples)
         } else {
             String::new()
+        } + &if stats.saturated_pixels > 0 {
+            format!(
+                ", {} pixels past f32's range saturated",
+                stats.saturated_pixels
+            )
+        } else {
+            String::new()
         },
         args.out.display(),
         args.png.display(),

@@ -57,7 +57,7 @@ use crate::render::rng::{sample_rng, uniform_f32};
 use crate::render::robust::offset_ray_origin;
 use crate::render::scene::Scene;
 use crate::sampler::{EnvSample, EnvSampler, Hemisphere, SampleError};
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use std::sync::Mutex;
 
@@ -128,6 +128,9 @@ pub struct RenderStats {
     pub camera_misses: u64,
     /// Path samples discarded for a NaN or infinite value.
     pub nonfinite_samples: u64,
+    /// Pixels whose mean, past f32's range, was stored as f32's largest
+    /// value (a channel past it saturates; the others keep their values).
+    pub saturated_pixels: u64,
 }
 
 impl RenderStats {
@@ -146,6 +149,7 @@ impl RenderStats {
         self.shadow_skipped += o.shadow_skipped;
         self.camera_misses += o.camera_misses;
         self.nonfinite_samples += o.nonfinite_samples;
+        self.saturated_pixels += o.saturated_pixels;
         self
     }
 }
@@ -207,7 +211,7 @@ impl Tracer<'_> {
         sample: u32,
         buf: &mut Vec<EnvSample>,
         st: &mut RenderStats,
-    ) -> Result<Vec3, SampleError> {
+    ) -> Result<DVec3, SampleError> {
         let scene = self.scene;
         let pixel = u64::from(y) * u64::from(scene.width) + u64::from(x);
         let mut rng = sample_rng(self.settings.seed, pixel, u64::from(sample));
@@ -222,7 +226,9 @@ impl Tracer<'_> {
         let k = self.settings.env_samples as usize;
         let k_f = k as f32;
         let mut beta = Vec3::ONE;
-        let mut radiance = Vec3::ZERO;
+        // In f64, as the pixel's sum is: a sky near f32's largest value sums
+        // past it over a vertex's few samples.
+        let mut radiance = DVec3::ZERO;
         // The sampling domain (hemisphere or whole sphere) and BSDF density
         // of the vertex that shot `dir`.
         let mut previous: Option<(Option<Hemisphere>, f32)> = None;
@@ -240,7 +246,7 @@ impl Tracer<'_> {
                 match previous {
                     None => {
                         st.camera_misses += 1;
-                        radiance += self.env.eval(dir);
+                        radiance += self.env.eval(dir).as_dvec3();
                     }
                     Some((domain, p_bsdf)) => {
                         let w = match strategy {
@@ -251,7 +257,8 @@ impl Tracer<'_> {
                             Strategy::EnvOnly => 0.0,
                         };
                         if w > 0.0 {
-                            radiance += beta * self.env.eval(dir) * w;
+                            radiance +=
+                                beta.as_dvec3() * self.env.eval(dir).as_dvec3() * f64::from(w);
                         }
                     }
                 }
@@ -287,7 +294,7 @@ impl Tracer<'_> {
             };
             let material = geometry.materials[shading.material as usize];
             if material.is_emissive() {
-                radiance += beta * material.emission;
+                radiance += beta.as_dvec3() * material.emission.as_dvec3();
             }
             if depth >= self.max_depth || material.is_black() {
                 break;
@@ -319,8 +326,11 @@ impl Tracer<'_> {
                         Strategy::Mis => power_heuristic(k_f * s.pdf, p_bsdf),
                         _ => 1.0,
                     };
-                    let contribution = beta * f * s.radiance * (cos * s.weight * w);
-                    if contribution == Vec3::ZERO || !contribution.is_finite() {
+                    // f64: near f32's largest radiance the product can pass it.
+                    let contribution = (beta * f).as_dvec3()
+                        * s.radiance.as_dvec3()
+                        * f64::from(cos * s.weight * w);
+                    if contribution == DVec3::ZERO || !contribution.is_finite() {
                         st.shadow_skipped += 1;
                         continue;
                     }
@@ -427,7 +437,7 @@ pub fn render(
         .flat_map(|ty| (0..tiles_x).map(move |tx| (tx, ty)))
         .collect();
     progress.set_length(tiles.len() as u64);
-    let inv_spp = 1.0 / settings.spp as f32;
+    let inv_spp = 1.0 / f64::from(settings.spp);
     let stats = tiles
         .par_iter()
         .map(|&(tx, ty)| {
@@ -438,7 +448,9 @@ pub fn render(
             let mut pixels = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
             for y in y0..y1 {
                 for x in x0..x1 {
-                    let mut sum = Vec3::ZERO;
+                    // Summed in f64, so that a mean within f32's range is
+                    // stored as it is, however large the sum.
+                    let mut sum = DVec3::ZERO;
                     for s in 0..settings.spp {
                         let l = tracer.radiance(x, y, s, &mut buf, &mut stats)?;
                         if l.is_finite() {
@@ -448,7 +460,12 @@ pub fn render(
                         }
                     }
                     stats.samples += u64::from(settings.spp);
-                    pixels.push(sum * inv_spp);
+                    let mean = sum * inv_spp;
+                    let stored = mean.min(DVec3::splat(f64::from(f32::MAX)));
+                    if stored != mean {
+                        stats.saturated_pixels += 1;
+                    }
+                    pixels.push(stored.as_vec3());
                 }
             }
             // A poisoned lock means another tile panicked; its rows are

@@ -234,10 +234,12 @@ pub struct Reference {
 impl Reference {
     /// The reference of halves `a` and `b`, of `spp` samples per pixel each.
     pub fn from_halves(a: &Image, b: &Image, spp: [u32; 2]) -> Self {
-        let (ca, cb) = (spp[0] as f32, spp[1] as f32);
+        // In f64: the f32 sum passes f32's range for halves near its
+        // largest value, whose mean does not.
+        let (ca, cb) = (f64::from(spp[0]), f64::from(spp[1]));
         let mut image = a.clone();
         for (m, q) in image.pixels.iter_mut().zip(&b.pixels) {
-            *m = (*m * ca + *q * cb) / (ca + cb);
+            *m = ((m.as_dvec3() * ca + q.as_dvec3() * cb) / (ca + cb)).as_vec3();
         }
         Self {
             noise: ReferenceNoise::from_halves(a, spp[0], b, spp[1]),
