@@ -240,18 +240,20 @@ impl CellShape {
     /// The share of the cell's area above the horizon of the unit normal `n`.
     pub fn share_above(&self, n: DVec3) -> f64 {
         let dot = n.dot(self.centre);
-        let fan = match &self.model {
-            Model::Parallelogram { ex, ey } => {
-                return parallelogram_share_above(dot + self.lift, n.dot(*ex), n.dot(*ey));
-            }
-            Model::Fan(fan) => fan,
-        };
+        // Most cells of a hot cell the horizon crosses are wholly on one
+        // side of it.
         if dot > self.sin_reach {
             return 1.0;
         }
         if dot < -self.sin_reach {
             return 0.0;
         }
+        let fan = match &self.model {
+            Model::Parallelogram { ex, ey } => {
+                return parallelogram_share_above(dot + self.lift, n.dot(*ex), n.dot(*ey));
+            }
+            Model::Fan(fan) => fan,
+        };
         let centre = dot + self.lift;
         let Some(&(last, _)) = fan.last() else {
             return 0.0;
