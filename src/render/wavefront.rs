@@ -177,7 +177,9 @@ const COLOUR_KEYS: [&str; 4] = ["Ka", "Kd", "Ks", "Ke"];
 fn normalise_colours(text: &str) -> Result<String, String> {
     let mut out = String::with_capacity(text.len() + 64);
     for (number, line) in text.lines().enumerate() {
-        let mut words = line.split_whitespace();
+        // A comment is not a value (`Kd 0.8 # grey` is one value).
+        let statement = line.split('#').next().unwrap_or_default();
+        let mut words = statement.split_whitespace();
         match words.next() {
             Some(key) if COLOUR_KEYS.contains(&key) => {
                 let values: Vec<&str> = words.collect();
@@ -191,7 +193,7 @@ fn normalise_colours(text: &str) -> Result<String, String> {
                     [v] => {
                         out.push_str(&format!("{key} {v} {v} {v}"));
                     }
-                    [_, _, _, ..] => out.push_str(line),
+                    [_, _, _, ..] => out.push_str(statement),
                     _ => {
                         return Err(format!(
                             "line {}: `{key}` takes 1 or 3 numbers, found {}",
@@ -270,11 +272,26 @@ pub fn material(m: &tobj::Material) -> (Material, Vec<String>) {
         })
         .collect();
     other.sort_unstable();
-    maps.extend(other);
+    let is_map = |key: &str| other.contains(&key);
+    // The rest of what tobj did not read (`Tr` is read above).
+    let mut unread: Vec<&str> = m
+        .unknown_param
+        .keys()
+        .map(String::as_str)
+        .filter(|&key| key != "Tr" && !is_map(key))
+        .collect();
+    unread.sort_unstable();
+    maps.extend(other.iter().copied());
     if !maps.is_empty() {
         notes.push(format!(
             "texture maps are ignored ({}): its constant colours are used",
             maps.join(", ")
+        ));
+    }
+    if !unread.is_empty() {
+        notes.push(format!(
+            "statements the renderer does not read are ignored: {}",
+            unread.join(", ")
         ));
     }
     let ke = m.emissive.map_or(Vec3::ZERO, Vec3::from);
@@ -310,6 +327,36 @@ mod tests {
         assert_eq!(m.ambient, Some([0.0; 3]));
         let m = only_material("newmtl a\r\n  Kd   0.25 0.5 0.75  \r\n");
         assert_eq!(m.diffuse, Some([0.25, 0.5, 0.75]));
+    }
+
+    /// A comment after a colour's values is not one of them: `Kd 0.8 #
+    /// grey` is grey 0.8 (it was read as three values, `0.8 # grey`, which
+    /// tobj refused, and the whole library fell back to the default).
+    #[test]
+    fn a_comment_after_a_colour_is_not_a_value() {
+        let m = only_material("newmtl a\nKd 0.8 # grey\nKs 0.1 0.2 0.3 # three\nKe 2#lamp\n");
+        assert_eq!(m.diffuse, Some([0.8; 3]));
+        assert_eq!(m.specular, Some([0.1, 0.2, 0.3]));
+        assert_eq!(m.emissive, Some([2.0; 3]));
+        let file = parse(QUAD, "newmtl a\nKd # none\n").unwrap();
+        let err = file.materials.unwrap_err();
+        assert!(
+            err.starts_with("m.mtl: line 2: `Kd` takes 1 or 3 numbers, found 0"),
+            "{err}"
+        );
+    }
+
+    /// Statements the renderer does not read are noted, so that a
+    /// misspelt key (`kd` for `Kd`) does not silently leave the default.
+    #[test]
+    fn unread_statements_are_noted() {
+        let (m, notes) = material(&only_material("newmtl a\nkd 0.8 0.2 0.1\nPm 1\nKs 0.5\n"));
+        assert_eq!(m.diffuse, Vec3::ZERO, "no Kd, and a highlight: no diffuse");
+        assert_eq!(
+            notes,
+            ["statements the renderer does not read are ignored: Pm, kd"],
+            "{notes:?}"
+        );
     }
 
     /// Colours tobj cannot read are errors that name the library and line.
