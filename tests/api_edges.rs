@@ -506,6 +506,58 @@ fn a_rotated_probe_looks_up_directions_near_f32_max() {
     }
 }
 
+/// A direction whose components are subnormal is still its direction on a
+/// rotated probe and for a hemisphere: the f32 rotation and dot product
+/// rounded its components to a few multiples of the smallest subnormal
+/// (4.9° off for (4, 0, 6) × 2^-149 at 37°), and `contains` read
+/// `(2^-149, 0, 0)` as below a horizon whose normal has x = 0.4 (session
+/// 38's review).
+#[test]
+fn a_rotated_probe_looks_up_subnormal_directions() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/probes/courtyard-512.hdr");
+    let probe = Arc::new(Probe::load(path, ProbeOptions::new().rotation_degrees(37.0)).unwrap());
+    let mut rng = Pcg64Mcg::seed_from_u64(29);
+    // Integer components below 2^20, and the same times 2^-149: exact
+    // subnormals, the same direction.
+    let tiny = 2f32.powi(-149);
+    let mut pair = || {
+        let mut k = || uniform(&mut rng, -1e6, 1e6).round();
+        let d = Vec3::new(k(), k(), k());
+        (d, d * tiny)
+    };
+    for _ in 0..500 {
+        let (d, e) = pair();
+        if d == Vec3::ZERO {
+            continue;
+        }
+        assert_eq!(e / tiny, d, "exact");
+        assert_eq!(probe.eval(e), probe.eval(d), "{d} × 2^-149");
+        assert_eq!(probe.direction_to_uv(e), probe.direction_to_uv(d), "{d}");
+        assert_eq!(probe.pixel_of(e), probe.pixel_of(d), "{d}");
+    }
+    let (d, e) = (Vec3::new(4.0, 0.0, 6.0), Vec3::new(4.0, 0.0, 6.0) * tiny);
+    assert_eq!(probe.pixel_of(e), probe.pixel_of(d));
+    let hemisphere = Hemisphere::new(Vec3::new(0.4, 0.9165, 0.0)).unwrap();
+    assert!(hemisphere.contains(Vec3::X * tiny));
+    assert!(!hemisphere.contains(-Vec3::X * tiny));
+    for &name in SAMPLER_NAMES {
+        let s = build(name, probe.clone()).unwrap();
+        for _ in 0..50 {
+            let (d, e) = pair();
+            if d == Vec3::ZERO {
+                continue;
+            }
+            assert_eq!(s.eval(e), s.eval(d), "{name}: {d} × 2^-149");
+            assert_eq!(s.pdf(e, None), s.pdf(d, None), "{name}: {d} × 2^-149");
+            assert_eq!(
+                s.pdf(e, Some(hemisphere)),
+                s.pdf(d, Some(hemisphere)),
+                "{name}: {d} × 2^-149 in a hemisphere"
+            );
+        }
+    }
+}
+
 /// The planar sampler's `Debug` names its image's size and options, not
 /// the 1×1 probe its sphere sampler holds in place of one.
 #[test]

@@ -63,6 +63,30 @@ pub fn is_direction(direction: Vec3) -> bool {
     direction.is_finite() && direction != Vec3::ZERO
 }
 
+/// `direction` times a power of two (exact: the same direction) that
+/// brings its largest component within `[2^-64, 2^64]`, so that f32
+/// arithmetic on it (a rotation, a dot product) neither overflows nor
+/// rounds subnormal components to a few multiples of the smallest one;
+/// unchanged if it is zero or not finite, or already in range.
+#[inline]
+pub fn in_unit_range(direction: Vec3) -> Vec3 {
+    const LOW: f32 = 5.421_011e-20; // 2^-64
+    const HIGH: f32 = 1.844_674_4e19; // 2^64
+    let largest = direction.abs().max_element();
+    if (LOW..=HIGH).contains(&largest) || !largest.is_finite() || largest == 0.0 {
+        return direction;
+    }
+    if largest > HIGH {
+        return direction * LOW;
+    }
+    // At least 2^-149: two steps at most.
+    let mut scaled = direction * HIGH;
+    if scaled.abs().max_element() < LOW {
+        scaled *= HIGH;
+    }
+    scaled
+}
+
 /// The HEALPix-frame vector (z polar) of a world direction (+Y up).
 pub fn world_to_healpix(world: Vec3) -> DVec3 {
     let w = world.as_dvec3();
@@ -136,6 +160,47 @@ impl RotationY {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Into range by an exact power of two; in range, zero and non-finite
+    /// unchanged.
+    #[test]
+    fn in_unit_range_scales_by_a_power_of_two() {
+        let tiny = f32::from_bits(1);
+        for d in [
+            Vec3::new(4.0, 0.0, -6.0) * tiny,
+            Vec3::new(tiny, 0.0, 0.0),
+            Vec3::new(1e-30, -3e-31, 0.0),
+            Vec3::new(f32::MAX, -f32::MAX, 1.0),
+            Vec3::new(3e25, 1.0, -2e20),
+        ] {
+            let r = in_unit_range(d);
+            let largest = r.abs().max_element();
+            assert!(
+                (2f32.powi(-64)..=2f32.powi(64)).contains(&largest),
+                "{d} → {r}"
+            );
+            let scale = f64::from(largest) / f64::from(d.abs().max_element());
+            assert_eq!(scale.log2().fract(), 0.0, "a power of two: {scale}");
+            // Each component scaled exactly, but for those that underflow.
+            for (a, b) in d.to_array().into_iter().zip(r.to_array()) {
+                let exact = f64::from(a) * scale;
+                if exact == 0.0 || exact.abs() >= f64::from(f32::MIN_POSITIVE) {
+                    assert_eq!(exact, f64::from(b), "{d} → {r}");
+                }
+            }
+        }
+        for d in [
+            Vec3::ONE,
+            Vec3::ZERO,
+            Vec3::new(f32::NAN, 1.0, 0.0),
+            Vec3::INFINITY,
+        ] {
+            assert_eq!(
+                in_unit_range(d).to_array().map(f32::to_bits),
+                d.to_array().map(f32::to_bits)
+            );
+        }
+    }
 
     #[test]
     fn row_zero_is_up_and_u_zero_is_minus_z() {

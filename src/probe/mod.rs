@@ -347,17 +347,14 @@ impl Probe {
 
     /// A world direction (of any length) in the probe's unrotated frame,
     /// for lookups: the f32 rotation of a direction whose components are
-    /// near `f32::MAX` can overflow, so such a one is first scaled by 2^-64
-    /// (exact, so it is the direction it was, and rotates to the same
-    /// direction as any power-of-two multiple of it).
+    /// near `f32::MAX` can overflow, and of one whose components are
+    /// subnormal rounds them off its direction (4.9° for (4, 0, 6) × 2^-149
+    /// at 37°), so it is first scaled by a power of two into range
+    /// ([`convention::in_unit_range`]: exact, so it is the direction it was,
+    /// and rotates to the same direction as any power-of-two multiple of it).
     #[inline]
     fn unrotated(&self, direction: Vec3) -> Vec3 {
-        let unrotated = self.rotation.invert(direction);
-        if unrotated.is_finite() || !is_direction(direction) {
-            unrotated
-        } else {
-            self.rotation.invert(direction * 2f32.powi(-64))
-        }
+        self.rotation.invert(convention::in_unit_range(direction))
     }
 
     /// The pixel `(i, j)` containing a world direction: the pixel of its

@@ -50,9 +50,14 @@ impl Hemisphere {
     /// Whether `direction` (of any length) lies strictly above the
     /// horizon. Never for a direction with a NaN or infinite component,
     /// whose dot product with the normal may still be positive (`(∞, 0, 0)`
-    /// with normal `+X`), nor for zero.
+    /// with normal `+X`), nor for zero. (Scaled into range first: the dot
+    /// product of subnormal components rounds to 0.)
     pub fn contains(self, direction: Vec3) -> bool {
-        direction.is_finite() && self.normal.dot(direction) > 0.0
+        direction.is_finite()
+            && self
+                .normal
+                .dot(crate::probe::convention::in_unit_range(direction))
+                > 0.0
     }
 }
 
