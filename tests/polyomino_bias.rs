@@ -152,3 +152,54 @@ fn systematic_estimates_are_unbiased_for_the_courtyard_integrands() {
 fn systematic_estimates_are_unbiased_for_the_sunset_integrands() {
     sunset_integrands_are_unbiased(Acceptance::Systematic);
 }
+
+/// The 14 directions where 3 or 4 HEALPix base faces meet (the world's
+/// ±Y poles, 4 on the equator, 8 at y = ±2/3), where the tiling's seed
+/// patches meet at their corners.
+fn face_vertices() -> Vec<DVec3> {
+    use std::f64::consts::FRAC_PI_2;
+    let mut v = vec![DVec3::Y, -DVec3::Y];
+    // HEALPix (x, y, z) is the world's (z, x, y); φ = atan2(world x, world z).
+    let at = |z: f64, phi: f64| {
+        let r = (1.0 - z * z).sqrt();
+        DVec3::new(r * phi.sin(), z, r * phi.cos())
+    };
+    for k in 0..4 {
+        let phi = k as f64 * FRAC_PI_2;
+        v.push(at(0.0, phi + FRAC_PI_2 / 2.0));
+        v.push(at(2.0 / 3.0, phi));
+        v.push(at(-2.0 / 3.0, phi));
+    }
+    v
+}
+
+/// Density placement on a constant sky at the face vertices: a Phong lobe
+/// (k = 50, about 8° wide, narrower than the pieces at n = 64) centred on
+/// each vertex, estimated within 4 standard errors. The tabulated
+/// placements fail this (README, Status: −26 % at +Y for n = 64, −8 % for
+/// n = 256, holes in their mean density there).
+#[test]
+fn density_placement_is_unbiased_at_the_face_vertices() {
+    let probe = std::sync::Arc::new(Probe::constant(64, 32, Vec3::ONE).unwrap());
+    let k = 50.0;
+    let truth = std::f64::consts::TAU / (k + 1.0);
+    for acceptance in [Acceptance::Threshold, Acceptance::Systematic] {
+        let (s, _) = sampler_with(&probe, Placement::Density, acceptance);
+        for n in [64usize, 256] {
+            let mut worst = 0.0f64;
+            for axis in face_vertices() {
+                let f = move |e: &EnvSample| e.direction.as_dvec3().dot(axis).max(0.0).powf(k);
+                let (mean, se) = estimate(&s, n, None, 3000, &f);
+                let bias = (mean - truth) / truth;
+                worst = worst.max(bias.abs() / (se / truth));
+                assert!(
+                    (mean - truth).abs() < 4.0 * se,
+                    "{acceptance:?}, n = {n}, lobe at {axis}: bias {:+.2}% ± {:.2}%",
+                    100.0 * bias,
+                    100.0 * se / truth
+                );
+            }
+            println!("{acceptance:?}, n = {n}: worst |bias| {worst:.2} standard errors");
+        }
+    }
+}

@@ -74,10 +74,12 @@ pub struct EnvSample {
     ///
     /// One exception: the polyomino sampler's tabulated placements
     /// (`polyomino-tabulated`, and `polyomino-hybrid` where it uses the
-    /// table) put a point at a fixed position inside its pentomino, so
-    /// their density is the importance's only on average over the
-    /// randomisation, up to the quadrature bias README measures; `pdf` is
-    /// the importance density there, and `weight` is not `1 / (n · pdf)`.
+    /// table) put a point at a fixed position inside its pentomino, one of
+    /// finitely many layouts per face, so even averaged over the
+    /// randomisation their density is not the importance's: it is lumpy at
+    /// the pieces' scale, with holes at the face vertices and the poles
+    /// (README measures the bias); `pdf` is the importance density there,
+    /// and `weight` is not `1 / (n · pdf)`.
     pub pdf: f32,
     /// Estimator weight: `Σ weight · f(direction)` over one call estimates
     /// `∫ f dω` over the sampled domain. For an i.i.d. sampler it is
