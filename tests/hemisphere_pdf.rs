@@ -187,6 +187,30 @@ fn hemisphere_pdf_integrates_to_one_on_coarse_probes() {
     }
 }
 
+/// A real probe's map built coarser than the hemisphere grid's depth 7 (as
+/// the library allows): the hemisphere pdf integrates to 1 within 0.2 %.
+/// The grid's nodes were taken at the map's own depth, and read 0.9506 to
+/// 1.1539 at depths 0 to 2, 0.9901 at 3 and 1.0031 at 4 (session 38's
+/// review; the map's cells are now spread evenly over depth 7's).
+#[test]
+fn hemisphere_pdf_integrates_to_one_on_maps_coarser_than_the_grid() {
+    use polyomino::importance::ImportanceMap;
+    use polyomino::sampler::polyomino::PolyominoOptions;
+    let probe = load("courtyard-512.hdr");
+    for depth in 0..=4u8 {
+        let map = ImportanceMap::build_at_depth(&probe, depth);
+        let s = PolyominoSampler::new(probe.clone(), &map, PolyominoOptions::new());
+        for normal in [[0.2f32, 0.3, -0.9], [1.0, 1.0, 1.0], [0.0, -1.0, 0.01]] {
+            let hemisphere = Hemisphere::new(Vec3::from(normal)).unwrap();
+            let half = pdf_integral(&s, 9, Some(hemisphere));
+            assert!(
+                (half - 1.0).abs() < 2e-3,
+                "map depth {depth}, {normal:?}: {half}"
+            );
+        }
+    }
+}
+
 /// With constant radiance every warp-based sampler's density is uniform in
 /// `(u, v)`, so each pole's hemisphere has probability exactly ½: the
 /// restricted pdf is twice the sphere's, and sampling serves about `n`.

@@ -178,6 +178,17 @@ pub struct PolyominoSampler {
     cell_alias: [OnceLock<LatticeCellAlias>; ALIAS_LEVEL as usize + 1],
 }
 
+/// The cell energies `level` of depth `depth` (nested order) at the finer
+/// depth `finer`, each cell's spread evenly over its descendants.
+fn spread_evenly(level: &[f64], depth: u8, finer: u8) -> Vec<f64> {
+    let shift = 2 * u32::from(finer - depth);
+    let share = 1.0 / f64::from(1u32 << shift);
+    level
+        .iter()
+        .flat_map(|&e| std::iter::repeat_n(e * share, 1 << shift))
+        .collect()
+}
+
 impl PolyominoSampler {
     /// Builds the sampler from a probe and its importance map. A map with no
     /// energy (an all-black probe) samples uniformly.
@@ -190,19 +201,31 @@ impl PolyominoSampler {
             let level = map.level(depth);
             FaceSat::from_cell_energies(depth, |i| level[i as usize])
         };
-        let hemisphere = {
-            let coarse_depth = HEMISPHERE_CELL_DEPTH.min(depth);
-            if uniform {
-                // Energy ∝ solid angle, which has no hot spots.
-                Self::uniform_hemisphere(depth)
-            } else {
-                HemisphereEnergy::new(
-                    map.level(coarse_depth),
-                    coarse_depth,
-                    map.level(depth),
-                    depth,
-                )
-            }
+        let hemisphere = if uniform {
+            // Energy ∝ solid angle, which has no hot spots.
+            Self::uniform_hemisphere(depth)
+        } else if depth < HEMISPHERE_CELL_DEPTH {
+            // A map coarser than the grid's cells: its cells' energies
+            // spread evenly over their cells of the grid's depth, which is
+            // the sampler's density, so that the grid and the hot spots
+            // count what is above of each coarse cell as finely as on any
+            // map. Taken at the map's own depth, the grid's nodes read a
+            // depth-1 map's hemispheres up to 15 % off (session 38's
+            // review).
+            let refined = spread_evenly(map.level(depth), depth, HEMISPHERE_CELL_DEPTH);
+            HemisphereEnergy::new(
+                &refined,
+                HEMISPHERE_CELL_DEPTH,
+                &refined,
+                HEMISPHERE_CELL_DEPTH,
+            )
+        } else {
+            HemisphereEnergy::new(
+                map.level(HEMISPHERE_CELL_DEPTH),
+                HEMISPHERE_CELL_DEPTH,
+                map.level(depth),
+                depth,
+            )
         };
         Self::from_tables(probe, sat, hemisphere, options)
     }
@@ -210,10 +233,10 @@ impl PolyominoSampler {
     /// The hemisphere energy of a map whose energy is solid angle (no hot
     /// spots), at `depth`: a black probe's, and the planar sampler's.
     fn uniform_hemisphere(depth: u8) -> HemisphereEnergy {
-        let coarse_depth = HEMISPHERE_CELL_DEPTH.min(depth);
+        let coarse_depth = HEMISPHERE_CELL_DEPTH;
         let level =
             vec![healpix::cell_solid_angle(coarse_depth); healpix::n_cells(coarse_depth) as usize];
-        HemisphereEnergy::new(&level, coarse_depth, &[], depth)
+        HemisphereEnergy::new(&level, coarse_depth, &[], depth.max(coarse_depth))
     }
 
     /// The sampler over the summed-area tables `sat` (whose energy is the
