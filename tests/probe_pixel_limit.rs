@@ -130,3 +130,44 @@ fn from_pixels_keeps_the_same_limit() {
     );
     Probe::from_pixels(8, 4, rgb, ProbeOptions::new().max_pixels(32)).unwrap();
 }
+
+/// A probe one pixel wide and very tall is within the pixel limit but not
+/// a light probe: the importance build keeps a table per pixel row (about
+/// 140 bytes), so a 341-byte EXR whose display window was 1 × 2^26 pixels
+/// made a `polyomino sample` abort for lack of memory (session 38's CLI
+/// review). A side past `MAX_PROBE_SIDE` is refused from the header.
+#[test]
+fn a_side_past_the_limit_is_refused_from_the_header() {
+    use polyomino::probe::MAX_PROBE_SIDE;
+    let dir = tempfile::tempdir().unwrap();
+    for (display, refused) in [
+        ((1, MAX_PROBE_SIDE + 1), true),
+        ((MAX_PROBE_SIDE + 1, 1), true),
+        ((2, MAX_PROBE_SIDE), false),
+    ] {
+        let path = dir.path().join("long.exr");
+        write_exr(&path, (1, 1), display);
+        match Probe::load(&path, ProbeOptions::default()) {
+            Ok(p) => {
+                assert!(!refused, "{display:?} loaded");
+                assert_eq!((p.width(), p.height()), display);
+            }
+            Err(err) => {
+                let msg = err.to_string();
+                assert!(refused, "{display:?}: {msg}");
+                assert!(
+                    msg.contains("long.exr")
+                        && msg.contains("display window")
+                        && msg.contains(&MAX_PROBE_SIDE.to_string()),
+                    "{msg}"
+                );
+            }
+        }
+    }
+    let err = Probe::constant(1, MAX_PROBE_SIDE + 1, glam::Vec3::ONE).unwrap_err();
+    assert!(
+        err.to_string().contains(&MAX_PROBE_SIDE.to_string()),
+        "{err}"
+    );
+    Probe::constant(MAX_PROBE_SIDE, 1, glam::Vec3::ONE).unwrap();
+}

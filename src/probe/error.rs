@@ -52,6 +52,15 @@ pub enum ProbeError {
         height: usize,
         max: usize,
     },
+    /// A side exceeds [`MAX_PROBE_SIDE`](super::MAX_PROBE_SIDE). From
+    /// `from_pixels` and `constant`; a file is
+    /// [`ProbeError::UnsupportedFormat`], naming the file and its size.
+    #[error("probe of {width}×{height} pixels has a side longer than the limit of {max_side}")]
+    TooLong {
+        width: usize,
+        height: usize,
+        max_side: usize,
+    },
     /// `from_pixels` got a pixel count that does not match its size.
     #[error("probe of {width}×{height} needs {expected} pixels, got {got}")]
     PixelCount {

@@ -54,6 +54,14 @@ fn check_sizes(meta: &MetaData, max_pixels: usize) -> Result<(), String> {
                     size.height()
                 ));
             }
+            if size.width().max(size.height()) > super::MAX_PROBE_SIDE {
+                return Err(format!(
+                    "its header claims a {what} of {}×{} pixels, a side longer than the limit of {}",
+                    size.width(),
+                    size.height(),
+                    super::MAX_PROBE_SIDE
+                ));
+            }
         }
         let pixels = header.layer_size.width() * header.layer_size.height();
         samples = samples.saturating_add(pixels.saturating_mul(header.channels.list.len()));

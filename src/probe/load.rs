@@ -63,6 +63,13 @@ fn read_up_to(reader: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> 
 /// lower limit ([`crate::probe::ProbeOptions::max_pixels`]).
 pub const MAX_PROBE_PIXELS: usize = 1 << 28;
 
+/// The longest side accepted, in pixels (131072, a 2:1 probe of 131072 ×
+/// 65536 would be past [`MAX_PROBE_PIXELS`] anyway): the importance build
+/// keeps a table per pixel row and per column, so a probe one pixel wide
+/// and 2^26 tall (within the pixel limit) took 9 GB; a header claiming a
+/// longer side is refused before anything is allocated.
+pub const MAX_PROBE_SIDE: usize = 1 << 17;
+
 fn load_exr(path: &Path, max_pixels: usize) -> Result<RawImage, ProbeError> {
     use exr::prelude::*;
     // The decoder allocates every channel at the header's size up front, so a
@@ -506,6 +513,14 @@ fn decode_hdr<R: std::io::BufRead + std::io::Seek>(
             path: path.to_path_buf(),
             reason: format!(
                 "its header claims {width}×{height} pixels, more than the limit of {max_pixels}"
+            ),
+        });
+    }
+    if width.max(height) as usize > MAX_PROBE_SIDE {
+        return Err(ProbeError::UnsupportedFormat {
+            path: path.to_path_buf(),
+            reason: format!(
+                "its header claims {width}×{height} pixels, a side longer than the limit of {MAX_PROBE_SIDE}"
             ),
         });
     }

@@ -32,7 +32,7 @@ pub use convention::{
     direction_to_uv, healpix_to_world, is_direction, uv_to_direction, world_to_healpix,
 };
 pub use error::ProbeError;
-pub use load::MAX_PROBE_PIXELS;
+pub use load::{MAX_PROBE_PIXELS, MAX_PROBE_SIDE};
 pub use options::ProbeOptions;
 
 use convention::RotationY;
@@ -449,10 +449,18 @@ fn checked_pixel_count(width: usize, height: usize, max: usize) -> Result<usize,
     if width == 0 || height == 0 {
         return Err(ProbeError::EmptySize { width, height });
     }
-    width
+    let pixels = width
         .checked_mul(height)
         .filter(|&n| n <= max)
-        .ok_or(ProbeError::TooLarge { width, height, max })
+        .ok_or(ProbeError::TooLarge { width, height, max })?;
+    if width.max(height) > MAX_PROBE_SIDE {
+        return Err(ProbeError::TooLong {
+            width,
+            height,
+            max_side: MAX_PROBE_SIDE,
+        });
+    }
+    Ok(pixels)
 }
 
 #[cfg(test)]
