@@ -160,3 +160,16 @@ fn sample_an_htj2k_probe_is_named() {
     let out = polyomino(d, &["sample", "htj2k.exr", "-n", "4"]);
     assert_bad_input(&out, &["htj2k.exr", "j2k"]);
 }
+
+/// A probe path that is not a regular file (a pipe, a device, a
+/// directory) is refused as such: the loader reads a file's first bytes
+/// and opens it again, so a valid probe piped through `/dev/stdin` was
+/// reported as a corrupt file (session 38's CLI review).
+#[test]
+fn a_probe_that_is_not_a_regular_file_is_refused_as_such() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = polyomino(dir.path(), &["sample", "/dev/zero", "-n", "4"]);
+    assert_bad_input(&out, &["/dev/zero", "not a regular file"]);
+    let out = polyomino(dir.path(), &["sample", ".", "-n", "4"]);
+    assert_bad_input(&out, &["not a regular file"]);
+}

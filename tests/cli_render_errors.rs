@@ -498,3 +498,20 @@ fn a_render_killed_mid_run_leaves_the_old_outputs_whole() {
     names.sort();
     assert_eq!(names, ["long.toml", "out.exr", "out.png"]);
 }
+
+/// A scene whose triangles would pass the renderer's limit is refused with
+/// the count before any is made: each `[[sphere]]` is 65,024 triangles and
+/// about 25 MB, and a thousand of them made obvhs's BVH build panic on a
+/// failed allocation (exit 101) or the process be killed (session 38's CLI
+/// review).
+#[test]
+fn render_scene_past_the_triangle_limit_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = format!("{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n");
+    for i in 0..600 {
+        text.push_str(&format!("[[sphere]]\ncenter = [{i}, 0, 0]\nradius = 0.4\n"));
+    }
+    std::fs::write(dir.path().join("balls.toml"), text).unwrap();
+    let out = polyomino(dir.path(), &["render", "balls.toml"]);
+    assert_bad_input(&out, &["balls.toml", "39014400 triangles", "limit"]);
+}

@@ -30,6 +30,23 @@ pub(crate) fn load_raw(path: &Path, max_pixels: usize) -> Result<RawImage, Probe
         path: path.to_path_buf(),
         source,
     })?;
+    // The file is opened again to decode it (and an EXR's structure is
+    // read first): a pipe's first bytes would be gone, a device's read
+    // without end.
+    let kind = file.metadata().map_err(|source| ProbeError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    if !kind.is_file() {
+        return Err(ProbeError::UnsupportedFormat {
+            path: path.to_path_buf(),
+            reason: if kind.is_dir() {
+                "a directory, not a regular file".into()
+            } else {
+                "not a regular file (a pipe or a device): a probe is read more than once".into()
+            },
+        });
+    }
     let got = read_up_to(&mut file, &mut head).map_err(|source| ProbeError::Io {
         path: path.to_path_buf(),
         source,

@@ -32,6 +32,17 @@ pub enum SceneError {
     /// TOML syntax, a wrong type or an unknown key (the message names it).
     #[error("invalid scene file {path}: {message}")]
     Parse { path: PathBuf, message: String },
+    /// The meshes' triangles and those the spheres and planes would add
+    /// pass [`MAX_SCENE_TRIANGLES`]; refused before the spheres are made.
+    #[error(
+        "scene {scene}: {triangles} triangles ({spheres} spheres of {SPHERE_TRIANGLES} each, \
+         planes and meshes) are more than the renderer's limit of {MAX_SCENE_TRIANGLES}"
+    )]
+    TooManyTriangles {
+        scene: PathBuf,
+        triangles: u64,
+        spheres: usize,
+    },
     #[error("scene {scene}: `{key}` = {value}: {reason}")]
     BadValue {
         scene: PathBuf,
@@ -108,6 +119,15 @@ pub struct Scene {
 /// by under a degree (furnace tests rely on that).
 const SPHERE_SEGMENTS: u32 = 256;
 const SPHERE_RINGS: u32 = 128;
+/// The triangles of one `[[sphere]]`: two per segment and ring, but one
+/// per segment at each pole.
+const SPHERE_TRIANGLES: u64 = 2 * SPHERE_SEGMENTS as u64 * (SPHERE_RINGS as u64 - 1);
+
+/// The most triangles a scene may have (2^25): the geometry and the BVH
+/// take about 390 bytes a triangle (25 MB a sphere), so this is about
+/// 13 GB. A thousand spheres made the BVH build fail to allocate, a panic
+/// in obvhs (session 38's review).
+pub const MAX_SCENE_TRIANGLES: u64 = 1 << 25;
 /// The largest scene file read.
 pub const MAX_SCENE_BYTES: u64 = 16 << 20;
 /// Largest film side accepted.
@@ -314,6 +334,16 @@ impl Scene {
             }
             warnings.extend(report.warnings);
         }
+        let triangles = geometry.triangles.len() as u64
+            + desc.sphere.len() as u64 * SPHERE_TRIANGLES
+            + desc.plane.len() as u64 * 2;
+        if triangles > MAX_SCENE_TRIANGLES {
+            return Err(SceneError::TooManyTriangles {
+                scene: scene_path.to_path_buf(),
+                triangles,
+                spheres: desc.sphere.len(),
+            });
+        }
         for (i, s) in desc.sphere.iter().enumerate() {
             if !(s.radius.is_finite() && s.radius > 0.0 && Vec3::from(s.center).is_finite()) {
                 return Err(bad(
@@ -416,6 +446,8 @@ mod tests {
         assert_eq!((scene.width, scene.height), (8, 6));
         assert_eq!(scene.environment, Environment::Constant(Vec3::ONE));
         assert!(scene.geometry.triangles.len() > 1000);
+        // What the triangle limit counts a sphere as.
+        assert_eq!(scene.geometry.triangles.len() as u64, SPHERE_TRIANGLES);
     }
 
     #[test]
