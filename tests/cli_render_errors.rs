@@ -515,3 +515,28 @@ fn render_scene_past_the_triangle_limit_is_bad_input() {
     let out = polyomino(dir.path(), &["render", "balls.toml"]);
     assert_bad_input(&out, &["balls.toml", "39014400 triangles", "limit"]);
 }
+
+/// A scene's `render.sampler` that names no sampler is bad input naming the
+/// key, before the probe is loaded (it was refused only when the
+/// environment was built, without naming the key; session 38's CLI
+/// review); `uniform` and `cosine` exist only for a constant environment.
+#[test]
+fn render_scene_with_unknown_sampler_names_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "{SCENE_HEAD}[environment]\nconstant = [1, 1, 1]\n[render]\nsampler = \"nosuch\"\n"
+    );
+    std::fs::write(dir.path().join("s.toml"), text).unwrap();
+    let out = polyomino(dir.path(), &["render", "s.toml"]);
+    assert_bad_input(&out, &["s.toml", "render.sampler", "nosuch", "jitter"]);
+    // A probe that is not there: the sampler is named first.
+    let text = format!(
+        "{SCENE_HEAD}[environment]\nprobe = \"missing.exr\"\n[render]\nsampler = \"cosine\"\n"
+    );
+    std::fs::write(dir.path().join("p.toml"), text).unwrap();
+    let out = polyomino(dir.path(), &["render", "p.toml"]);
+    assert_bad_input(
+        &out,
+        &["p.toml", "render.sampler", "cosine", "constant environment"],
+    );
+}

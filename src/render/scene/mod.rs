@@ -212,6 +212,27 @@ impl Scene {
                 return Err(bad(key, side.to_string(), "must lie in 1..=16384"));
             }
         }
+        // Before the environment's files are looked at, so that a typo
+        // here is named first.
+        let sampler = desc.render.sampler.as_str();
+        let constant_only = ["uniform", "cosine"].contains(&sampler);
+        if !crate::sampler::build::SAMPLER_NAMES.contains(&sampler) && !constant_only {
+            return Err(bad(
+                "render.sampler",
+                format!("{sampler:?}"),
+                &format!(
+                    "names no sampler; valid: {} (and, for a constant environment, uniform and cosine)",
+                    crate::sampler::build::SAMPLER_NAMES.join(", ")
+                ),
+            ));
+        }
+        if constant_only && desc.environment.constant.is_none() {
+            return Err(bad(
+                "render.sampler",
+                format!("{sampler:?}"),
+                "exists only for a constant environment, not a probe",
+            ));
+        }
         if !desc.film.exposure.is_finite() {
             return Err(bad(
                 "film.exposure",
