@@ -535,19 +535,23 @@ fn analysis_counts_past_their_limits_are_refused() {
         let out = polyomino(d, args);
         assert_usage_error(&out, flag);
     }
-    let out = polyomino(
-        d,
-        &[
-            "zoneplate",
-            "--size",
-            "16",
-            "--seeds",
-            "1",
-            "--sigma",
-            "1e20",
-        ],
-    );
-    assert_bad_input(&out, &["sigma"]);
+    // A σ outside (0, 64] pixels is wrong on its own: a usage error (it
+    // was exit 1, bad input, until session 38's CLI review).
+    for sigma in ["1e20", "0", "-1", "nan", "inf", "64.5"] {
+        let out = polyomino(
+            d,
+            &[
+                "zoneplate",
+                "--size",
+                "16",
+                "--seeds",
+                "1",
+                "--sigma",
+                sigma,
+            ],
+        );
+        assert_usage_error(&out, "--sigma");
+    }
     // Panels of the largest size at every drawable level: too many pixels.
     let out = polyomino(
         d,

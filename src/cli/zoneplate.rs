@@ -8,7 +8,7 @@
 
 use anyhow::Context as _;
 use polyomino::analysis::zoneplate::{
-    self, DEFAULT_SUPERSAMPLING, GaussianFilter, GreyImage, ZonePlateSampler,
+    self, DEFAULT_SUPERSAMPLING, GaussianFilter, GreyImage, MAX_SIGMA, ZonePlateSampler,
 };
 use std::path::{Path, PathBuf};
 
@@ -30,8 +30,8 @@ pub struct Args {
     pub supersampling: usize,
     /// Gaussian standard deviation in pixels (cut at 3σ). Default 0.5: the
     /// paper's "3-pixel width" read as a ±3σ support 3 px across; 1.274 reads
-    /// it as FWHM 3 px.
-    #[arg(long)]
+    /// it as FWHM 3 px. In (0, 64].
+    #[arg(long, allow_hyphen_values = true, value_parser = sigma_in_range)]
     pub sigma: Option<f64>,
     /// Output directory (created if missing).
     #[arg(long, default_value = "zoneplate")]
@@ -106,4 +106,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     println!("images in {}", args.out.display());
     Ok(())
+}
+
+/// `--sigma`: a finite standard deviation in (0, [`MAX_SIGMA`]] pixels, a
+/// range the flag's value alone decides (so a usage error, exit 2).
+fn sigma_in_range(s: &str) -> Result<f64, String> {
+    let sigma: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if sigma.is_finite() && sigma > 0.0 && sigma <= MAX_SIGMA {
+        Ok(sigma)
+    } else {
+        Err(format!("{s} is not in (0, {MAX_SIGMA}] pixels"))
+    }
 }
