@@ -5,7 +5,7 @@
 //! f32: a sky of 3e38 at 4 spp rendered every pixel infinite.
 
 use polyomino::render::environment::build_sampler;
-use polyomino::render::{RenderSettings, render};
+use polyomino::render::{Image, RenderSettings, RenderStats, Scene, render};
 
 mod render_common;
 use render_common::scene_from;
@@ -24,22 +24,27 @@ size = 4
 albedo = [0.5, 0.5, 0.5]
 "#;
 
+/// `scene` at 4 spp with the environment sampler `sampler`, and its counts.
+fn render_at_4_spp(scene: &Scene, sampler: &str) -> (Image, RenderStats) {
+    let env = build_sampler(&scene.environment, sampler).unwrap();
+    let settings = RenderSettings {
+        spp: 4,
+        ..RenderSettings::default()
+    };
+    render(
+        scene,
+        env.as_ref(),
+        &settings,
+        &indicatif::ProgressBar::hidden(),
+    )
+    .unwrap()
+}
+
 #[test]
 fn a_sky_near_f32_max_renders_finite_pixels_at_their_mean() {
     let scene = scene_from(BRIGHT_SKY);
     for sampler in ["uniform", "polyomino", "jitter"] {
-        let env = build_sampler(&scene.environment, sampler).unwrap();
-        let settings = RenderSettings {
-            spp: 4,
-            ..RenderSettings::default()
-        };
-        let (image, stats) = render(
-            &scene,
-            env.as_ref(),
-            &settings,
-            &indicatif::ProgressBar::hidden(),
-        )
-        .unwrap();
+        let (image, stats) = render_at_4_spp(&scene, sampler);
         assert_eq!(stats.nonfinite_samples, 0, "{sampler}: {stats:?}");
         assert_eq!(stats.saturated_pixels, 0, "{sampler}: {stats:?}");
         let (mut sky, mut ground) = (0usize, 0usize);
@@ -72,18 +77,7 @@ fn a_pixel_past_f32s_range_is_saturated_and_counted() {
         "albedo = [0.5, 0.5, 0.5]\nemission = [3e38, 3e38, 3e38]",
     );
     let scene = scene_from(&toml);
-    let env = build_sampler(&scene.environment, "uniform").unwrap();
-    let settings = RenderSettings {
-        spp: 4,
-        ..RenderSettings::default()
-    };
-    let (image, stats) = render(
-        &scene,
-        env.as_ref(),
-        &settings,
-        &indicatif::ProgressBar::hidden(),
-    )
-    .unwrap();
+    let (image, stats) = render_at_4_spp(&scene, "uniform");
     let saturated = image.pixels.iter().filter(|p| p.x == f32::MAX).count();
     assert!(image.pixels.iter().all(|p| p.is_finite()));
     assert!(saturated > 10, "{saturated} saturated");

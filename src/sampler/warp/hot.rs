@@ -256,17 +256,21 @@ impl HotPixels {
         }
         b1 = b1.min(a0 + w as i64 - 1);
         let take_out = self.take_out / pj;
-        let mut entered = Vec::new();
+        // On the stack: this runs per row made exact, in every call.
+        let mut taken = [(0usize, 0.0f64); MAX_TAKEN_OUT];
+        let mut count = 0;
         for c in (a0..=a1).chain(b0..=b1) {
             let i = c.rem_euclid(w as i64) as usize;
             let p = row.bin_probability(i);
             if p > 0.0 && p >= take_out {
-                if entered.len() == self.max_taken_out {
+                if count == self.max_taken_out.min(MAX_TAKEN_OUT) {
                     return None;
                 }
-                entered.push((i, p));
+                taken[count] = (i, p);
+                count += 1;
             }
         }
+        let entered = &taken[..count];
         let exact: f64 = entered
             .iter()
             .map(|&(i, p)| p * horizon.share_above(i, w, (t0, t1), &ends))
